@@ -1,0 +1,14 @@
+# Source me: activates the venv, sources the workspace install and confines ROS to loopback.
+_AH_WS="$(cd "$(dirname "${BASH_SOURCE[0]:-$0}")" && pwd)"
+_AH_ROOT="$(dirname "$_AH_WS")"
+# shellcheck disable=SC1091
+source "$_AH_ROOT/.venv/bin/activate"
+export AMENT_PREFIX_PATH="${VIRTUAL_ENV}${AMENT_PREFIX_PATH:+:$AMENT_PREFIX_PATH}"
+if [ -f "$_AH_WS/install/local_setup.bash" ]; then
+  # shellcheck disable=SC1091
+  source "$_AH_WS/install/local_setup.bash"
+fi
+export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
+export RMW_IMPLEMENTATION=rmw_fastrtps_cpp
+export AIRHOCKEY_ROOT="$_AH_ROOT"
+unset _AH_WS _AH_ROOT

@@ -1,0 +1,13 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>airhockey_description</name>
+  <version>0.1.0</version>
+  <description>Single source of truth: table geometry, limits table, frames and the MJCF robot/table description shared by MuJoCo and Pinocchio.</description>
+  <maintainer email="maintainers@airhockey.dev">airhockey maintainers</maintainer>
+  <license>MIT</license>
+
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>

@@ -1,0 +1,1 @@
+"""Pinocchio kinematics, inverse-Jacobian IK, command guard and the IK node."""
