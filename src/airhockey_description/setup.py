@@ -18,7 +18,10 @@ setup(
     zip_safe=False,
     maintainer="airhockey maintainers",
     maintainer_email="maintainers@airhockey.dev",
-    description=open("package.xml").read().split("<description>")[1].split("</description>")[0],
+    description=(
+        "Single source of truth: table geometry, limits table, frames and the MJCF robot/"
+        "table description shared by MuJoCo and Pinocchio."
+    ),
     license="MIT",
     entry_points={"console_scripts": []},
 )

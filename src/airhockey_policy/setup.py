@@ -18,7 +18,9 @@ setup(
     zip_safe=False,
     maintainer="airhockey maintainers",
     maintainer_email="maintainers@airhockey.dev",
-    description=open("package.xml").read().split("<description>")[1].split("</description>")[0],
+    description=(
+        "DreamerV3 agents, the multi-strategy ensemble, the scripted baseline and the policy node."
+    ),
     license="MIT",
     entry_points={"console_scripts": ["policy_node = airhockey_policy.node:main"]},
 )

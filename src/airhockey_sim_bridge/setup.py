@@ -18,7 +18,7 @@ setup(
     zip_safe=False,
     maintainer="airhockey maintainers",
     maintainer_email="maintainers@airhockey.dev",
-    description=open("package.xml").read().split("<description>")[1].split("</description>")[0],
+    description="MuJoCo air hockey tournament simulation core and the ROS 2 sim bridge node.",
     license="MIT",
     entry_points={"console_scripts": ["sim_bridge = airhockey_sim_bridge.node:main"]},
 )

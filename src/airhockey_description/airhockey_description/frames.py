@@ -22,7 +22,7 @@ class Side(Enum):
         return -1 if self is Side.LEFT else 1
 
     @property
-    def other(self) -> "Side":
+    def other(self) -> Side:
         return Side.RIGHT if self is Side.LEFT else Side.LEFT
 
 
@@ -68,7 +68,9 @@ def base_frame(side: Side) -> BaseFrame:
     c, s = np.cos(yaw), np.sin(yaw)
     rot = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
     rot[np.abs(rot) < 1e-12] = 0.0
-    return BaseFrame(translation=np.array([side.sign * BASE_OFFSET_X, 0.0, BASE_HEIGHT]), rotation=rot)
+    return BaseFrame(
+        translation=np.array([side.sign * BASE_OFFSET_X, 0.0, BASE_HEIGHT]), rotation=rot
+    )
 
 
 BASE_FRAMES = {side: base_frame(side) for side in Side}

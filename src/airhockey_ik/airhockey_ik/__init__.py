@@ -1,1 +1,1 @@
-"""Pinocchio kinematics, inverse-Jacobian IK, command guard and the IK node."""
+"""airhockey_ik: see package.xml for its role."""

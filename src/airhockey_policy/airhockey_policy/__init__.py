@@ -1,1 +1,1 @@
-"""DreamerV3 agents, the multi-strategy ensemble, the scripted baseline and the policy node."""
+"""airhockey_policy: see package.xml for its role."""

@@ -1,1 +1,1 @@
-"""MuJoCo air hockey tournament simulation core and the ROS 2 sim bridge node."""
+"""airhockey_sim_bridge: see package.xml for its role."""
