@@ -11,4 +11,6 @@ fi
 export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 export RMW_IMPLEMENTATION=rmw_fastrtps_cpp
 export AIRHOCKEY_ROOT="$_AH_ROOT"
+# training/ holds the offline-training package (airhockey_training) and its scripts.
+export PYTHONPATH="$_AH_ROOT/training${PYTHONPATH:+:$PYTHONPATH}"
 unset _AH_WS _AH_ROOT
