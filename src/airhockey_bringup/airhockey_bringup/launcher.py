@@ -1,0 +1,331 @@
+"""The launcher: start a profile's nodes one by one, supervise them, stop them in escalation.
+
+Per run: a folder ``<log-dir>/<timestamp>/`` with ``launcher.log``, one ``<label>.log`` per node
+(``left.ik_node.log``), the generated parameter files under ``params/`` and ``run.json`` (what ran,
+how each node ended). Nodes start in profile order; a node with ``ready_topic`` must show up on the
+ROS graph as a publisher of that topic before the next one starts.
+
+Exit status: 0 after a requested stop (SIGINT/SIGTERM, --duration over, or a node with
+``on_exit: shutdown`` finished cleanly); 1 when a node died unexpectedly or never became ready;
+2 for bad input (unknown profile, missing package/executable, bad parameter file), reported as one
+line on stderr.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import signal
+import sys
+import time
+from dataclasses import dataclass, field
+from datetime import UTC, datetime
+from pathlib import Path
+
+import yaml
+
+from airhockey_bringup import processes
+from airhockey_bringup.interfaces import ARMS
+from airhockey_bringup.processes import ChildProcess, StopPolicy
+from airhockey_bringup.profiles import (
+    NodeSpec,
+    Profile,
+    ProfileError,
+    available_profiles,
+    check_params_file,
+    default_config_dir,
+    load_profile,
+)
+from airhockey_bringup.resolve import ResolveError, command_line
+
+PROG = "airhockey_launch"
+EXIT_OK, EXIT_NODE_FAILED, EXIT_BAD_INPUT = 0, 1, 2
+
+
+@dataclass
+class LaunchOptions:
+    profile: str
+    config_dir: Path = field(default_factory=default_config_dir)
+    arms: tuple[str, ...] = ARMS
+    log_root: Path = field(default_factory=lambda: default_log_root())
+    extra_params: dict[str, list[Path]] = field(default_factory=dict)  # label or name -> files
+    duration: float | None = None  # s; None: until SIGINT/SIGTERM
+    ready_timeout: float | None = None  # overrides every node's ready_timeout
+    stop: StopPolicy = field(default_factory=StopPolicy)
+    dry_run: bool = False
+
+
+def default_log_root() -> Path:
+    return Path(os.environ.get("AIRHOCKEY_ROOT", ".")) / "runs"
+
+
+def write_atomic(path: Path, text: str) -> None:
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(text)
+    os.replace(tmp, path)
+
+
+def make_run_dir(root: Path) -> Path:
+    """A fresh ``root/<UTC timestamp>[-n]`` folder."""
+    stamp = datetime.now(UTC).strftime("%Y%m%dT%H%M%SZ")
+    root.mkdir(parents=True, exist_ok=True)
+    for n in range(1000):
+        path = root / (stamp if n == 0 else f"{stamp}-{n}")
+        try:
+            path.mkdir()
+            return path
+        except FileExistsError:
+            continue
+    raise RuntimeError(f"cannot create a run folder under {root}")
+
+
+class Launcher:
+    """One run of one profile. `run()` returns the exit status."""
+
+    def __init__(self, profile: Profile, options: LaunchOptions) -> None:
+        self.profile = profile
+        self.options = options
+        self.children: list[tuple[NodeSpec, ChildProcess]] = []
+        self.run_dir: Path | None = None
+        self._stop_requested = False
+        self._log_file = None
+
+    # -- output --------------------------------------------------------------------------------
+    def say(self, text: str) -> None:
+        line = f"[launch] {text}"
+        print(line, flush=True)
+        if self._log_file is not None:
+            self._log_file.write(line + "\n")
+            self._log_file.flush()
+
+    # -- preparation ---------------------------------------------------------------------------
+    def _params_files(self, spec: NodeSpec, run_dir: Path | None) -> list[Path]:
+        files = list(spec.params_files)
+        if spec.params and run_dir is not None:
+            path = run_dir / "params" / f"{spec.label.replace('/', '.')}.yaml"
+            path.parent.mkdir(exist_ok=True)
+            write_atomic(path, yaml.safe_dump({"/**": {"ros__parameters": spec.params}}))
+            files.append(path)
+        elif spec.params:
+            files.append(Path(f"<params of {spec.label}>"))
+        files += self.options.extra_params.get(spec.name, [])
+        files += self.options.extra_params.get(spec.label, [])
+        return files
+
+    def commands(self, run_dir: Path | None) -> list[list[str]]:
+        """Command lines of all nodes; raises ResolveError before anything has started."""
+        return [command_line(s, self._params_files(s, run_dir)) for s in self.profile.nodes]
+
+    # -- running -------------------------------------------------------------------------------
+    def _on_signal(self, signum: int, _frame: object) -> None:
+        if not self._stop_requested:
+            self.say(f"received {signal.Signals(signum).name}: stopping")
+        self._stop_requested = True
+
+    def run(self) -> int:
+        if self.options.dry_run:
+            for spec, argv in zip(self.profile.nodes, self.commands(None), strict=True):
+                print(f"{spec.label}: {' '.join(argv)}")
+            return EXIT_OK
+        self.run_dir = make_run_dir(self.options.log_root)
+        argvs = self.commands(self.run_dir)
+        self._log_file = open(self.run_dir / "launcher.log", "a")  # noqa: SIM115 (closed in finally)
+        previous = {s: signal.signal(s, self._on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
+        status, reason = EXIT_NODE_FAILED, "not started"
+        try:
+            self.say(f"profile {self.profile.name}: {len(argvs)} node(s); logs in {self.run_dir}")
+            status, reason = self._start_and_supervise(argvs)
+        finally:
+            self._shutdown()
+            for sig, handler in previous.items():
+                signal.signal(sig, handler)
+            self._write_summary(status, reason)
+            self.say(f"exit {status}: {reason}")
+            self._log_file.close()
+        return status
+
+    def _start_and_supervise(self, argvs: list[list[str]]) -> tuple[int, str]:
+        import rclpy
+        from rclpy.signals import SignalHandlerOptions
+
+        from airhockey_bringup.readiness import wait_for_publisher
+
+        context = rclpy.Context()
+        rclpy.init(context=context, signal_handler_options=SignalHandlerOptions.NO)
+        try:
+            graph = rclpy.create_node("_airhockey_launcher", context=context)
+            for spec, argv in zip(self.profile.nodes, argvs, strict=True):
+                if self._stop_requested:
+                    return EXIT_OK, "stopped during start-up"
+                assert self.run_dir is not None
+                log = self.run_dir / f"{spec.label.replace('/', '.')}.log"
+                child = processes.start(spec.label, argv, log, processes.child_env())
+                self.children.append((spec, child))
+                self.say(f"started {spec.label} (pid {child.pid}): {' '.join(argv)}")
+                if spec.ready_topic is None:
+                    continue
+                timeout = self.options.ready_timeout or spec.ready_timeout
+                fqn = f"{spec.namespace}/{spec.name}"
+                ready = wait_for_publisher(
+                    graph,
+                    spec.ready_topic,
+                    timeout,
+                    from_node=fqn,
+                    abort=lambda c=child: not c.alive() or self._stop_requested,
+                )
+                if ready:
+                    self.say(f"{spec.label} ready: publishes {spec.ready_topic}")
+                elif not child.alive():
+                    return EXIT_NODE_FAILED, self._died(spec, child)
+                elif not self._stop_requested:
+                    return EXIT_NODE_FAILED, (
+                        f"{spec.label} not ready: no publisher of {spec.ready_topic} "
+                        f"after {timeout:g} s (log {child.log_path})"
+                    )
+            graph.destroy_node()
+        finally:
+            rclpy.shutdown(context=context)
+        return self._supervise()
+
+    def _died(self, spec: NodeSpec, child: ChildProcess) -> str:
+        child.stopped_by = "exited"
+        return f"{spec.label} exited unexpectedly with code {child.poll()} (log {child.log_path})"
+
+    def _supervise(self) -> tuple[int, str]:
+        if self._stop_requested:
+            return EXIT_OK, "stop requested"
+        self.say("all nodes started")
+        end = None if self.options.duration is None else time.monotonic() + self.options.duration
+        while not self._stop_requested:
+            for spec, child in self.children:
+                code = child.poll()
+                if code is None:
+                    continue
+                if spec.on_exit == "shutdown" and code == 0:
+                    child.stopped_by = "exited"
+                    return EXIT_OK, f"{spec.label} finished"
+                return EXIT_NODE_FAILED, self._died(spec, child)
+            if end is not None and time.monotonic() >= end:
+                return EXIT_OK, f"duration of {self.options.duration:g} s over"
+            time.sleep(0.1)
+        return EXIT_OK, "stop requested"
+
+    def _shutdown(self) -> None:
+        running = [c for _, c in self.children if c.alive()]
+        if running:
+            self.say(f"stopping {len(running)} node(s): SIGINT, then SIGTERM, then SIGKILL")
+        processes.stop_all([c for _, c in reversed(self.children)], self.options.stop)
+        for _, child in self.children:
+            self.say(f"{child.label}: code {child.poll()}, ended by {child.stopped_by}")
+
+    def _write_summary(self, status: int, reason: str) -> None:
+        if self.run_dir is None:
+            return
+        summary = {
+            "profile": self.profile.name,
+            "exit_status": status,
+            "reason": reason,
+            "nodes": [
+                {
+                    "label": c.label,
+                    "argv": c.argv,
+                    "pid": c.pid,
+                    "returncode": c.poll(),
+                    "ended_by": c.stopped_by,
+                    "log": str(c.log_path),
+                }
+                for _, c in self.children
+            ],
+        }
+        write_atomic(self.run_dir / "run.json", json.dumps(summary, indent=2) + "\n")
+
+
+# -- command line ------------------------------------------------------------------------------
+class _OneLineParser(argparse.ArgumentParser):
+    """Usage errors as one line on stderr, exit status 2."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message} (see --help)\n")
+
+
+def _profiles_epilog(config_dir: Path) -> str:
+    lines = [f"profiles (in {config_dir}):"]
+    for name, _path in available_profiles(config_dir).items():
+        try:
+            description = load_profile(name, config_dir).description
+        except ProfileError as exc:
+            description = f"<broken: {exc}>"
+        lines.append(f"  {name:<12} {description}")
+    return "\n".join(lines)
+
+
+def build_parser(config_dir: Path) -> argparse.ArgumentParser:
+    parser = _OneLineParser(
+        prog=PROG,
+        description="Start the airhockey stack node by node (like `ros2 run` per node).",
+        epilog=_profiles_epilog(config_dir),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    parser.add_argument("profile", help="profile name (see the list below)")
+    parser.add_argument("--config-dir", type=Path, default=config_dir, help="profile folder")
+    parser.add_argument(
+        "--arms", default=",".join(ARMS), help="comma-separated arms for per-arm nodes"
+    )
+    parser.add_argument(
+        "--params",
+        action="append",
+        default=[],
+        metavar="NODE=FILE",
+        help="extra ROS parameter file for a node (name, e.g. ik_node, or label, left/ik_node)",
+    )
+    parser.add_argument("--log-dir", type=Path, default=None, help="parent of the run folder")
+    parser.add_argument("--duration", type=float, default=None, help="stop after S seconds")
+    parser.add_argument("--ready-timeout", type=float, default=None, help="readiness timeout, s")
+    parser.add_argument("--sigint-timeout", type=float, default=5.0, help="s before SIGTERM")
+    parser.add_argument("--sigterm-timeout", type=float, default=5.0, help="s before SIGKILL")
+    parser.add_argument("--dry-run", action="store_true", help="print the command lines only")
+    return parser
+
+
+def parse_options(argv: list[str]) -> LaunchOptions:
+    """Options from the command line; raises ProfileError for bad values."""
+    pre = argparse.ArgumentParser(add_help=False)
+    pre.add_argument("--config-dir", type=Path, default=default_config_dir())
+    known, _ = pre.parse_known_args(argv)
+    args = build_parser(known.config_dir).parse_args(argv)
+    extra: dict[str, list[Path]] = {}
+    for item in args.params:
+        node, sep, file = item.partition("=")
+        if not sep or not node or not file:
+            raise ProfileError(f"--params expects NODE=FILE, got {item!r}")
+        path = Path(file).resolve()
+        check_params_file(path)
+        extra.setdefault(node, []).append(path)
+    for value, what in ((args.duration, "--duration"), (args.ready_timeout, "--ready-timeout")):
+        if value is not None and not value > 0:
+            raise ProfileError(f"{what} must be positive, got {value:g}")
+    return LaunchOptions(
+        profile=args.profile,
+        config_dir=args.config_dir,
+        arms=tuple(a for a in args.arms.split(",") if a),
+        log_root=args.log_dir or default_log_root(),
+        extra_params=extra,
+        duration=args.duration,
+        ready_timeout=args.ready_timeout,
+        stop=StopPolicy(args.sigint_timeout, args.sigterm_timeout),
+        dry_run=args.dry_run,
+    )
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
+    try:
+        options = parse_options(argv)
+        profile = load_profile(options.profile, options.config_dir, options.arms)
+        launcher = Launcher(profile, options)
+        launcher.commands(None)  # resolve every executable before anything starts
+    except (ProfileError, ResolveError) as exc:
+        print(f"{PROG}: error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    return launcher.run()
