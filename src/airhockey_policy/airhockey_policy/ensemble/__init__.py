@@ -1,0 +1,1 @@
+"""Multi-strategy ensemble: score estimate (estimator), selection rules (rules), the policy."""
