@@ -1,0 +1,145 @@
+"""BaselinePolicy: the scripted opponent (SPEC 8) behind the same interface as every agent.
+
+Per control step: track the puck (Kalman filter on the observed position), pick a tactic, rebuild
+the tactic's path every `replan_every` steps and return the path point one step ahead as the
+mallet target. It sees only the agent's observation; the IK and command guard do the rest.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from enum import Enum
+
+import numpy as np
+from airhockey_description.types import ArmObservation, MalletTargetCommand, Strategy
+from airhockey_ik.kinematics import ArmKinematics
+
+from .planner import Path, Planner, PlannerConfig, ShotPlan
+from .predictor import CONTROL_DT, PuckModel, PuckPredictor, PuckTracker, TrackerConfig
+from .tactics import Tactic, TacticConfig, TacticMachine, assess, slow_counter
+
+
+@dataclass(frozen=True)
+class BaselineConfig:
+    model: PuckModel = field(default_factory=PuckModel)
+    tracker: TrackerConfig = field(default_factory=TrackerConfig)
+    tactics: TacticConfig = field(default_factory=TacticConfig)
+    planner: PlannerConfig = field(default_factory=PlannerConfig)
+    replan_every: int = 5  # control steps
+
+
+class _Phase(Enum):
+    FREE = "free"  # path may be rebuilt at the next replan
+    LINE_UP = "line_up"  # going to the run-up point of a hit or push
+    STRIKE = "strike"  # committed to the hit; not replanned until it ends
+
+
+class BaselinePolicy:
+    """Scripted baseline. One instance per arm; call reset() at the start of every match."""
+
+    strategy = Strategy.BASELINE
+
+    def __init__(
+        self, kinematics: ArmKinematics | None = None, config: BaselineConfig | None = None
+    ) -> None:
+        self.config = config or BaselineConfig()
+        self.kinematics = kinematics or ArmKinematics()
+        predictor = PuckPredictor(self.config.model)
+        self.predictor = predictor
+        self.tracker = PuckTracker(self.config.tracker, predictor)
+        self.machine = TacticMachine(self.config.tactics)
+        self.planner = Planner(self.config.planner, self.config.model)
+        self._target = np.array(self.config.planner.ready_position, dtype=float)
+        self._path = Path.hold(self._target)
+        self._path_time = 0.0
+        self._since_plan = 0
+        self._phase = _Phase.FREE
+        self._shot: ShotPlan | None = None
+        self._slow_steps = 0
+
+    @property
+    def tactic(self) -> Tactic:
+        return self.machine.tactic
+
+    def reset(self, obs: ArmObservation) -> None:
+        """New match: forget the puck track and the plan; start from the measured mallet."""
+        self.tracker = PuckTracker(self.config.tracker, self.predictor)
+        self.machine.reset()
+        self._slow_steps = 0
+        mallet = self._mallet(obs)
+        self._target = mallet if mallet is not None else self._target
+        self._path = Path.hold(self._target)
+        self._path_time = 0.0
+        self._since_plan = self.config.replan_every  # plan at the first act()
+        self._phase = _Phase.FREE
+        self._shot = None
+
+    def act(self, obs: ArmObservation) -> MalletTargetCommand:
+        mallet = self._mallet(obs)
+        if mallet is None:  # unusable joint reading: keep the last target (the guard holds)
+            return MalletTargetCommand(self._target.copy(), self.strategy)
+        puck = self.tracker.update(obs.puck_position, obs.puck_tracked)
+        if not self.tracker.initialised:
+            return MalletTargetCommand(self._target.copy(), self.strategy)
+        self._slow_steps = slow_counter(self._slow_steps, puck, self.config.tactics)
+        situation = assess(puck, self._slow_steps, self.predictor, self.config.tactics)
+        tactic = self.machine.step(situation)
+        if self.machine.switched:
+            self._phase = _Phase.FREE
+            self._since_plan = self.config.replan_every
+        self._since_plan += 1
+        opponent = np.asarray(obs.opponent_mallet, dtype=float)[:2]
+        self._advance_phase(mallet)
+        if self._phase is not _Phase.STRIKE and self._since_plan >= self.config.replan_every:
+            self._replan(tactic, mallet, situation, opponent)
+        self._path_time += CONTROL_DT
+        target = self.planner.clip(self._path.sample(self._path_time))
+        if np.all(np.isfinite(target)):
+            self._target = target
+        return MalletTargetCommand(self._target.copy(), self.strategy)
+
+    def _mallet(self, obs: ArmObservation) -> np.ndarray | None:
+        q = np.asarray(obs.joint_positions, dtype=float)
+        if q.shape != (7,) or not np.all(np.isfinite(q)):
+            return None
+        return self.kinematics.fk(q)[:2]
+
+    def _advance_phase(self, mallet: np.ndarray) -> None:
+        """LINE_UP -> STRIKE once the mallet sits at the run-up point; STRIKE -> FREE at its end."""
+        if self._phase is _Phase.LINE_UP and self._shot is not None:
+            tol = self.config.planner.line_up_tolerance
+            if np.hypot(*(mallet - self._shot.run_up)) < tol:
+                self._phase = _Phase.STRIKE
+                self._path = self._shot.strike
+                self._path_time = 0.0
+        elif self._phase is _Phase.STRIKE and self._path_time >= self._path.duration:
+            self._phase = _Phase.FREE
+            self._since_plan = self.config.replan_every
+
+    def _replan(self, tactic: Tactic, mallet: np.ndarray, situation, opponent: np.ndarray) -> None:
+        self._since_plan = 0
+        self._path_time = 0.0
+        puck = situation.puck
+        start = self._target  # continue from the last commanded point: no jump in the target
+        crossing = situation.crossing
+        if tactic is Tactic.DEFEND and crossing is not None:
+            self._path = self.planner.defend(start, crossing.position, crossing.time)
+            self._phase = _Phase.FREE
+            return
+        shot = None
+        if tactic is Tactic.SMASH:
+            hit_at = self.predictor.propagate(puck, self._time_to_reach(mallet, puck.position))
+            shot = self.planner.best_shot(hit_at.position, opponent)
+        elif tactic is Tactic.PREPARE:
+            shot = self.planner.prepare(puck.position)
+        if shot is None:
+            self._path = self.planner.ready(start, puck)
+            self._phase = _Phase.FREE
+            return
+        self._shot = shot
+        self._path = self.planner.approach(start, shot, puck.position)
+        self._phase = _Phase.LINE_UP
+
+    def _time_to_reach(self, mallet: np.ndarray, point: np.ndarray) -> float:
+        c = self.config.planner
+        return float(np.hypot(*(point - mallet))) / c.travel_speed + c.run_up / c.hit_speed

@@ -1,0 +1,246 @@
+"""Puck tracking and prediction for the scripted baseline, in one arm's robot frame.
+
+A Kalman filter on the observed puck position (the baseline sees only what an agent sees), a
+free-puck model whose velocity decays exponentially (slide-joint damping: exp(-k t)), and a
+rim-bounce model (normal restitution, tangential retention). Between bounces the decay is the
+same on both axes, so the puck moves on straight segments and every event time is analytic.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from airhockey_description.frames import BASE_OFFSET_X
+from airhockey_description.geometry import TABLE
+
+CONTROL_DT = 0.02  # s, one control step (SPEC 3)
+
+
+@dataclass(frozen=True)
+class PuckModel:
+    """Free-puck dynamics of the simulation, robot frame.
+
+    damping: the MuJoCo slide damping 0.005 on 0.01 kg gives speed ~ exp(-0.5 t).
+    restitution_*: measured in the simulation (see training/baseline_check.py --rim); the
+    normal value scatters from shot to shot (stiff rim contact resolved in ~1 physics step).
+    """
+
+    damping: float = 0.5  # 1/s
+    restitution_normal: float = 0.80
+    restitution_tangent: float = 0.86
+    centre_x: float = BASE_OFFSET_X
+    half_length: float = TABLE.half_length - TABLE.puck_radius  # puck centre reach along x
+    half_width: float = TABLE.half_width - TABLE.puck_radius  # puck centre reach along y
+    goal_half_width: float = TABLE.goal_half_width
+
+    @property
+    def x_min(self) -> float:
+        return self.centre_x - self.half_length
+
+    @property
+    def x_max(self) -> float:
+        return self.centre_x + self.half_length
+
+
+@dataclass(frozen=True)
+class PuckState:
+    """Position and velocity of the puck centre, robot frame."""
+
+    position: np.ndarray  # (2,) m
+    velocity: np.ndarray  # (2,) m/s
+
+    @property
+    def speed(self) -> float:
+        return float(np.hypot(*self.velocity))
+
+
+@dataclass(frozen=True)
+class Crossing:
+    """Where and when the puck reaches a line x = const."""
+
+    time: float  # s from now
+    position: np.ndarray  # (2,)
+    velocity: np.ndarray  # (2,)
+    bounces: int
+
+
+def _travel_time(distance: float, speed: float, damping: float) -> float:
+    """Time to cover `distance` (same sign as `speed`) under exponential decay; inf if never."""
+    if distance == 0.0:
+        return 0.0
+    if speed == 0.0 or distance * speed < 0.0:
+        return math.inf
+    ratio = damping * distance / speed
+    if ratio >= 1.0:
+        return math.inf
+    return -math.log1p(-ratio) / damping if damping > 0.0 else distance / speed
+
+
+def _advance(
+    position: np.ndarray, velocity: np.ndarray, t: float, damping: float
+) -> tuple[np.ndarray, np.ndarray]:
+    decay = math.exp(-damping * t)
+    gain = (1.0 - decay) / damping if damping > 0.0 else t
+    return position + velocity * gain, velocity * decay
+
+
+class PuckPredictor:
+    """Bounce-aware propagation of a puck state (pure function of the model)."""
+
+    def __init__(self, model: PuckModel | None = None, max_bounces: int = 4) -> None:
+        self.model = model or PuckModel()
+        self.max_bounces = max_bounces
+
+    def _next_wall(self, p: np.ndarray, v: np.ndarray) -> tuple[float, int]:
+        """Time to the next rim contact and its axis (0: end rim, 1: side rim)."""
+        m = self.model
+        t_side = math.inf
+        if v[1] != 0.0:
+            wall = m.half_width if v[1] > 0 else -m.half_width
+            t_side = _travel_time(wall - p[1], v[1], m.damping)
+        t_end = math.inf
+        if v[0] != 0.0:
+            wall = m.x_max if v[0] > 0 else m.x_min
+            t_end = _travel_time(wall - p[0], v[0], m.damping)
+        return (t_side, 1) if t_side <= t_end else (t_end, 0)
+
+    def _bounce(self, v: np.ndarray, axis: int) -> np.ndarray:
+        m = self.model
+        out = v * m.restitution_tangent
+        out[axis] = -v[axis] * m.restitution_normal
+        return out
+
+    def propagate(self, state: PuckState, t: float) -> PuckState:
+        """State after `t` seconds, bouncing off the rims (a goal stops the puck at the line)."""
+        p = np.array(state.position, dtype=float)
+        v = np.array(state.velocity, dtype=float)
+        remaining = t
+        for _ in range(self.max_bounces + 1):
+            t_wall, axis = self._next_wall(p, v)
+            if t_wall >= remaining:
+                p, v = _advance(p, v, remaining, self.model.damping)
+                return PuckState(p, v)
+            p, v = _advance(p, v, t_wall, self.model.damping)
+            remaining -= t_wall
+            if axis == 0 and abs(p[1]) <= self.model.goal_half_width:
+                return PuckState(p, np.zeros(2))
+            v = self._bounce(v, axis)
+        return PuckState(p, v)
+
+    def crossing(self, state: PuckState, x_line: float, horizon: float = 3.0) -> Crossing | None:
+        """First time within `horizon` that the puck centre reaches x = x_line, else None."""
+        p = np.array(state.position, dtype=float)
+        v = np.array(state.velocity, dtype=float)
+        elapsed = 0.0
+        for bounces in range(self.max_bounces + 1):
+            t_line = _travel_time(x_line - p[0], v[0], self.model.damping)
+            t_wall, axis = self._next_wall(p, v)
+            if t_line <= t_wall:
+                if elapsed + t_line > horizon:
+                    return None
+                p_hit, v_hit = _advance(p, v, t_line, self.model.damping)
+                return Crossing(elapsed + t_line, p_hit, v_hit, bounces)
+            if elapsed + t_wall > horizon:
+                return None
+            p, v = _advance(p, v, t_wall, self.model.damping)
+            elapsed += t_wall
+            if axis == 0 and abs(p[1]) <= self.model.goal_half_width:
+                return None
+            v = self._bounce(v, axis)
+        return None
+
+
+@dataclass(frozen=True)
+class TrackerConfig:
+    """Kalman filter tuning.
+
+    position_noise: observation noise (the paper's training noise is 2 mm).
+    acceleration_noise: white-acceleration process noise; covers spin and model error.
+    jump_distance: a reading this far from the prediction is a new puck (reset), not motion.
+    gate: innovation (m) above which the velocity is re-learnt, e.g. after a mallet hit.
+    """
+
+    dt: float = CONTROL_DT
+    position_noise: float = 0.002
+    acceleration_noise: float = 2.0
+    bounce_velocity_noise: float = 0.3
+    hit_velocity_noise: float = 2.0
+    jump_distance: float = 0.25
+    gate: float = 0.01
+
+
+@dataclass
+class PuckTracker:
+    """Constant-velocity-with-decay Kalman filter on the puck position, bounce-aware."""
+
+    config: TrackerConfig = field(default_factory=TrackerConfig)
+    predictor: PuckPredictor = field(default_factory=PuckPredictor)
+    mean: np.ndarray = field(default_factory=lambda: np.zeros(4))
+    cov: np.ndarray = field(default_factory=lambda: np.eye(4))
+    initialised: bool = False
+
+    def reset(self, position: np.ndarray) -> None:
+        """Start from a puck at rest at `position` (puck resets start at rest, SPEC 4)."""
+        self.mean = np.array([position[0], position[1], 0.0, 0.0], dtype=float)
+        self.cov = np.diag([self.config.position_noise**2] * 2 + [0.05**2] * 2)
+        self.initialised = True
+
+    @property
+    def state(self) -> PuckState:
+        return PuckState(self.mean[:2].copy(), self.mean[2:].copy())
+
+    def _predict(self) -> None:
+        c = self.config
+        k = self.predictor.model.damping
+        decay = math.exp(-k * c.dt)
+        gain = (1.0 - decay) / k if k > 0.0 else c.dt
+        f = np.eye(4)
+        f[0, 2] = f[1, 3] = gain
+        f[2, 2] = f[3, 3] = decay
+        before = self.state
+        after = self.predictor.propagate(before, c.dt)
+        q1 = c.acceleration_noise**2 * np.array(
+            [[c.dt**4 / 4, c.dt**3 / 2], [c.dt**3 / 2, c.dt**2]]
+        )
+        q = np.zeros((4, 4))
+        q[np.ix_([0, 2], [0, 2])] = q1
+        q[np.ix_([1, 3], [1, 3])] = q1
+        self.cov = f @ self.cov @ f.T + q
+        if np.sign(after.velocity[0]) != np.sign(before.velocity[0]) or np.sign(
+            after.velocity[1]
+        ) != np.sign(before.velocity[1]):
+            self.cov[2:, 2:] += np.eye(2) * c.bounce_velocity_noise**2
+        self.mean = np.concatenate([after.position, after.velocity])
+
+    def update(self, position: np.ndarray, tracked: bool = True) -> PuckState:
+        """One control step: predict, then correct with the reading unless it is unusable."""
+        z = np.asarray(position, dtype=float)
+        usable = tracked and z.shape == (2,) and bool(np.all(np.isfinite(z)))
+        if not self.initialised:
+            if usable:
+                self.reset(z)
+            return self.state
+        prior_mean, prior_cov = self.mean.copy(), self.cov.copy()
+        self._predict()
+        if not usable:
+            return self.state
+        innovation = z - self.mean[:2]
+        if np.hypot(*innovation) > self.config.jump_distance:
+            self.reset(z)
+            return self.state
+        if np.hypot(*innovation) > self.config.gate:
+            # The puck was hit: let the velocity be re-learnt from this very reading.
+            self.mean = prior_mean
+            self.cov = prior_cov
+            self.cov[2:, 2:] += np.eye(2) * self.config.hit_velocity_noise**2
+            self._predict()
+            innovation = z - self.mean[:2]
+        r = np.eye(2) * self.config.position_noise**2
+        s = self.cov[:2, :2] + r
+        gain = self.cov[:, :2] @ np.linalg.inv(s)
+        self.mean = self.mean + gain @ innovation
+        self.cov = (np.eye(4) - gain @ np.eye(2, 4)) @ self.cov
+        self.cov = 0.5 * (self.cov + self.cov.T)
+        return self.state
