@@ -100,13 +100,12 @@ class TacticMachine:
 
     def __init__(self, config: TacticConfig | None = None) -> None:
         self.config = config or TacticConfig()
-        self.tactic = Tactic.READY
-        self.steps_in_tactic = 0
-        self.switched = False
+        self.reset()
 
     def reset(self) -> None:
+        """READY, free to switch at once (a new puck must not wait for the dwell)."""
         self.tactic = Tactic.READY
-        self.steps_in_tactic = 0
+        self.steps_in_tactic = self.config.min_dwell_steps
         self.switched = False
 
     def step(self, situation: Situation) -> Tactic:

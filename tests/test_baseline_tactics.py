@@ -1,0 +1,125 @@
+"""Tactic selection of the scripted baseline: each tactic is entered in its situation."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from airhockey_description.frames import BASE_OFFSET_X
+from airhockey_description.limits import N_JOINTS
+from airhockey_description.types import ArmObservation, Strategy
+from airhockey_policy.baseline.agent import BaselinePolicy
+from airhockey_policy.baseline.predictor import CONTROL_DT, PuckPredictor, PuckState
+from airhockey_policy.baseline.tactics import (
+    Tactic,
+    TacticConfig,
+    TacticMachine,
+    assess,
+    choose_tactic,
+)
+
+CONFIG = TacticConfig()
+PREDICTOR = PuckPredictor()
+Q0 = np.array([0.0, -0.1961, 0.0, -1.8436, 0.0, 0.9704, 0.0])
+
+
+def _situation(x: float, y: float, vx: float = 0.0, vy: float = 0.0, slow_steps: int = 10):
+    puck = PuckState(np.array([x, y]), np.array([vx, vy]))
+    return assess(puck, slow_steps, PREDICTOR, CONFIG)
+
+
+def test_when_puck_is_static_in_range_expect_smash():
+    assert choose_tactic(_situation(1.0, 0.1), CONFIG) is Tactic.SMASH
+
+
+def test_when_static_puck_has_not_been_slow_long_enough_expect_no_smash():
+    assert choose_tactic(_situation(1.0, 0.1, slow_steps=3), CONFIG) is Tactic.READY
+
+
+def test_when_puck_approaches_expect_defend():
+    assert choose_tactic(_situation(2.0, 0.1, vx=-1.5, vy=0.2, slow_steps=0), CONFIG) is Tactic.DEFEND
+
+
+def test_when_puck_arrives_in_under_5_steps_expect_no_defend():
+    s = _situation(1.0, 0.0, vx=-2.0)  # reaches the defend line in ~0.05 s
+    assert choose_tactic(s, CONFIG) is not Tactic.DEFEND
+
+
+@pytest.mark.parametrize("xy", [(1.0, 0.48), (0.62, 0.45), (1.2, -0.47)])
+def test_when_puck_is_stuck_at_wall_or_corner_expect_prepare(xy):
+    assert choose_tactic(_situation(*xy), CONFIG) is Tactic.PREPARE
+
+
+def test_when_puck_is_on_opponent_half_expect_ready():
+    assert choose_tactic(_situation(BASE_OFFSET_X + 0.4, 0.0), CONFIG) is Tactic.READY
+
+
+def test_when_puck_moves_away_fast_expect_ready():
+    assert choose_tactic(_situation(1.2, 0.0, vx=1.5, slow_steps=0), CONFIG) is Tactic.READY
+
+
+def test_when_situation_changes_expect_switch_only_after_min_dwell():
+    machine = TacticMachine(CONFIG)
+    smash, defend = _situation(1.0, 0.1), _situation(2.0, 0.1, vx=-1.5, slow_steps=0)
+    assert machine.step(smash) is Tactic.SMASH  # no dwell after a reset
+    steps = 0
+    while machine.step(defend) is Tactic.SMASH:
+        steps += 1
+        assert steps < 100
+    assert steps + 1 == CONFIG.min_dwell_steps
+
+
+def _obs(puck_xy, step: int, q=Q0) -> ArmObservation:
+    return ArmObservation(
+        puck_position=np.asarray(puck_xy, dtype=float),
+        puck_yaw=0.0,
+        puck_velocity=np.zeros(3),
+        puck_tracked=True,
+        joint_positions=np.asarray(q, dtype=float),
+        joint_velocities=np.zeros(N_JOINTS),
+        opponent_mallet=np.array([2.37, 0.0, 0.1645]),
+        time=step * CONTROL_DT,
+        step=step,
+    )
+
+
+def _run(policy: BaselinePolicy, track) -> list[Tactic]:
+    policy.reset(_obs(track[0], 0))
+    out = []
+    for k, xy in enumerate(track):
+        cmd = policy.act(_obs(xy, k))
+        assert cmd.strategy is Strategy.BASELINE and np.all(np.isfinite(cmd.position))
+        out.append(policy.tactic)
+    return out
+
+
+@pytest.fixture(scope="module")
+def policy() -> BaselinePolicy:
+    return BaselinePolicy()
+
+
+def test_when_observing_static_puck_in_range_expect_policy_enters_smash(policy):
+    tactics = _run(policy, [(1.05, -0.1)] * 30)
+    assert Tactic.SMASH in tactics
+
+
+def test_when_observing_approaching_puck_expect_policy_enters_defend(policy):
+    start = PuckState(np.array([2.3, 0.05]), np.array([-1.4, 0.1]))
+    track = []
+    for _ in range(40):
+        track.append(start.position)
+        start = PREDICTOR.propagate(start, CONTROL_DT)
+    tactics = _run(policy, track)
+    assert Tactic.DEFEND in tactics[:30]
+
+
+def test_when_observing_puck_at_wall_expect_policy_enters_prepare(policy):
+    tactics = _run(policy, [(0.9, 0.487)] * 30)
+    assert Tactic.PREPARE in tactics and Tactic.SMASH not in tactics
+
+
+def test_when_joint_reading_is_nan_expect_last_target_is_kept(policy):
+    policy.reset(_obs((1.05, 0.0), 0))
+    first = policy.act(_obs((1.05, 0.0), 1)).position
+    held = policy.act(_obs((1.05, 0.0), 2, q=np.full(N_JOINTS, np.nan))).position
+    np.testing.assert_array_equal(first, held)
