@@ -1,0 +1,164 @@
+"""The training run's configuration: one dataclass tree, saved in full with every run.
+
+Any field can be overridden from the command line as `--set key=value` (nested keys with dots,
+values parsed as YAML: `--set dreamer.imag_horizon=50 --set selfplay.enabled=false`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import os
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+STRATEGIES = ("balanced", "aggressive", "defensive")
+BACKENDS = ("inline", "mp", "ray")
+
+
+@dataclass
+class NoiseConfig:
+    """Learner-only stochasticity (SPEC 6); opponents always see the clean game."""
+
+    enabled: bool = True
+    own_mallet_std: float = 0.0005  # m
+    opponent_mallet_std: float = 0.010  # m
+    puck_std: float = 0.002  # m (x, y)
+    puck_yaw_std: float = 0.002  # rad
+    action_std: float = 0.0005  # m, on the de-normalised target
+    tracking_hazard_rate: float = 5e-6  # hazard added per step since the last loss of tracking
+    tracking_hold_steps: tuple[int, int] = (2, 4)  # inclusive range of held readings
+
+
+@dataclass
+class SelfPlayConfig:
+    """Fictitious self-play (SPEC 7): the pool starts with the pinned baseline."""
+
+    enabled: bool = True
+    capacity: int = 25
+    snapshot_every_episodes: int = 1000
+    prefill: list[str] = field(default_factory=list)  # checkpoint paths added at the start
+    prefill_strategies: list[str] = field(default_factory=list)  # their strategies (same order)
+
+
+@dataclass
+class TrainConfig:
+    strategy: str = "balanced"
+    preset: str = "cpu"
+    seed: int = 0
+    device: str = "cpu"
+    total_steps: int = 1_000_000  # environment steps of the learner
+    workers: int = 1  # environment worker processes (0 = run the env in the learner process)
+    backend: str = "mp"  # inline | mp | ray
+    torch_threads: int = 1  # intra-op threads of the learner process
+    prefill_steps: int = 2_000  # env steps collected before the first update
+    match_steps: int = 45_000  # a match restarts after this many control steps
+    dreamer_size: str = "size1m"
+    dreamer: dict[str, Any] = field(default_factory=dict)  # DreamerConfig overrides
+    noise: NoiseConfig = field(default_factory=NoiseConfig)
+    selfplay: SelfPlayConfig = field(default_factory=SelfPlayConfig)
+    checkpoint_every_s: float = 600.0
+    sync_every_updates: int = 50  # how often workers pick up the learner's weights
+    history_every_episodes: int = 1000  # kept policy snapshots (two-step uses 8 of them)
+    log_every_steps: int = 1_000
+    score_window: int = 100  # episodes in the "recent score" of the progress bar
+
+    def validate(self) -> None:
+        if self.strategy not in STRATEGIES:
+            raise ValueError(f"strategy must be one of {STRATEGIES}, got {self.strategy!r}")
+        if self.backend not in BACKENDS:
+            raise ValueError(f"backend must be one of {BACKENDS}, got {self.backend!r}")
+        if self.workers < 0 or self.total_steps <= 0 or self.match_steps <= 0:
+            raise ValueError("workers must be >= 0 and total_steps, match_steps > 0")
+        if self.backend != "inline" and self.workers == 0:
+            raise ValueError("workers = 0 needs backend 'inline'")
+        if len(self.selfplay.prefill) != len(self.selfplay.prefill_strategies):
+            raise ValueError("selfplay.prefill and selfplay.prefill_strategies differ in length")
+        from airhockey_policy.dreamer.config import preset
+
+        preset(self.dreamer_size, **self.dreamer)  # raises on unknown sizes or fields
+
+    def to_dict(self) -> dict[str, Any]:
+        return dataclasses.asdict(self)
+
+    @classmethod
+    def from_dict(cls, values: dict[str, Any]) -> TrainConfig:
+        return _from_dict(cls, values)
+
+
+def _from_dict(cls: type, values: dict[str, Any]) -> Any:
+    fields = {f.name: f for f in dataclasses.fields(cls)}
+    unknown = sorted(set(values) - set(fields))
+    if unknown:
+        raise ValueError(f"unknown {cls.__name__} fields: {unknown}")
+    kwargs = {}
+    for name, value in values.items():
+        sub = _dataclass_type(fields[name])
+        if sub is not None and isinstance(value, dict):
+            value = _from_dict(sub, value)
+        elif isinstance(value, list) and name == "tracking_hold_steps":
+            value = tuple(value)
+        kwargs[name] = value
+    return cls(**kwargs)
+
+
+def _dataclass_type(f: dataclasses.Field) -> type | None:
+    return {"NoiseConfig": NoiseConfig, "SelfPlayConfig": SelfPlayConfig}.get(str(f.type))
+
+
+def apply_overrides(config: TrainConfig, overrides: list[str]) -> TrainConfig:
+    """Return a copy with `key=value` overrides applied (YAML-typed values, dotted keys)."""
+    values = config.to_dict()
+    for item in overrides:
+        if "=" not in item:
+            raise ValueError(f"override {item!r} is not key=value")
+        key, raw = item.split("=", 1)
+        parts = key.strip().split(".")
+        target = values
+        for part in parts[:-1]:
+            if part not in target or not isinstance(target[part], dict):
+                raise ValueError(f"override {key!r}: {part!r} is not a config section")
+            target = target[part]
+        leaf = parts[-1]
+        if target is not values.get("dreamer") and leaf not in target:
+            raise ValueError(f"override {key!r}: unknown field {leaf!r}")
+        value = yaml.safe_load(raw)
+        old = target.get(leaf)
+        if isinstance(old, int | float) and isinstance(value, str):
+            try:
+                value = float(value)  # YAML reads "1e6" as a string
+            except ValueError:
+                raise ValueError(f"override {key!r} needs a number, got {raw!r}") from None
+        if isinstance(old, int) and not isinstance(old, bool) and isinstance(value, float):
+            if not value.is_integer():
+                raise ValueError(f"override {key!r} needs an integer, got {raw}")
+            value = int(value)
+        target[leaf] = value
+    return TrainConfig.from_dict(values)
+
+
+def atomic_write_text(path: Path, text: str) -> None:
+    """Write a file so that readers never see a partial one (tmp file + os.replace)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w") as f:
+            f.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def save_config(config: TrainConfig, path: Path) -> None:
+    plain = json.loads(json.dumps(config.to_dict()))  # tuples -> lists for safe_dump
+    atomic_write_text(path, yaml.safe_dump(plain, sort_keys=False))
+
+
+def load_config(path: Path) -> TrainConfig:
+    return TrainConfig.from_dict(yaml.safe_load(Path(path).read_text()))

@@ -1,0 +1,199 @@
+"""The learner-vs-opponent training environment on the tournament simulation (MatchEnv).
+
+The learner plays one arm (drawn per match), the opponent the other; both go through their own
+CommandGuard, exactly as in deployment. One episode is one puck: it ends at the next puck reset
+(goal, foul, stuck, out of bounds), at the end of the match, or after `max_episode_steps`
+(a truncation). Noise and loss of tracking apply to the learner only (SPEC 6); the opponent is
+drawn from the pool at every episode start (SPEC 7).
+
+The network's raw action is what the replay stores; the EMA and de-normalisation are part of
+the environment dynamics, as in deployment (`airhockey_policy.agent.action`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import numpy as np
+from airhockey_description.frames import BASE_FRAMES, Side
+from airhockey_description.types import ArmCommand, ArmObservation, MalletTargetCommand, Strategy
+from airhockey_ik.guard import CommandGuard, GuardConfig
+from airhockey_ik.kinematics import ArmKinematics
+from airhockey_policy.agent.action import ActionFilter
+from airhockey_policy.agent.observation import ObservationBuilder
+from airhockey_policy.agent.rewards import reward as strategy_reward
+from airhockey_sim_bridge.sim.match import MatchConfig, MatchEnv
+from airhockey_sim_bridge.sim.noise import NoiseConfig as SimNoiseConfig
+
+from airhockey_training.config import NoiseConfig
+from airhockey_training.noise import AgentNoise, sim_noise
+
+
+class MalletPolicy(Protocol):
+    def reset(self, obs: ArmObservation) -> None: ...
+
+    def act(self, obs: ArmObservation) -> MalletTargetCommand: ...
+
+
+OpponentDraw = Callable[[], tuple[str, MalletPolicy]]
+
+
+@dataclass
+class EnvConfig:
+    strategy: Strategy = Strategy.BALANCED
+    match_steps: int = 45_000
+    max_episode_steps: int = 3_000  # 60 s without a puck reset: truncate the episode
+    noise: NoiseConfig = field(default_factory=NoiseConfig)
+
+
+@dataclass
+class StepOutput:
+    obs: np.ndarray  # (40,) the learner's next observation
+    reward: float
+    is_last: bool  # the episode ended (terminal or truncated)
+    is_terminal: bool  # it ended at a puck reset (a true end of the game state)
+    episode_reward: float
+    episode_length: int
+    opponent: str
+
+
+def _is_reset(reason: object) -> bool:
+    return reason is not None and int(reason) != 0
+
+
+class TrainingEnv:
+    """One learner arm against pool opponents; `reset()` starts an episode, `step(a)` plays."""
+
+    def __init__(self, config: EnvConfig, draw_opponent: OpponentDraw, seed: int = 0) -> None:
+        self.config = config
+        self.strategy = Strategy(config.strategy)
+        self._draw = draw_opponent
+        self._rng = np.random.default_rng(seed)
+        self._seed = seed
+        self._matches = 0
+        self._match = MatchEnv(MatchConfig(steps=config.match_steps), seed)
+        self.kin = ArmKinematics()
+        self._opp_kin = ArmKinematics()
+        self.builder = ObservationBuilder(self.kin)
+        self.filter = ActionFilter(self.strategy)
+        self.noise = AgentNoise(config.noise, np.random.default_rng([seed, 1]))
+        self._guard = CommandGuard(self.kin, GuardConfig(strategy=self.strategy))
+        self._opp_guard = CommandGuard(self._opp_kin)
+        self._opp_configs: dict[Strategy, GuardConfig] = {}
+        self.side = Side.LEFT
+        self._obs: dict[Side, ArmObservation] | None = None
+        self._learner_obs: ArmObservation | None = None
+        self._match_over = True
+        self._opponent: MalletPolicy | None = None
+        self.opponent_name = ""
+        self._ep_reward = 0.0
+        self._ep_length = 0
+
+    def _set_learner_noise(self) -> None:
+        """Only the learner's arm observes with noise and loss of tracking (SPEC 6)."""
+        self._match.config.noise = {
+            self.side: sim_noise(self.config.noise),
+            self.side.other: SimNoiseConfig(),
+        }
+
+    # -- episodes ----------------------------------------------------------------------------
+
+    def reset(self) -> np.ndarray:
+        """Begin an episode (a new match first if the last one ended); returns the first obs."""
+        if self._match_over or self._obs is None:
+            self._new_match()
+        assert self._obs is not None
+        self.opponent_name, self._opponent = self._draw()
+        opp_obs = self._obs[self.side.other]
+        self._opponent.reset(opp_obs)
+        self._select_opponent_guard(Strategy.BASELINE)
+        learner = self._learner_obs
+        assert learner is not None
+        self.builder.reset(learner)
+        q = np.asarray(learner.joint_positions, dtype=float)
+        self.filter.reset(self.kin.fk(q)[:2] if np.all(np.isfinite(q)) else None)
+        if self._guard.latched:
+            self._guard.clear_fault()
+        if self._opp_guard.latched:
+            self._opp_guard.clear_fault()
+        self._ep_reward = 0.0
+        self._ep_length = 0
+        return self.builder.build(learner, self.noise.own_mallet_offset())
+
+    def _new_match(self) -> None:
+        self._matches += 1
+        self.side = Side.LEFT if self._rng.random() < 0.5 else Side.RIGHT
+        self._set_learner_noise()
+        self._obs = self._match.reset(seed=int(self._rng.integers(2**31)))
+        self._learner_obs = self._obs[self.side]
+        for guard, side in ((self._guard, self.side), (self._opp_guard, self.side.other)):
+            guard.reset(np.asarray(self._obs[side].joint_positions, dtype=float))
+        self._match_over = False
+
+    def step(self, action: np.ndarray) -> StepOutput:
+        if self._obs is None or self._opponent is None:
+            raise RuntimeError("TrainingEnv.reset() must be called before step()")
+        side, other = self.side, self.side.other
+        true_learner = self._obs[side]
+        target = self.noise.action(self.filter(action).position)
+        learner_cmd = self._guard.step(
+            target, true_learner.joint_positions, true_learner.joint_velocities
+        ).command
+        opp_cmd = self._opponent_command(self._obs[other])
+        result = self._match.step({side: learner_cmd, other: opp_cmd})
+        self._obs = result.observations
+        self._learner_obs = self._obs[side]
+        events = result.events
+        r = strategy_reward(self.strategy, side, events.goal_by, events.foul_by)
+        self._ep_reward += r
+        self._ep_length += 1
+        terminal = _is_reset(events.reset_reason)
+        self._match_over = bool(events.match_over)
+        truncated = self._match_over or self._ep_length >= self.config.max_episode_steps
+        seen = self._learner_obs
+        if terminal and events.puck_at_event is not None:
+            seen = self._terminal_view(seen, events.puck_at_event)
+        obs = self.builder.build(seen, self.noise.own_mallet_offset())
+        return StepOutput(
+            obs=obs,
+            reward=r,
+            is_last=terminal or truncated,
+            is_terminal=terminal,
+            episode_reward=self._ep_reward,
+            episode_length=self._ep_length,
+            opponent=self.opponent_name,
+        )
+
+    def _terminal_view(self, obs: ArmObservation, puck) -> ArmObservation:
+        """The learner's last view of an episode shows the puck where the event happened (in
+        the goal, say), not the next puck: the world model can then predict the reward."""
+        frame = BASE_FRAMES[self.side]
+        v = frame.vec_to_robot(np.array([puck.velocity[0], puck.velocity[1], 0.0]))
+        return dataclasses.replace(
+            obs,
+            puck_position=frame.to_robot(puck.position)[:2],
+            puck_yaw=frame.yaw_to_robot(puck.yaw),
+            puck_velocity=np.array([v[0], v[1], puck.velocity[2]]),
+        )
+
+    def _opponent_command(self, obs: ArmObservation) -> ArmCommand:
+        guard = self._opp_guard
+        try:
+            target = self._opponent.act(obs)
+        except (ValueError, FloatingPointError):
+            return guard.decelerate().command  # a confused opponent brakes to a hold
+        self._select_opponent_guard(Strategy(target.strategy))
+        return guard.step(target.position, obs.joint_positions, obs.joint_velocities).command
+
+    def _select_opponent_guard(self, strategy: Strategy) -> None:
+        """The opponent's guard limits follow the strategy it plays (baseline: widest box)."""
+        if strategy not in self._opp_configs:
+            ik_strategy = strategy if strategy is not Strategy.HOLD else Strategy.BASELINE
+            self._opp_configs[strategy] = GuardConfig(strategy=ik_strategy)
+        self._opp_guard.config = self._opp_configs[strategy]
+
+    def report(self) -> dict:
+        return self._match.report()

@@ -1,0 +1,104 @@
+"""Named training presets: the paper's GPU-workstation setup and one sized for a 2-core CPU."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+from airhockey_training.config import SelfPlayConfig, TrainConfig
+
+
+def paper() -> TrainConfig:
+    """SPEC 7/9: size12m (~9.7 M params), 10 workers, train ratio 512, batch 32 x 64,
+    imagination horizon 50, replay 1e7, 100 M env steps. Meant for a GPU workstation."""
+    return TrainConfig(
+        preset="paper",
+        device="cuda",
+        total_steps=100_000_000,
+        workers=10,
+        backend="mp",
+        torch_threads=4,
+        prefill_steps=10_000,
+        dreamer_size="size12m",
+        dreamer={
+            "train_ratio": 512.0,
+            "batch_size": 32,
+            "batch_length": 64,
+            "imag_horizon": 50,
+            "replay_capacity": 10_000_000,
+            "replay_mem_gb": 32.0,
+        },
+        selfplay=SelfPlayConfig(snapshot_every_episodes=1000),
+        sync_every_updates=100,
+    )
+
+
+def cpu() -> TrainConfig:
+    """Two CPU cores: size1m, one env worker beside the learner, train ratio 32 with batch
+    16 x 64 (one update per 32 env steps), horizon 15, replay 1e6 steps, 3 M env steps; the
+    self-play snapshot interval is cut to 200 episodes so the pool grows within hours."""
+    return TrainConfig(
+        preset="cpu",
+        device="cpu",
+        total_steps=3_000_000,
+        workers=1,
+        backend="mp",
+        torch_threads=1,
+        prefill_steps=5_000,
+        dreamer_size="size1m",
+        dreamer={
+            "train_ratio": 32.0,
+            "batch_size": 16,
+            "batch_length": 64,
+            "imag_horizon": 15,
+            "replay_capacity": 1_000_000,
+            "replay_mem_gb": 2.0,
+        },
+        selfplay=SelfPlayConfig(snapshot_every_episodes=200),
+        history_every_episodes=200,
+        sync_every_updates=25,
+    )
+
+
+def smoke() -> TrainConfig:
+    """A few hundred steps with a tiny model: checks the pipeline end to end (tests, CI)."""
+    config = cpu()
+    config.preset = "smoke"
+    config.total_steps = 400
+    config.prefill_steps = 100
+    config.match_steps = 300
+    config.dreamer = {
+        "deter": 64,
+        "hidden": 16,
+        "classes": 4,
+        "stoch": 4,
+        "units": 16,
+        "blocks": 4,
+        "bins": 31,
+        "train_ratio": 64.0,
+        "batch_size": 2,
+        "batch_length": 16,
+        "imag_horizon": 5,
+        "replay_capacity": 10_000,
+        "replay_mem_gb": 0.1,
+        "warmup": 1,
+    }
+    config.selfplay = SelfPlayConfig(snapshot_every_episodes=2)
+    config.history_every_episodes = 2
+    config.sync_every_updates = 2
+    config.log_every_steps = 50
+    config.checkpoint_every_s = 1e9
+    return config
+
+
+PRESETS: dict[str, Callable[[], TrainConfig]] = {"paper": paper, "cpu": cpu, "smoke": smoke}
+
+
+def make_preset(name: str) -> TrainConfig:
+    if name not in PRESETS:
+        raise ValueError(f"unknown preset {name!r}; choose one of {list(PRESETS)}")
+    return PRESETS[name]()
+
+
+def describe() -> str:
+    """One paragraph per preset, for `--help`."""
+    return "\n".join(f"  {name}: {' '.join(fn.__doc__.split())}" for name, fn in PRESETS.items())
