@@ -1,0 +1,335 @@
+"""The command guard: turns a mallet target into a joint command that is safe to send.
+
+Order every cycle (shared/SPEC.md 10): reject non-finite input; clamp the target to the
+workspace; IK; soft velocity limits near the position limits; step limited around the previous
+command; acceleration limited; a final hard check of the command against the constraint table
+(joint position 95 %, joint velocity 95 %, end-effector box, elbow/wrist height) that REFUSES
+(holds the last safe command) and latches with the reason until `clear_fault`.
+
+The command position is integrated from the measured position clipped into the position bounds,
+with the soft-limit gain k * dt < 1, so joint position and velocity stay inside their bounds by
+construction; the hard check is what catches the Cartesian constraints (and any bug).
+The per-joint stages work on plain floats: at 7 elements that is several times faster than
+numpy's per-call overhead, and training calls this for both arms every 20 ms cycle.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from enum import IntEnum
+from typing import NamedTuple
+
+import numpy as np
+from airhockey_description.limits import CARTESIAN, IIWA14, JOINT_NAMES, N_JOINTS
+from airhockey_description.types import ArmCommand, Strategy
+
+from airhockey_ik.ik import (
+    MALLET_Z,
+    PAPER_WEIGHTS,
+    VELOCITY_SCALE,
+    WORKSPACES,
+    Workspace,
+    pinv_apply,
+    task_velocity,
+)
+from airhockey_ik.kinematics import ArmKinematics
+
+POSITION_BOUND = IIWA14.position_constraint
+VELOCITY_BOUND = IIWA14.velocity_constraint
+_P = POSITION_BOUND.tolist()
+_V = VELOCITY_BOUND.tolist()
+_TARGET_SHAPES = ((2,), (3,))
+
+
+class SafetyStatus(IntEnum):
+    """Same values as airhockey_msgs/SafetyStatus."""
+
+    OK = 0
+    NONFINITE_INPUT = 1
+    JOINT_POSITION = 2
+    JOINT_VELOCITY = 3
+    END_EFFECTOR_BOX = 4
+    ELBOW_HEIGHT = 5
+    WRIST_HEIGHT = 6
+    STALE_TARGET = 7
+    MALFORMED_COMMAND = 8
+    NO_JOINT_STATE = 9
+
+
+@dataclass
+class GuardConfig:
+    """Tunables of one arm's guard; the hard-check bounds are NOT tunable (limits table only)."""
+
+    strategy: Strategy = Strategy.BALANCED
+    dt: float = 0.02
+    velocity_scale: float | None = None  # None: VELOCITY_SCALE[strategy]
+    workspace: Workspace | None = None  # None: WORKSPACES[strategy]
+    weights: tuple[float, float, float] | None = PAPER_WEIGHTS  # None: singular-value weights
+    soft_limit_gain: float = 20.0  # 1/s: velocity bound k * (distance to the position bound)
+    acceleration: np.ndarray = field(default_factory=lambda: IIWA14.acceleration.copy())
+
+    def __post_init__(self) -> None:
+        if not 0.0 < self.dt <= 0.1:
+            raise ValueError(f"dt must be in (0, 0.1] s, got {self.dt}")
+        if not 0.0 < self.soft_limit_gain * self.dt < 1.0:
+            raise ValueError("soft_limit_gain * dt must be in (0, 1) to stay inside the bounds")
+        if self.velocity_scale is None:
+            default = VELOCITY_SCALE[Strategy.BALANCED]
+            self.velocity_scale = VELOCITY_SCALE.get(self.strategy, default)
+        if not 0.0 < self.velocity_scale <= 1.0:
+            raise ValueError(f"velocity_scale must be in (0, 1], got {self.velocity_scale}")
+        if self.workspace is None:
+            self.workspace = WORKSPACES.get(self.strategy, WORKSPACES[Strategy.BALANCED])
+        self.acceleration = np.asarray(self.acceleration, dtype=float)
+        if self.acceleration.shape != (N_JOINTS,) or not np.all(self.acceleration > 0):
+            raise ValueError("acceleration must be 7 positive values")
+
+
+@dataclass
+class GuardResult:
+    command: ArmCommand  # always safe to send; a hold when refused
+    status: SafetyStatus
+    joint: str = ""  # offending joint, empty if not joint-specific
+    value: float = 0.0  # offending value (rad, rad/s or m)
+    bound: float = 0.0  # the bound it broke
+    latched: bool = False
+    message: str = ""
+
+
+class Violation(NamedTuple):
+    status: SafetyStatus
+    joint: str
+    value: float
+    bound: float
+    message: str
+
+
+def check_command(kin: ArmKinematics, command: ArmCommand) -> Violation | None:
+    """The final hard check: the first constraint the command breaks, or None (NaN breaks all)."""
+    q = command.position.tolist()
+    qd = command.velocity.tolist()
+    for status, values, bounds, unit in (
+        (SafetyStatus.JOINT_POSITION, q, _P, "rad"),
+        (SafetyStatus.JOINT_VELOCITY, qd, _V, "rad/s"),
+    ):
+        for name, value, bound in zip(JOINT_NAMES, values, bounds, strict=True):
+            if not abs(value) <= bound:
+                what = status.name.lower().replace("_", " ")
+                msg = f"{what} of {name} {value:.4f} {unit} beyond +-{bound:.4f}"
+                return Violation(status, name, value, bound, msg)
+    ee, elbow_z, wrist_z = kin.ee_and_heights(command.position)
+    x, y, z = ee.tolist()
+    c = CARTESIAN
+    for ok, value, bound, what in (
+        (x > c.ee_x_min, x, c.ee_x_min, "x <= min"),
+        (abs(y) < c.ee_y_abs_max, y, c.ee_y_abs_max, "|y| >= max"),
+        (z > c.ee_z_min, z, c.ee_z_min, "z <= min"),
+        (z < c.ee_z_max, z, c.ee_z_max, "z >= max"),
+    ):
+        if not ok:
+            msg = f"end effector {what}: {value:.5f} m vs {bound:.5f} m"
+            return Violation(SafetyStatus.END_EFFECTOR_BOX, "", value, bound, msg)
+    for status, value, what in (
+        (SafetyStatus.ELBOW_HEIGHT, elbow_z, "elbow"),
+        (SafetyStatus.WRIST_HEIGHT, wrist_z, "wrist"),
+    ):
+        if not value > c.link_z_min:
+            msg = f"{what} height {value:.4f} m not above {c.link_z_min} m"
+            return Violation(status, "", value, c.link_z_min, msg)
+    return None
+
+
+class CommandGuard:
+    """One arm's guard; call `reset` with the measured position, then `step` every cycle.
+
+    Not thread-safe (it owns the kinematics' data and the last command).
+    """
+
+    def __init__(self, kin: ArmKinematics, config: GuardConfig | None = None) -> None:
+        self.kin = kin
+        self.config = config or GuardConfig()
+        self._last: ArmCommand | None = None  # last command that passed the hard check
+        self._fault: Violation | None = None
+        self._resync = False
+        cfg = self.config
+        vmax = np.minimum(cfg.velocity_scale * IIWA14.velocity, VELOCITY_BOUND)
+        self._inv_vmax = 1.0 / vmax
+        self._dv = (cfg.acceleration * cfg.dt).tolist()
+
+    @property
+    def last_command(self) -> ArmCommand | None:
+        """The last command that passed the hard check (what a hold holds)."""
+        return self._last
+
+    @property
+    def latched(self) -> bool:
+        return self._fault is not None
+
+    def reset(self, q_measured: np.ndarray) -> None:
+        """Start (or start over) by holding the measured position; clears any latched fault."""
+        q = _as_array(q_measured)
+        if q is None or q.shape != (N_JOINTS,) or not np.isfinite(q).all():
+            raise ValueError(f"reset needs {N_JOINTS} finite joint positions, got {q_measured!r}")
+        position = np.minimum(np.maximum(q, -POSITION_BOUND), POSITION_BOUND)
+        self._last = ArmCommand(position=position, velocity=np.zeros(N_JOINTS))
+        self._fault = None
+        self._resync = False
+
+    def clear_fault(self) -> None:
+        """Unlatch; the next `step` restarts from a hold at the measured position."""
+        if self._fault is not None:
+            self._fault = None
+            self._resync = True
+
+    def decelerate(
+        self, status: SafetyStatus = SafetyStatus.STALE_TARGET, message: str = "decelerating"
+    ) -> GuardResult:
+        """Brake the last command to rest within the acceleration limits (no target, stale
+        target or bad input); a latched guard keeps holding."""
+        prev = self._require_last()
+        if self._fault is not None:
+            return self._latched_result()
+        k = self.config.soft_limit_gain
+        qd = []
+        for p, v, dv, bound_p, bound_v in zip(
+            prev.position.tolist(), prev.velocity.tolist(), self._dv, _P, _V, strict=True
+        ):
+            braked = min(max(0.0, v - dv), v + dv)
+            qd.append(min(max(braked, -bound_v, k * (-bound_p - p)), bound_v, k * (bound_p - p)))
+        qd_arr = np.array(qd)
+        command = ArmCommand(prev.position + self.config.dt * qd_arr, qd_arr)
+        return self._finish(command, status, message)
+
+    def step(
+        self, target_xy_or_xyz: np.ndarray, q_measured: np.ndarray, qd_measured: np.ndarray
+    ) -> GuardResult:
+        """One control cycle: the guarded command towards `target` (robot frame; z ignored).
+
+        Calls `reset(q_measured)` itself on the first cycle.
+        """
+        if self._last is None:
+            self.reset(q_measured)
+        if self._fault is not None:
+            return self._latched_result()
+        # 1. Reject malformed or non-finite input: decelerate to a hold.
+        parsed = _parse_inputs(target_xy_or_xyz, q_measured, qd_measured)
+        if isinstance(parsed, _InputProblem):
+            return self.decelerate(parsed.status, parsed.message)
+        target, q = parsed
+        if self._resync:
+            self.reset(q)
+        cfg = self.config
+        prev = self._last
+        dt = cfg.dt
+        k = cfg.soft_limit_gain
+        # 2. Clamp the target to the workspace; z at the mallet height.
+        x, y = cfg.workspace.clamp(target).tolist()
+        # 3. IK from the measured state (the paper's step); one common factor keeps every joint
+        #    under min(strategy scale x limit, 95 % constraint) without changing the direction.
+        jac, xdot = task_velocity(self.kin, q, np.array([x, y, MALLET_Z]), dt, cfg.weights)
+        qd_arr = pinv_apply(jac, xdot)
+        ratio = float((np.abs(qd_arr) * self._inv_vmax).max())
+        if ratio > 1.0:
+            qd_arr, xdot = qd_arr / ratio, xdot / ratio
+        # 4. Soft velocity limits near the position limits (from the measured position clipped
+        #    into the bounds). Joints that would pass them are held at their bound and the task
+        #    is re-solved with the others, which keeps the mallet height steady.
+        q_ref = [min(max(qi, -p), p) for qi, p in zip(q.tolist(), _P, strict=True)]
+        lo = [max(-v, k * (-p - qi)) for qi, p, v in zip(q_ref, _P, _V, strict=True)]
+        hi = [min(v, k * (p - qi)) for qi, p, v in zip(q_ref, _P, _V, strict=True)]
+        qd = qd_arr.tolist()
+        if any(not lo_i <= v <= hi_i for v, lo_i, hi_i in zip(qd, lo, hi, strict=True)):
+            qd = _saturate(jac, xdot, qd_arr, np.array(lo), np.array(hi)).tolist()
+        # 5. Step limited around the previous command (|q_cmd - q_prev| <= 95 % v_max * dt);
+        #    where the arm lags that far behind, the safety bounds win.
+        qd = [
+            min(max(min(max(v, (pp - qr) / dt - vb), (pp - qr) / dt + vb), lo_i), hi_i)
+            for v, pp, qr, vb, lo_i, hi_i in zip(
+                qd, prev.position.tolist(), q_ref, _V, lo, hi, strict=True
+            )
+        ]
+        # 6. Acceleration limited by one common factor on the change (a per-joint clip would
+        #    bend the Cartesian path); the position-safety bounds win a conflict.
+        prev_v = prev.velocity.tolist()
+        ratio = max(abs(v - pv) / dv for v, pv, dv in zip(qd, prev_v, self._dv, strict=True))
+        if ratio > 1.0:
+            qd = [
+                min(max(pv + (v - pv) / ratio, lo_i), hi_i)
+                for v, pv, lo_i, hi_i in zip(qd, prev_v, lo, hi, strict=True)
+            ]
+        # 7. Final hard check: refuses (holds) and latches.
+        qd_arr = np.array(qd)
+        return self._finish(ArmCommand(np.array(q_ref) + dt * qd_arr, qd_arr), SafetyStatus.OK)
+
+    def _require_last(self) -> ArmCommand:
+        if self._last is None:
+            raise RuntimeError("CommandGuard.reset(q_measured) must be called first")
+        return self._last
+
+    def _finish(self, command: ArmCommand, status: SafetyStatus, message: str = "") -> GuardResult:
+        violation = check_command(self.kin, command)
+        if violation is not None:
+            self._fault = violation
+            return self._latched_result()
+        self._last = command
+        return GuardResult(command=command, status=status, message=message)
+
+    def _latched_result(self) -> GuardResult:
+        v = self._fault
+        hold = ArmCommand(self._require_last().position.copy(), np.zeros(N_JOINTS))
+        return GuardResult(
+            command=hold, status=v.status, joint=v.joint, value=v.value, bound=v.bound,
+            latched=True, message=f"refused, holding: {v.message}",
+        )  # fmt: skip
+
+
+def _saturate(
+    jac: np.ndarray, xdot: np.ndarray, qd: np.ndarray, lo: np.ndarray, hi: np.ndarray
+) -> np.ndarray:
+    """Hold joints that break [lo, hi] at the bound, re-solve the task with the free ones."""
+    qd = qd.copy()
+    saturated = np.zeros(N_JOINTS, dtype=bool)
+    for _ in range(N_JOINTS):
+        broken = (qd < lo) | (qd > hi)
+        if not broken.any():
+            return qd
+        saturated |= broken
+        qd = np.minimum(np.maximum(qd, lo), hi)
+        free = ~saturated
+        if not free.any():
+            return qd
+        qd[free] = pinv_apply(jac[:, free], xdot - jac[:, saturated] @ qd[saturated])
+    return np.minimum(np.maximum(qd, lo), hi)
+
+
+def _as_array(values: object) -> np.ndarray | None:
+    try:
+        return np.asarray(values, dtype=float)
+    except (TypeError, ValueError):
+        return None
+
+
+class _InputProblem(NamedTuple):
+    status: SafetyStatus
+    message: str
+
+
+def _parse_inputs(
+    target: object, q: object, qd: object
+) -> tuple[np.ndarray, np.ndarray] | _InputProblem:
+    """(target, q) as arrays, or why a cycle's input cannot be used (malformed first)."""
+    named = (("target", target, _TARGET_SHAPES), ("q_measured", q, ((N_JOINTS,),)))
+    named += (("qd_measured", qd, ((N_JOINTS,),)),)
+    arrays = []
+    for name, values, shapes in named:
+        arr = _as_array(values)
+        if arr is None or arr.shape not in shapes:
+            got = "not numeric" if arr is None else f"shape {arr.shape}"
+            return _InputProblem(
+                SafetyStatus.MALFORMED_COMMAND, f"{name}: expected shape {shapes}, got {got}"
+            )
+        arrays.append(arr)
+    for (name, _, _), arr in zip(named, arrays, strict=True):
+        if not np.isfinite(arr).all():
+            return _InputProblem(SafetyStatus.NONFINITE_INPUT, f"{name} not finite: {arr.tolist()}")
+    return arrays[0], arrays[1]

@@ -1,0 +1,115 @@
+"""Pinocchio kinematics of one iiwa14 arm, built from the same MJCF file that MuJoCo loads.
+
+Everything here is in the arm's robot frame (base at the origin); use
+`airhockey_description.frames.BASE_FRAMES[side]` or `ArmKinematics.ee_world` for the world frame.
+The two passive mallet joints are reduced away (locked flat): the end-effector point is the
+universal-joint point, so its position does not depend on them.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cache
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+from airhockey_description.frames import BASE_FRAMES, Side
+from airhockey_description.limits import JOINT_NAMES, N_JOINTS
+from airhockey_description.paths import ARM_MJCF
+
+EE_FRAME = "ee"
+ELBOW_JOINT = "joint4"  # link4's origin is the joint4 placement (joints sit at their body origin)
+WRIST_JOINT = "joint7"
+
+
+@dataclass(frozen=True)
+class KinematicState:
+    """One forward pass: what the IK and the guard need at a configuration."""
+
+    ee: np.ndarray  # (3,) mallet point, robot frame [m]
+    jacobian: np.ndarray  # (3, 7) position Jacobian of the mallet point
+    elbow_z: float  # link4 origin height [m]
+    wrist_z: float  # link7 origin height [m]
+
+
+@cache
+def _reduced_model(mjcf_path: str) -> pin.Model:
+    """Arm model without the passive mallet joints; parsed once per process (it is immutable)."""
+    full = pin.buildModelFromMJCF(mjcf_path)
+    passive = [
+        full.getJointId(name)
+        for name in full.names
+        if name not in JOINT_NAMES and name != "universe"
+    ]
+    model = pin.buildReducedModel(full, passive, pin.neutral(full))
+    arm = tuple(model.names[1:])
+    if arm != JOINT_NAMES:
+        raise ValueError(f"{mjcf_path}: expected arm joints {JOINT_NAMES}, found {arm}")
+    return model
+
+
+class ArmKinematics:
+    """Forward kinematics and the ee position Jacobian of one arm.
+
+    Holds its own pinocchio Data, so it is not thread-safe; building one is cheap (the model is
+    parsed once per process and shared).
+    """
+
+    def __init__(self, mjcf_path: Path | str = ARM_MJCF) -> None:
+        self.model = _reduced_model(str(mjcf_path))
+        self.data = self.model.createData()
+        self._ee = self.model.getFrameId(EE_FRAME)
+        self._elbow = self.model.getJointId(ELBOW_JOINT)
+        self._wrist = self.model.getJointId(WRIST_JOINT)
+
+    @staticmethod
+    def _config(q: np.ndarray) -> np.ndarray:
+        q = np.asarray(q, dtype=float)
+        if q.shape != (N_JOINTS,):
+            raise ValueError(f"expected {N_JOINTS} joint positions, got shape {q.shape}")
+        return q
+
+    def fk(self, q: np.ndarray) -> np.ndarray:
+        """(3,) mallet (ee) point in the robot frame."""
+        pin.forwardKinematics(self.model, self.data, self._config(q))
+        return pin.updateFramePlacement(self.model, self.data, self._ee).translation.copy()
+
+    def jacobian(self, q: np.ndarray) -> np.ndarray:
+        """(3, 7) position Jacobian of the ee point (robot-frame axes)."""
+        return self.ee_jacobian(q)[1]
+
+    def elbow_wrist_z(self, q: np.ndarray) -> tuple[float, float]:
+        """Heights of the link4 (elbow) and link7 (wrist) origins in the robot frame."""
+        pin.forwardKinematics(self.model, self.data, self._config(q))
+        return self._heights()
+
+    def state(self, q: np.ndarray) -> KinematicState:
+        """ee point, its Jacobian and the elbow/wrist heights from one forward pass."""
+        ee, jac = self.ee_jacobian(q)
+        elbow_z, wrist_z = self._heights()
+        return KinematicState(ee=ee, jacobian=jac, elbow_z=elbow_z, wrist_z=wrist_z)
+
+    def ee_jacobian(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """ee point and its (3, 7) position Jacobian from one pass (the IK's hot path)."""
+        jac = pin.computeFrameJacobian(
+            self.model, self.data, self._config(q), self._ee, pin.LOCAL_WORLD_ALIGNED
+        )
+        ee = pin.updateFramePlacement(self.model, self.data, self._ee).translation.copy()
+        return ee, jac[:3]
+
+    def ee_and_heights(self, q: np.ndarray) -> tuple[np.ndarray, float, float]:
+        """ee point and elbow/wrist heights without the Jacobian (the guard's final check)."""
+        pin.forwardKinematics(self.model, self.data, self._config(q))
+        ee = pin.updateFramePlacement(self.model, self.data, self._ee).translation.copy()
+        return ee, *self._heights()
+
+    def ee_world(self, q: np.ndarray, side: Side) -> np.ndarray:
+        """(3,) mallet point in the world frame for the arm on `side`."""
+        return BASE_FRAMES[side].to_world(self.fk(q))
+
+    def _heights(self) -> tuple[float, float]:
+        return (
+            float(self.data.oMi[self._elbow].translation[2]),
+            float(self.data.oMi[self._wrist].translation[2]),
+        )
