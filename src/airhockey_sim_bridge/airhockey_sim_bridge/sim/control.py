@@ -1,0 +1,165 @@
+"""Low-level joint control over a 20 ms control cycle (SPEC 3), vectorised over substeps and arms.
+
+Per substep i (t_i = i ms, i = 1..20) the challenge computes: interpolated set point
+(q_d, qd_d, qdd_d) -> k = 20 safety limiter -> tau = M qdd_d + bias + Kp e + Kd ed, clipped.
+Here a whole cycle of both arms (joint vectors stacked to 14) is computed at once in numpy and
+handed to the model's integrator actuators (scene.py) as activations
+act_i = q_d,i + (Kd qd_d,i + tau_ff,i) / Kp, so that the actuator force Kp act - Kp q - Kd qd
+equals the challenge's PD plus feed-forward, clipped by the actuator force range.
+
+Approximation (measured against the exact per-substep controller in tests/test_sim_control.py):
+M and the bias (gravity + Coriolis) are evaluated once per cycle, at its start, instead of at
+every substep. The PD terms, the interpolation, the limiter and the torque clipping are exact.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from enum import Enum
+
+import numpy as np
+
+from .scene import PHYSICS_DT, SUBSTEPS
+
+LIMITER_K = 20.0
+
+
+class Interpolation(Enum):
+    LINEAR = "linear"  # challenge order -1: q and qdot each linear (the paper's choice)
+    CUBIC = "cubic"  # challenge order 3: cubic Hermite through both endpoints
+    Q_LINEAR = "q_linear"  # challenge order 1: q linear, qdot constant
+
+    @property
+    def affine(self) -> bool:
+        """True when the set points are affine in time (one activation slope per cycle)."""
+        return self is not Interpolation.CUBIC
+
+
+_T = SUBSTEPS * PHYSICS_DT
+_S_ALL = (np.arange(1, SUBSTEPS + 1) / SUBSTEPS)[:, None]  # (20, 1) fraction of the cycle
+_S_ENDS = np.array([[1.0 / SUBSTEPS], [1.0]])  # first and last substep
+
+
+def interpolate(
+    mode: Interpolation,
+    q0: np.ndarray,
+    qd0: np.ndarray,
+    q1: np.ndarray,
+    qd1: np.ndarray,
+    ends_only: bool = False,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Set points (q, qd, qdd), each (20, n) (or (2, n): first and last substep), from the
+    previous set point (q0, qd0) to the command (q1, qd1)."""
+    s = _S_ENDS if ends_only else _S_ALL
+    dq = q1 - q0
+    if mode is Interpolation.LINEAR:
+        q = q0 + s * dq
+        qd = qd0 + s * (qd1 - qd0)
+        qdd = np.broadcast_to((qd1 - qd0) / _T, q.shape)
+    elif mode is Interpolation.Q_LINEAR:
+        q = q0 + s * dq
+        qd = np.broadcast_to(dq / _T, q.shape)
+        qdd = np.zeros_like(q)
+    else:
+        # Hermite cubic q(t) = q0 + qd0 t + a2 t^2 + a3 t^3 on [0, T].
+        t = s * _T
+        a2 = (3 * dq - (2 * qd0 + qd1) * _T) / _T**2
+        a3 = (-2 * dq + (qd0 + qd1) * _T) / _T**3
+        q = q0 + qd0 * t + a2 * t**2 + a3 * t**3
+        qd = qd0 + 2 * a2 * t + 3 * a3 * t**2
+        qdd = 2 * a2 + 6 * a3 * t
+    return q, qd, qdd
+
+
+@dataclass(frozen=True)
+class JointLimiter:
+    """The challenge's joint safety limiter (k = 20) for n stacked joints.
+
+    Per substep, relative to the previous (limited) set point p: velocity bounds
+    [max(-v, k (-q_max - p)), min(v, k (q_max - p))] (narrowed near the position limits), the
+    velocity clipped to them and the position clipped to p + bound * 1 ms.
+    """
+
+    position: np.ndarray  # (n,) q_max
+    velocity: np.ndarray  # (n,) v_max
+    k: float = LIMITER_K
+
+    def passes(self, q: np.ndarray, qd: np.ndarray, prev: np.ndarray) -> bool:
+        """True when no set point row (q[i], qd[i]) after prev[i] would be clipped."""
+        upper = np.minimum(self.velocity, self.k * (self.position - prev))
+        lower = np.maximum(-self.velocity, self.k * (-self.position - prev))
+        step = (q - prev) / PHYSICS_DT
+        return bool(((qd <= upper) & (qd >= lower) & (step <= upper) & (step >= lower)).all())
+
+    def passes_affine(self, q_ends: np.ndarray, qd_ends: np.ndarray, q_start: np.ndarray) -> bool:
+        """Exact check for an affine cycle from its first and last rows: every bound is affine,
+        concave or convex in the substep index, so its worst case is at an end."""
+        dq = (q_ends[1] - q_ends[0]) / (SUBSTEPS - 1)
+        prev = np.vstack((q_start, q_ends[1] - dq))
+        return self.passes(q_ends, qd_ends, prev)
+
+    def apply(
+        self,
+        q: np.ndarray,
+        qd: np.ndarray,
+        qdd: np.ndarray,
+        q_start: np.ndarray,
+        qd_start: np.ndarray,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, bool]:
+        """Limit a full cycle (20, n); returns (q, qd, qdd, clipped)."""
+        prev = np.vstack((q_start, q[:-1]))
+        if self.passes(q, qd, prev):
+            return q, qd, qdd, False
+        q, qd = q.copy(), qd.copy()
+        p = q_start
+        for i in range(q.shape[0]):
+            hi = np.minimum(self.velocity, self.k * (self.position - p))
+            lo = np.maximum(-self.velocity, self.k * (-self.position - p))
+            qd[i] = np.clip(qd[i], lo, hi)
+            q[i] = np.clip(q[i], p + lo * PHYSICS_DT, p + hi * PHYSICS_DT)
+            p = q[i]
+        qdd = np.diff(np.vstack((qd_start, qd)), axis=0) / PHYSICS_DT
+        return q, qd, qdd, True
+
+
+def activations(
+    q: np.ndarray,
+    qd: np.ndarray,
+    qdd: np.ndarray,
+    mass_matrix: np.ndarray,
+    bias: np.ndarray,
+    kp: np.ndarray,
+    kd: np.ndarray,
+) -> np.ndarray:
+    """Activations (rows, n) that make Kp act - Kp q - Kd qd = M qdd + bias + Kp e + Kd ed."""
+    tau_ff = qdd @ mass_matrix.T + bias
+    return q + (kd * qd + tau_ff) / kp
+
+
+def pd_torque(
+    q_d: np.ndarray,
+    qd_d: np.ndarray,
+    qdd_d: np.ndarray,
+    q: np.ndarray,
+    qd: np.ndarray,
+    mass_matrix: np.ndarray,
+    bias: np.ndarray,
+    kp: np.ndarray,
+    kd: np.ndarray,
+    torque_limit: np.ndarray,
+) -> np.ndarray:
+    """The challenge's per-substep feed-forward PD, clipped (the exact reference)."""
+    tau = mass_matrix @ qdd_d + bias + kp * (q_d - q) + kd * (qd_d - qd)
+    return np.clip(tau, -torque_limit, torque_limit)
+
+
+def mallet_flat_angles(link7_rotation: np.ndarray) -> np.ndarray:
+    """Universal-joint angles (about x, then y) that point the mallet axis straight down.
+
+    The mallet frame is link7's frame rotated by Rx(a) Ry(b); its z axis must equal world -z,
+    i.e. Rx(a) Ry(b) e_z = R7^T (0, 0, -1) = r, which gives b = asin(r_x), a = atan2(-r_y, r_z).
+    """
+    r = -link7_rotation[2, :]  # R7^T (0, 0, -1): minus the third row of R7
+    b = np.arcsin(np.clip(r[0], -1.0, 1.0))
+    a = np.arctan2(-r[1], r[2])
+    return np.array([a, b])

@@ -1,0 +1,538 @@
+"""Two-agent air hockey match environment: the tournament simulation without ROS.
+
+One `step` is one 20 ms control cycle: both arms' [q, qdot] commands are interpolated over 20
+physics substeps of 1 ms, limited, turned into PD + feed-forward torques (control.py) and
+simulated; then the rules, the constraint monitor and each arm's observation are updated.
+
+Speed: for the affine interpolations ("linear", "q_linear") without limiter clipping the 20
+substeps are a single `mj_step(nstep=20)` call (the integrator actuators ramp their set points
+in C). Cubic interpolation or a clipped cycle steps substep by substep from Python with exact
+per-substep set points. Collision detection is skipped for a cycle only when no contact can
+occur within it (a conservative distance bound, see `_contact_possible`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+from airhockey_description.frames import BASE_FRAMES, Side
+from airhockey_description.geometry import TABLE
+from airhockey_description.limits import IIWA14, N_JOINTS
+from airhockey_description.types import ArmCommand, ArmObservation
+
+from .control import (
+    Interpolation,
+    JointLimiter,
+    activations,
+    interpolate,
+    mallet_flat_angles,
+    pd_torque,
+)
+from .monitor import CONTROL_BUDGET, ConstraintMonitor, violations
+from .noise import DisturbanceConfig, NoiseConfig, ObservationNoise, PuckReading
+from .rules import ResetReason, Rules, RulesConfig
+from .scene import (
+    CONTROL_DT,
+    KD,
+    KP,
+    PHYSICS_DT,
+    SUBSTEPS,
+    SceneOptions,
+    arm_indices,
+    build_model,
+    puck_indices,
+)
+
+Q0 = np.array([0.0, -0.1961, 0.0, -1.8436, 0.0, 0.9704, 0.0])
+EE_HOME = np.array([0.65, 0.0, 0.1645])  # robot frame
+VELOCITY_FILTER = 0.274  # qd_f = a qd + (1 - a) qd_f_prev per control step
+PUCK_HEIGHT = TABLE.puck_half_height  # world z of the puck centre
+MAX_MALLET_SPEED = 6.0  # m/s, bound used only to decide whether a contact is possible
+
+SIDES = (Side.LEFT, Side.RIGHT)  # order of the stacked 14-joint vectors
+_KP14 = np.tile(KP, 2)
+_KD14 = np.tile(KD, 2)
+_TORQUE14 = np.tile(IIWA14.torque, 2)
+_ZERO7 = np.zeros(N_JOINTS)
+_ZERO7.setflags(write=False)
+
+
+@dataclass
+class MatchConfig:
+    """All physics, rules and noise settings; the defaults are the challenge's."""
+
+    steps: int = 45000  # match length in control steps
+    interpolation: str = "linear"  # "linear" (order -1), "cubic" (order 3), "q_linear" (order 1)
+    noise: dict[Side, NoiseConfig] = field(
+        default_factory=lambda: {side: NoiseConfig() for side in Side}
+    )
+    disturbance: DisturbanceConfig = field(default_factory=DisturbanceConfig)
+    rules: RulesConfig = field(default_factory=RulesConfig)
+    scene: SceneOptions = field(default_factory=SceneOptions)
+    rules_enabled: bool = True
+    monitor_enabled: bool = True
+    contact_gating: bool = True  # skip collision detection in cycles where no contact can occur
+    record: bool = False  # keep every step's qpos (for render.py)
+    control: str = "fast"  # "fast" (cycle-level feed-forward) or "exact" (per-substep reference)
+
+
+@dataclass
+class PuckWorldState:
+    position: np.ndarray  # (3,) world [m]
+    yaw: float  # [rad]
+    velocity: np.ndarray  # (3,) vx, vy [m/s], yaw rate [rad/s]
+
+
+@dataclass
+class StepEvents:
+    goal_by: Side | None = None
+    foul_by: Side | None = None
+    reset_reason: ResetReason | None = None
+    match_over: bool = False
+    puck_at_event: PuckWorldState | None = None  # true puck state before the new placement
+    held: dict[Side, bool] = field(default_factory=dict)  # command missing, late or invalid
+
+
+@dataclass
+class GameStatus:
+    step: int
+    score: dict[Side, int]
+    goals: dict[Side, int]
+    faults: dict[Side, int]
+    penalty_points: dict[Side, float]
+    fault_timer: float
+    fault_side: Side | None
+    last_reset_reason: ResetReason
+    match_over: bool
+
+
+@dataclass
+class StepResult:
+    observations: dict[Side, ArmObservation]
+    events: StepEvents
+    puck_world: PuckWorldState
+    game: GameStatus
+
+
+@dataclass
+class _ArmState:
+    qd_filtered: np.ndarray
+    mallet_target: np.ndarray  # (2,)
+    monitor: ConstraintMonitor
+    noise: ObservationNoise
+    held_commands: int = 0
+    invalid_commands: int = 0
+    limiter_cycles: int = 0
+
+
+class MatchEnv:
+    """Two iiwa14 arms, one puck, the tournament rules. Same seed -> same trajectory."""
+
+    def __init__(self, config: MatchConfig | None = None, seed: int = 0) -> None:
+        self.config = config or MatchConfig()
+        self.interpolation = Interpolation(self.config.interpolation)
+        if self.config.control not in ("fast", "exact"):
+            raise ValueError(f"control must be 'fast' or 'exact', not {self.config.control!r}")
+        self._exact = self.config.control == "exact"
+        self.model = build_model(self.config.scene)
+        self.data = mujoco.MjData(self.model)
+        self.arm = {side: arm_indices(self.model, side) for side in Side}
+        self.puck = puck_indices(self.model)
+        self._nominal_puck_damping = self.model.dof_damping[self.puck.dof].copy()
+        self._rim_geoms = np.array(
+            [g for g in range(self.model.ngeom) if self.model.geom_priority[g] == 1]
+        )
+        self._nominal_rim_solref = self.model.geom_solref[self._rim_geoms].copy()
+        self._mass = np.zeros((self.model.nv, self.model.nv))
+        self._arm_dofs = {s: slice(int(a.dof[0]), int(a.dof[-1]) + 1) for s, a in self.arm.items()}
+        self._arm_acts = {
+            s: slice(int(a.actuators[0]), int(a.actuators[-1]) + 1) for s, a in self.arm.items()
+        }
+        order = [self.arm[s] for s in SIDES]
+        self._qpos14 = np.concatenate([a.qpos for a in order])
+        self._dof14 = np.concatenate([a.dof for a in order])
+        self._act14 = np.concatenate([a.actuators for a in order])
+        self._ix14 = np.ix_(self._dof14, self._dof14)
+        self._limiter = JointLimiter(np.tile(IIWA14.position, 2), np.tile(IIWA14.velocity, 2))
+        self._set_q = np.zeros(2 * N_JOINTS)  # limited set point at the end of the last cycle
+        self._set_qd = np.zeros(2 * N_JOINTS)
+        self._q_cmd = np.zeros(2 * N_JOINTS)
+        self._qd_cmd = np.zeros(2 * N_JOINTS)
+        self.rules = Rules(self.config.rules)
+        self.initial_q = self._refine_home(Q0)
+        self.trajectory: list[np.ndarray] = []
+        self._seed = seed
+        self.reset(seed=seed)
+
+    # ------------------------------------------------------------------ setup
+    def _refine_home(self, q: np.ndarray) -> np.ndarray:
+        """q0 refined (damped least squares on the ee site) to put the ee at EE_HOME."""
+        m, d = self.model, mujoco.MjData(self.model)
+        a = self.arm[Side.LEFT]
+        target = BASE_FRAMES[Side.LEFT].to_world(EE_HOME)
+        q = q.copy()
+        jac = np.zeros((3, m.nv))
+        for _ in range(50):
+            d.qpos[a.qpos] = q
+            mujoco.mj_kinematics(m, d)
+            mujoco.mj_comPos(m, d)
+            err = target - d.site_xpos[a.ee_site]
+            if np.linalg.norm(err) < 1e-10:
+                break
+            mujoco.mj_jacSite(m, d, jac, None, a.ee_site)
+            j = jac[:, a.dof]
+            q = q + j.T @ np.linalg.solve(j @ j.T + 1e-9 * np.eye(3), err)
+        return q
+
+    def reset(
+        self,
+        *,
+        seed: int | None = None,
+        puck_position: np.ndarray | None = None,
+        puck_velocity: np.ndarray | None = None,
+        start_side: Side | None = None,
+        arm_q: dict[Side, np.ndarray] | None = None,
+    ) -> dict[Side, ArmObservation]:
+        """New match: score cleared, arms at `arm_q` (default initial_q), a puck placed.
+
+        puck_position (x, y) / puck_velocity (vx, vy[, yaw rate]) are world frame; without a
+        position the puck starts at rest at a random spot on `start_side` (random if None).
+        """
+        if seed is not None:
+            self._seed = seed
+        seeds = np.random.SeedSequence(self._seed).spawn(3)
+        self.rng = np.random.default_rng(seeds[0])
+        noise_rngs = [np.random.default_rng(s) for s in seeds[1].spawn(2)]
+        self._disturb_rng = np.random.default_rng(seeds[2])
+        m, d = self.model, self.data
+        mujoco.mj_resetData(m, d)
+        self.rules.new_match()
+        self.step_count = 0
+        self.last_reset_reason = ResetReason.MATCH_START
+        self.match_over = False
+        self._arms: dict[Side, _ArmState] = {}
+        for i, side in enumerate(SIDES):
+            q = np.asarray(arm_q[side], float) if arm_q and side in arm_q else self.initial_q
+            if q.shape != (N_JOINTS,) or not np.all(np.isfinite(q)):
+                raise ValueError(f"arm_q[{side.value}] must be 7 finite joint angles, got {q!r}")
+            d.qpos[self.arm[side].qpos] = q
+            self._set_q[i * N_JOINTS : (i + 1) * N_JOINTS] = q
+            self._arms[side] = _ArmState(
+                qd_filtered=np.zeros(N_JOINTS),
+                mallet_target=np.zeros(2),
+                monitor=ConstraintMonitor(),
+                noise=ObservationNoise(self.config.noise[side], noise_rngs[i]),
+            )
+        mujoco.mj_kinematics(m, d)
+        for side, a in self.arm.items():
+            target = mallet_flat_angles(d.xmat[a.wrist_body].reshape(3, 3))
+            d.qpos[a.mallet_qpos] = target
+            self._arms[side].mallet_target = target
+            d.act[a.actuators] = d.qpos[a.qpos]
+            d.act[a.mallet_actuators] = target
+        self._set_qd[:] = 0.0
+        self._place_puck(puck_position, puck_velocity, start_side)
+        mujoco.mj_forward(m, d)
+        self.trajectory = [d.qpos.copy()] if self.config.record else []
+        return self._observe()
+
+    def _place_puck(
+        self,
+        position: np.ndarray | None = None,
+        velocity: np.ndarray | None = None,
+        start_side: Side | None = None,
+    ) -> None:
+        m, d, p = self.model, self.data, self.puck
+        if position is None:
+            side = start_side if start_side is not None else self._random_side()
+            xy = self.rules.start_position(side, self.rng)
+        else:
+            xy = np.asarray(position, float)[:2]
+        vel = np.zeros(3)
+        if velocity is not None:
+            v = np.asarray(velocity, float)
+            vel[: min(3, v.size)] = v[:3]
+        if not (np.all(np.isfinite(xy)) and np.all(np.isfinite(vel))):
+            raise ValueError("puck position and velocity must be finite")
+        d.qpos[p.qpos] = (xy[0], xy[1], 0.0)
+        d.qvel[p.dof] = vel
+        self.rules.puck_placed(float(xy[0]))
+        dist = self.config.disturbance
+        if dist.damping_scale != (1.0, 1.0):
+            m.dof_damping[p.dof] = self._nominal_puck_damping * self._disturb_rng.uniform(
+                *dist.damping_scale
+            )
+        if dist.rim_damping_scale != (1.0, 1.0):
+            solref = self._nominal_rim_solref.copy()
+            solref[:, 1] *= self._disturb_rng.uniform(*dist.rim_damping_scale)
+            m.geom_solref[self._rim_geoms] = solref
+        for arm in self._arms.values():
+            arm.noise.puck_placed()
+
+    def _random_side(self) -> Side:
+        return Side.LEFT if self.rng.random() < 0.5 else Side.RIGHT
+
+    # ------------------------------------------------------------------ step
+    def _command(
+        self, side: Side, command: ArmCommand | None, late: bool
+    ) -> tuple[np.ndarray, np.ndarray, bool]:
+        """(q, qd) to track this cycle; holds (previous position, zero velocity) when needed."""
+        arm = self._arms[side]
+        if command is not None and not late:
+            q = np.asarray(command.position, float)
+            qd = np.asarray(command.velocity, float)
+            if (
+                q.shape == (N_JOINTS,)
+                and qd.shape == (N_JOINTS,)
+                and np.isfinite(q).all()
+                and np.isfinite(qd).all()
+            ):
+                return q, qd, False
+            arm.invalid_commands += 1
+        arm.held_commands += 1
+        i = SIDES.index(side)
+        return self._set_q[i * N_JOINTS : (i + 1) * N_JOINTS], _ZERO7, True
+
+    def step(
+        self,
+        commands: dict[Side, ArmCommand | None],
+        compute_time: dict[Side, float] | None = None,
+    ) -> StepResult:
+        """Advance one 20 ms control cycle. A None/missing/late/invalid command holds position."""
+        if self.match_over:
+            raise RuntimeError("the match is over; call reset() to start a new one")
+        m, d = self.model, self.data
+        events = StepEvents()
+        times = compute_time or {}
+        q_cmd, qd_cmd = self._q_cmd, self._qd_cmd
+        for i, side in enumerate(SIDES):
+            t = times.get(side)
+            late = t is not None and t > CONTROL_BUDGET
+            q, qd, held = self._command(side, commands.get(side), late)
+            q_cmd[i * N_JOINTS : (i + 1) * N_JOINTS] = q
+            qd_cmd[i * N_JOINTS : (i + 1) * N_JOINTS] = qd
+            events.held[side] = held
+        mujoco.mj_fullM(m, d, self._mass)
+        mass = self._mass[self._ix14]
+        bias = d.qfrc_bias[self._dof14]
+        set_q, set_qd = self._set_q, self._set_qd
+        mode = self.interpolation
+        ramp = None
+        if mode.affine and not self._exact:
+            q, qd, qdd = interpolate(mode, set_q, set_qd, q_cmd, qd_cmd, ends_only=True)
+            if self._limiter.passes_affine(q, qd, set_q):
+                act = activations(q, qd, qdd, mass, bias, _KP14, _KD14)
+                ramp = (act[0], (act[1] - act[0]) / ((SUBSTEPS - 1) * PHYSICS_DT))
+        if ramp is None:
+            q, qd, qdd = interpolate(mode, set_q, set_qd, q_cmd, qd_cmd)
+            q_free = q
+            q, qd, qdd, clipped = self._limiter.apply(q, qd, qdd, set_q, set_qd)
+            if clipped:
+                for i, side in enumerate(SIDES):
+                    cols = slice(i * N_JOINTS, (i + 1) * N_JOINTS)
+                    if not np.array_equal(q[:, cols], q_free[:, cols]):
+                        self._arms[side].limiter_cycles += 1
+        self._set_q, self._set_qd = q[-1].copy(), qd[-1].copy()
+        self._ramp_mallets()
+        self._disturb()
+        gated = self.config.contact_gating and not self._contact_possible()
+        if gated:
+            m.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
+        if ramp is not None:
+            d.act[self._act14] = ramp[0]
+            d.ctrl[self._act14] = ramp[1]
+            mujoco.mj_step(m, d, SUBSTEPS)
+        elif self._exact:
+            self._substeps_exact(q, qd, qdd)
+        else:
+            act = activations(q, qd, qdd, mass, bias, _KP14, _KD14)
+            d.ctrl[self._act14] = 0.0
+            for i in range(SUBSTEPS):
+                d.act[self._act14] = act[i]
+                mujoco.mj_step(m, d)
+        if gated:
+            m.opt.disableflags &= ~mujoco.mjtDisableBit.mjDSBL_CONTACT
+        mujoco.mj_kinematics(m, d)
+        self.step_count += 1
+        return self._after_physics(events, times)
+
+    def _substeps_exact(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> None:
+        """Reference controller: the challenge's torque recomputed from the state every substep."""
+        m, d = self.model, self.data
+        d.ctrl[self._act14] = 0.0
+        for i in range(SUBSTEPS):
+            mujoco.mj_step1(m, d)
+            mujoco.mj_fullM(m, d, self._mass)
+            q_now, qd_now = d.qpos[self._qpos14], d.qvel[self._dof14]
+            tau = pd_torque(
+                q[i],
+                qd[i],
+                qdd[i],
+                q_now,
+                qd_now,
+                self._mass[self._ix14],
+                d.qfrc_bias[self._dof14],
+                _KP14,
+                _KD14,
+                _TORQUE14,
+            )
+            d.act[self._act14] = (tau + _KP14 * q_now + _KD14 * qd_now) / _KP14
+            mujoco.mj_step2(m, d)
+
+    def _ramp_mallets(self) -> None:
+        """Mallet PD targets: flat at the cycle start, ramped at the rate of the last cycle."""
+        d = self.data
+        for side, a in self.arm.items():
+            arm = self._arms[side]
+            target = mallet_flat_angles(d.xmat[a.wrist_body].reshape(3, 3))
+            d.act[a.mallet_actuators] = target
+            d.ctrl[a.mallet_actuators] = (target - arm.mallet_target) / CONTROL_DT
+            arm.mallet_target = target
+
+    def _contact_possible(self) -> bool:
+        """Can any mallet-puck, puck-rim or mallet-rim contact start within the next cycle?
+
+        Distances shrink at most by the relative speed times the cycle; the puck's speed only
+        drops without contact, and the mallet speed is bounded by MAX_MALLET_SPEED (far above
+        what the joint velocity limits allow at the mallet).
+        """
+        d = self.data
+        px, py = d.qpos[self.puck.qpos[0]], d.qpos[self.puck.qpos[1]]
+        pv = float(np.hypot(d.qvel[self.puck.dof[0]], d.qvel[self.puck.dof[1]]))
+        reach_puck = pv * CONTROL_DT + 0.01
+        reach_mallet = MAX_MALLET_SPEED * CONTROL_DT + 0.01
+        r_p, r_m = TABLE.puck_radius, TABLE.mallet_radius
+        hx, hy = TABLE.half_length, TABLE.half_width
+        if hx - abs(px) - r_p < reach_puck or hy - abs(py) - r_p < reach_puck:
+            return True
+        for a in self.arm.values():
+            mx, my = d.site_xpos[a.ee_site][:2]
+            gap = np.hypot(mx - px, my - py) - r_p - r_m
+            if gap < reach_puck + reach_mallet:
+                return True
+            if hx - abs(mx) - r_m < reach_mallet or hy - abs(my) - r_m < reach_mallet:
+                return True
+        return False
+
+    def _disturb(self) -> None:
+        dist = self.config.disturbance
+        if dist.impulse_probability > 0 and self._disturb_rng.random() < dist.impulse_probability:
+            self.data.qvel[self.puck.dof[:2]] += self._disturb_rng.normal(0.0, dist.impulse_std, 2)
+
+    def puck_state(self) -> PuckWorldState:
+        d, p = self.data, self.puck
+        x, y, yaw = d.qpos[p.qpos]
+        return PuckWorldState(
+            position=np.array([x, y, PUCK_HEIGHT]),
+            yaw=float(np.arctan2(np.sin(yaw), np.cos(yaw))),
+            velocity=d.qvel[p.dof].copy(),
+        )
+
+    def _after_physics(self, events: StepEvents, times: dict[Side, float]) -> StepResult:
+        d = self.data
+        for side, a in self.arm.items():
+            arm = self._arms[side]
+            qd = d.qvel[a.dof]
+            arm.qd_filtered = VELOCITY_FILTER * qd + (1 - VELOCITY_FILTER) * arm.qd_filtered
+            if self.config.monitor_enabled:
+                frame = BASE_FRAMES[side]
+                ee = frame.to_robot(d.site_xpos[a.ee_site])
+                elbow_z = d.xpos[a.elbow_body][2] - frame.translation[2]
+                wrist_z = d.xpos[a.wrist_body][2] - frame.translation[2]
+                found = violations(d.qpos[a.qpos], arm.qd_filtered, ee, elbow_z, wrist_z)
+                arm.monitor.record(found, times.get(side))
+        puck = self.puck_state()
+        if self.config.rules_enabled:
+            event = self.rules.update(puck.position[:2], puck.velocity[:2], CONTROL_DT)
+            if event.reset_reason is not None:
+                events.goal_by, events.foul_by = event.goal_by, event.foul_by
+                events.reset_reason = event.reset_reason
+                events.puck_at_event = puck
+                self.last_reset_reason = event.reset_reason
+                self._place_puck(start_side=event.next_start)
+                mujoco.mj_kinematics(self.model, d)
+                puck = self.puck_state()
+        if self.step_count >= self.config.steps:
+            self.match_over = True
+            events.match_over = True
+        if self.config.record:
+            self.trajectory.append(d.qpos.copy())
+        return StepResult(
+            observations=self._observe(), events=events, puck_world=puck, game=self.status()
+        )
+
+    # ------------------------------------------------------------------ views
+    def _observe(self) -> dict[Side, ArmObservation]:
+        d = self.data
+        puck = self.puck_state()
+        obs = {}
+        for side, a in self.arm.items():
+            frame = BASE_FRAMES[side]
+            arm = self._arms[side]
+            v = frame.vec_to_robot(np.array([puck.velocity[0], puck.velocity[1], 0.0]))
+            true = PuckReading(
+                position=frame.to_robot(puck.position)[:2],
+                yaw=frame.yaw_to_robot(puck.yaw),
+                velocity=np.array([v[0], v[1], puck.velocity[2]]),
+            )
+            reading, tracked = arm.noise.puck(true)
+            opponent = frame.to_robot(d.site_xpos[self.arm[side.other].ee_site])
+            obs[side] = ArmObservation(
+                puck_position=reading.position.copy(),
+                puck_yaw=reading.yaw,
+                puck_velocity=reading.velocity.copy(),
+                puck_tracked=tracked,
+                joint_positions=d.qpos[a.qpos].copy(),
+                joint_velocities=arm.qd_filtered.copy(),
+                opponent_mallet=arm.noise.opponent(opponent),
+                time=float(d.time),
+                step=self.step_count,
+            )
+        return obs
+
+    def status(self) -> GameStatus:
+        r = self.rules
+        return GameStatus(
+            step=self.step_count,
+            score=dict(r.score),
+            goals=dict(r.goals),
+            faults=dict(r.faults),
+            penalty_points={s: a.monitor.penalty_points for s, a in self._arms.items()},
+            fault_timer=r.fault_timer,
+            fault_side=r.fault_side,
+            last_reset_reason=self.last_reset_reason,
+            match_over=self.match_over,
+        )
+
+    def ee_position(self, side: Side) -> np.ndarray:
+        """True end-effector point of `side` in its own robot frame."""
+        return BASE_FRAMES[side].to_robot(self.data.site_xpos[self.arm[side].ee_site])
+
+    def report(self) -> dict:
+        return match_report(self)
+
+
+def match_report(env: MatchEnv) -> dict:
+    """Per-arm JSON-able match report (SPEC 5): winner, score, goals, faults, penalties, timing."""
+    status = env.status()
+    winner = env.rules.winner(status.penalty_points)
+    arms = {}
+    for side in Side:
+        arm = env._arms[side]
+        arms[side.value] = {
+            "score": status.score[side],
+            "goals": status.goals[side],
+            "faults": status.faults[side],
+            **arm.monitor.summary(),
+            "held_commands": arm.held_commands,
+            "invalid_commands": arm.invalid_commands,
+            "limiter_cycles": arm.limiter_cycles,
+        }
+    return {
+        "winner": winner.value if winner is not None else "draw",
+        "steps": status.step,
+        "match_over": status.match_over,
+        "arms": arms,
+    }

@@ -1,0 +1,165 @@
+"""Build the two-arm air hockey MjModel from table.xml and the shared arm description.
+
+The arm file (iiwa14.xml) is the one Pinocchio also loads; the simulation-only changes are made
+here on a copy of its spec, so the shared file stays a plain kinematic/dynamic description:
+
+- Joint torque motors become `general` actuators with integrator dynamics and an affine bias:
+  force = Kp act - Kp q - Kd qd, clipped to the datasheet torque (forcerange). The activation
+  act = q_d + (Kd qd_d + tau_ff) / Kp carries the set point and the feed-forward, and it
+  integrates ctrl, so an affine-in-time set point over the 20 substeps is one (act, slope) pair
+  and the substeps run inside one mj_step call (see control.py, match.py).
+- The passive mallet joints get the challenge's small PD (Kp 4, Kd 0.31) as integrator
+  actuators whose target keeps the mallet axis vertical (targets ramped over the cycle).
+- Only the mallet collides (with the puck and the rims; the rims keep a mallet that is pushed
+  outwards on the table, like the real one). Its contacts are frictionless (priority 2), so it
+  uses condim 1: the same physics with fewer constraint rows.
+- Visual-only geoms (contype = conaffinity = 0, massless) are dropped from the physics model
+  (they cost kinematics time at every substep); render.py builds the model with them.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+from airhockey_description.frames import BASE_FRAMES, Side
+from airhockey_description.limits import IIWA14, JOINT_NAMES, N_JOINTS
+from airhockey_description.paths import ARM_MJCF, MODELS_DIR
+
+TABLE_MJCF = MODELS_DIR / "table.xml"
+
+KP = np.array([1500.0, 1500.0, 1200.0, 1200.0, 1000.0, 1000.0, 500.0])
+KD = np.array([60.0, 80.0, 60.0, 30.0, 10.0, 1.0, 0.5])
+MALLET_KP = 4.0
+MALLET_KD = 0.31
+MALLET_JOINTS = ("mallet_joint_x", "mallet_joint_y")
+
+MALLET_CONTYPE = 4  # collides with the puck (conaffinity 5) ...
+MALLET_CONAFFINITY = 1  # ... and the rims (contype 1)
+
+SUBSTEPS = 20
+PHYSICS_DT = 0.001
+CONTROL_DT = SUBSTEPS * PHYSICS_DT
+
+assert N_JOINTS == len(KP) == len(KD)
+
+
+@dataclass(frozen=True)
+class SceneOptions:
+    integrator: str = "euler"  # the challenge's (MuJoCo's default) integrator
+    joint_friction: bool = True  # datasheet frictionloss (costs constraint rows)
+    visual: bool = False  # keep visual-only geoms (rendering)
+
+
+def prefix(side: Side) -> str:
+    return f"{side.value}/"
+
+
+def _add_pd_actuator(
+    arm: mujoco.MjSpec, joint: str, kp: float, kd: float, torque: float | None
+) -> None:
+    act = arm.add_actuator()
+    act.name = joint
+    act.target = joint
+    act.trntype = mujoco.mjtTrn.mjTRN_JOINT
+    act.dyntype = mujoco.mjtDyn.mjDYN_INTEGRATOR
+    act.gaintype = mujoco.mjtGain.mjGAIN_FIXED
+    act.biastype = mujoco.mjtBias.mjBIAS_AFFINE
+    act.gainprm[0] = kp
+    act.biasprm[:3] = [0.0, -kp, -kd]
+    act.ctrllimited = mujoco.mjtLimited.mjLIMITED_FALSE
+    act.actlimited = mujoco.mjtLimited.mjLIMITED_FALSE
+    if torque is None:
+        act.forcelimited = mujoco.mjtLimited.mjLIMITED_FALSE
+    else:
+        act.forcelimited = mujoco.mjtLimited.mjLIMITED_TRUE
+        act.forcerange = [-torque, torque]
+
+
+def _prepare_arm(arm: mujoco.MjSpec, options: SceneOptions) -> None:
+    for actuator in list(arm.actuators):
+        arm.delete(actuator)
+    for i, name in enumerate(JOINT_NAMES):
+        _add_pd_actuator(arm, name, KP[i], KD[i], float(IIWA14.torque[i]))
+        if not options.joint_friction:
+            arm.joint(name).frictionloss = 0.0
+    for name in MALLET_JOINTS:
+        _add_pd_actuator(arm, name, MALLET_KP, MALLET_KD, None)
+    mallet = arm.geom("mallet")
+    mallet.contype = MALLET_CONTYPE
+    mallet.conaffinity = MALLET_CONAFFINITY
+    mallet.condim = 1
+
+
+def _drop_visual_geoms(spec: mujoco.MjSpec) -> None:
+    for geom in list(spec.geoms):
+        if geom.contype == 0 and geom.conaffinity == 0:
+            spec.delete(geom)
+
+
+def build_spec(options: SceneOptions | None = None) -> mujoco.MjSpec:
+    options = options or SceneOptions()
+    spec = mujoco.MjSpec.from_file(str(TABLE_MJCF))
+    spec.option.integrator = getattr(mujoco.mjtIntegrator, f"mjINT_{options.integrator.upper()}")
+    for side in Side:
+        arm = mujoco.MjSpec.from_file(str(ARM_MJCF))
+        _prepare_arm(arm, options)
+        frame = BASE_FRAMES[side]
+        attach = spec.worldbody.add_frame(pos=frame.translation, quat=frame.quat_wxyz)
+        attach.attach_body(arm.body("base"), prefix(side), "")
+    if not options.visual:
+        _drop_visual_geoms(spec)
+    return spec
+
+
+def build_model(options: SceneOptions | None = None) -> mujoco.MjModel:
+    return build_spec(options).compile()
+
+
+@dataclass(frozen=True)
+class ArmIndices:
+    """Addresses of one arm's elements in the compiled model."""
+
+    qpos: np.ndarray  # (7,) arm joints
+    dof: np.ndarray  # (7,)
+    mallet_qpos: np.ndarray  # (2,)
+    mallet_dof: np.ndarray  # (2,)
+    actuators: np.ndarray  # (7,)
+    mallet_actuators: np.ndarray  # (2,)
+    ee_site: int
+    elbow_body: int  # link4
+    wrist_body: int  # link7
+
+
+@dataclass(frozen=True)
+class PuckIndices:
+    qpos: np.ndarray  # (3,) x, y, yaw
+    dof: np.ndarray  # (3,)
+    geom: int
+
+
+def arm_indices(model: mujoco.MjModel, side: Side) -> ArmIndices:
+    p = prefix(side)
+    arm_joints = [model.joint(p + n) for n in JOINT_NAMES]
+    mallet_joints = [model.joint(p + n) for n in MALLET_JOINTS]
+    return ArmIndices(
+        qpos=np.array([int(j.qposadr[0]) for j in arm_joints]),
+        dof=np.array([int(j.dofadr[0]) for j in arm_joints]),
+        mallet_qpos=np.array([int(j.qposadr[0]) for j in mallet_joints]),
+        mallet_dof=np.array([int(j.dofadr[0]) for j in mallet_joints]),
+        actuators=np.array([model.actuator(p + n).id for n in JOINT_NAMES]),
+        mallet_actuators=np.array([model.actuator(p + n).id for n in MALLET_JOINTS]),
+        ee_site=model.site(p + "ee").id,
+        elbow_body=model.body(p + "link4").id,
+        wrist_body=model.body(p + "link7").id,
+    )
+
+
+def puck_indices(model: mujoco.MjModel) -> PuckIndices:
+    joints = [model.joint(n) for n in ("puck_x", "puck_y", "puck_yaw")]
+    return PuckIndices(
+        qpos=np.array([int(j.qposadr[0]) for j in joints]),
+        dof=np.array([int(j.dofadr[0]) for j in joints]),
+        geom=model.geom("puck").id,
+    )
