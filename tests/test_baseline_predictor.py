@@ -6,7 +6,6 @@ import math
 
 import numpy as np
 import pytest
-
 from airhockey_policy.baseline.predictor import (
     CONTROL_DT,
     PuckModel,

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
 from airhockey_description.frames import BASE_OFFSET_X
 from airhockey_description.limits import N_JOINTS
 from airhockey_description.types import ArmObservation, Strategy
@@ -37,7 +36,9 @@ def test_when_static_puck_has_not_been_slow_long_enough_expect_no_smash():
 
 
 def test_when_puck_approaches_expect_defend():
-    assert choose_tactic(_situation(2.0, 0.1, vx=-1.5, vy=0.2, slow_steps=0), CONFIG) is Tactic.DEFEND
+    assert (
+        choose_tactic(_situation(2.0, 0.1, vx=-1.5, vy=0.2, slow_steps=0), CONFIG) is Tactic.DEFEND
+    )
 
 
 def test_when_puck_arrives_in_under_5_steps_expect_no_defend():

@@ -1,0 +1,274 @@
+"""Acceptance figures of the scripted baseline (issue 5) until the evaluation command exists.
+
+  python training/baseline_check.py --hold 10 --self 20 --steps 3000   # matches
+  python training/baseline_check.py --rim 40                            # rim restitution
+  python training/baseline_check.py --predictor 30                      # crossing errors
+
+Each arm runs its policy and its own CommandGuard, as in deployment; the compute time of a step
+is policy.act + guard.step, measured per arm. The last stdout line is one JSON object.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+from airhockey_description.frames import BASE_FRAMES, Side
+from airhockey_description.types import Strategy
+from airhockey_ik.guard import CommandGuard, GuardConfig
+from airhockey_ik.kinematics import ArmKinematics
+from airhockey_policy.baseline.agent import BaselinePolicy
+from airhockey_policy.baseline.predictor import PuckTracker
+from airhockey_policy.hold import HoldPolicy
+from airhockey_sim_bridge.sim.match import MatchConfig, MatchEnv
+from airhockey_sim_bridge.sim.scene import build_model, puck_indices
+
+PolicyFactory = Callable[[ArmKinematics], object]
+PENALTY_LIMIT = 135.0  # SPEC 4: 1.5 points per 500-step episode over a 45000-step match
+
+
+@dataclass
+class ArmPlayer:
+    policy: object
+    guard: CommandGuard
+    kind: str
+
+
+def _player(kind: str) -> ArmPlayer:
+    kin = ArmKinematics()
+    if kind == "hold":
+        policy, strategy = HoldPolicy(kin), Strategy.BASELINE
+    else:
+        policy, strategy = BaselinePolicy(kin), Strategy.BASELINE
+    return ArmPlayer(policy, CommandGuard(kin, GuardConfig(strategy=strategy)), kind)
+
+
+def play_match(kinds: dict[Side, str], steps: int, seed: int) -> dict:
+    """One match; returns the MatchEnv report plus per-arm compute-time statistics."""
+    env = MatchEnv(MatchConfig(steps=steps), seed=seed)
+    obs = env.reset(seed=seed)
+    players = {side: _player(kinds[side]) for side in Side}
+    for side, p in players.items():
+        p.guard.reset(obs[side].joint_positions)
+        p.policy.reset(obs[side])
+    compute = {side: [] for side in Side}
+    latched = {side: 0 for side in Side}
+    while True:
+        commands, times = {}, {}
+        for side, p in players.items():
+            o = obs[side]
+            t0 = time.perf_counter()
+            target = p.policy.act(o)
+            result = p.guard.step(target.position, o.joint_positions, o.joint_velocities)
+            times[side] = time.perf_counter() - t0
+            compute[side].append(times[side])
+            latched[side] += int(result.latched)
+            commands[side] = result.command
+        res = env.step(commands, compute_time=times)
+        obs = res.observations
+        if res.events.reset_reason is not None and int(res.events.reset_reason) != 0:
+            for side, p in players.items():
+                p.policy.reset(obs[side])
+        if res.events.match_over:
+            break
+    report = env.report()
+    for side in Side:
+        t = np.array(compute[side]) * 1e3
+        arm = report["arms"][side.value]
+        arm["policy"] = kinds[side]
+        arm["compute_ms"] = {
+            "mean": float(t.mean()),
+            "p99": float(np.percentile(t, 99)),
+            "max": float(t.max()),
+        }
+        arm["latched_steps"] = latched[side]
+    return report
+
+
+def run_series(kinds: dict[Side, str], n: int, steps: int, seed0: int) -> list[dict]:
+    reports = []
+    for i in range(n):
+        t0 = time.perf_counter()
+        r = play_match(kinds, steps, seed0 + i)
+        lf, rr = r["arms"]["left"], r["arms"]["right"]
+        print(
+            f"match {i} seed {seed0 + i}: {kinds[Side.LEFT]} {lf['score']} ({lf['goals']} goals) - "
+            f"{rr['score']} ({rr['goals']} goals) {kinds[Side.RIGHT]}  winner {r['winner']}  "
+            f"penalty {lf.get('penalty_points')} / {rr.get('penalty_points')}  "
+            f"p99 {lf['compute_ms']['p99']:.2f} / {rr['compute_ms']['p99']:.2f} ms  "
+            f"[{time.perf_counter() - t0:.0f} s]",
+            flush=True,
+        )
+        reports.append(r)
+    return reports
+
+
+def summarise_vs_hold(reports: list[dict]) -> dict:
+    base, hold = (np.array([r["arms"][s]["goals"] for r in reports]) for s in ("left", "right"))
+    return {
+        "matches": len(reports),
+        "goals_per_match": float(base.mean()),
+        "min_goals": int(base.min()),
+        "conceded_total": int(hold.sum()),
+        "baseline_penalty_max": max(r["arms"]["left"]["penalty_points"] for r in reports),
+        "compute_p99_ms_max": max(r["arms"]["left"]["compute_ms"]["p99"] for r in reports),
+    }
+
+
+def summarise_self(reports: list[dict]) -> dict:
+    wins = {"left": 0, "right": 0, "draw": 0}
+    for r in reports:
+        wins[r["winner"]] += 1
+    decided = wins["left"] + wins["right"]
+    return {
+        "matches": len(reports),
+        "wins": wins,
+        "max_win_share_of_decided": max(wins["left"], wins["right"]) / decided if decided else 0.0,
+        "goals_per_match": float(
+            np.mean([r["arms"][s]["goals"] for r in reports for s in ("left", "right")])
+        ),
+        "penalty_max": max(
+            r["arms"][s]["penalty_points"] for r in reports for s in ("left", "right")
+        ),
+        "compute_p99_ms_max": max(
+            r["arms"][s]["compute_ms"]["p99"] for r in reports for s in ("left", "right")
+        ),
+    }
+
+
+def measure_rim(n: int, seed: int) -> dict:
+    """Normal restitution and tangential retention of side-rim bounces in the match scene."""
+    model = build_model()
+    data = mujoco.MjData(model)
+    puck = puck_indices(model)
+    rng = np.random.default_rng(seed)
+    decay = np.exp(-0.5 * 0.02)  # the 20 ms between the two velocity samples
+    normal, tangent = [], []
+    for _ in range(n):
+        mujoco.mj_resetData(model, data)
+        ang = np.deg2rad(rng.uniform(35.0, 80.0))
+        side = rng.choice([-1.0, 1.0])
+        speed = rng.uniform(0.5, 3.0)
+        data.qpos[puck.qpos[:2]] = rng.uniform(-0.2, 0.2), rng.uniform(-0.1, 0.1)
+        data.qvel[puck.dof[:2]] = (
+            speed * np.cos(ang) * rng.choice([-1.0, 1.0]),
+            side * speed * np.sin(ang),
+        )
+        history = []
+        for _ in range(3000):
+            mujoco.mj_step(model, data)
+            history.append(data.qvel[puck.dof[:2]].copy())
+            if len(history) > 30 and np.sign(history[-30][1]) == -side:
+                break
+        h = np.array(history)
+        j = int(np.argmax(np.sign(h[:, 1]) == -side))
+        v_in, v_out = h[j - 10], h[j + 10]
+        if j < 10 or np.sign(v_in[0]) != np.sign(v_out[0]):
+            continue  # an end rim was involved
+        normal.append(-v_out[1] / v_in[1] / decay)
+        tangent.append(v_out[0] / v_in[0] / decay)
+    e_n, e_t = np.array(normal), np.array(tangent)
+    return {
+        "bounces": len(e_n),
+        "normal_median": float(np.median(e_n)),
+        "normal_mean": float(e_n.mean()),
+        "normal_min": float(e_n.min()),
+        "normal_max": float(e_n.max()),
+        "tangent_median": float(np.median(e_t)),
+        "tangent_std": float(e_t.std()),
+    }
+
+
+def measure_predictor(n: int, seed: int, noise: float = 0.0) -> dict:
+    """Crossing error (robot x = 0.9, left arm) for random one-bounce shots, predicted 0.16 s
+    after the shot (before the bounce) and 5 readings after the bounce."""
+    model = build_model()
+    data = mujoco.MjData(model)
+    puck = puck_indices(model)
+    frame = BASE_FRAMES[Side.LEFT]
+    line = frame.to_world(np.array([0.9, 0.0, 0.0]))[0]
+    rng = np.random.default_rng(seed)
+    before_err, after_err = [], []
+    for _ in range(n):
+        mujoco.mj_resetData(model, data)
+        p0 = np.array([rng.uniform(0.2, 0.6), rng.uniform(-0.3, 0.3)])
+        wall = np.array([rng.uniform(-0.3, 0.1), rng.choice([-1.0, 1.0]) * 0.48735])
+        v0 = (wall - p0) / np.hypot(*(wall - p0)) * rng.uniform(1.5, 3.0)
+        data.qpos[puck.qpos[:2]], data.qvel[puck.dof[:2]] = p0, v0
+        tracker = PuckTracker()
+        early = late = crossing = bounced = None
+        for step in range(150):
+            for _ in range(20):
+                prev = data.qpos[puck.qpos[:2]].copy()
+                mujoco.mj_step(model, data)
+                cur = data.qpos[puck.qpos[:2]].copy()
+                if crossing is None and prev[0] > line >= cur[0]:
+                    crossing = prev + (cur - prev) * (prev[0] - line) / (prev[0] - cur[0])
+            if bounced is None and np.sign(data.qvel[puck.dof[1]]) != np.sign(v0[1]):
+                bounced = step
+            reading = frame.to_robot(np.array([*cur, 0.0]))[:2] + rng.normal(0.0, noise, 2)
+            state = tracker.update(reading)
+            if step == 7 and bounced is None:
+                early = tracker.predictor.crossing(state, 0.9)
+            if bounced is not None and step == bounced + 5:
+                late = tracker.predictor.crossing(state, 0.9)
+            if crossing is not None:
+                break
+        if crossing is None or bounced is None or early is None or early.bounces != 1:
+            continue
+        truth = frame.to_robot(np.array([*crossing, 0.0]))[:2]
+        before_err.append(np.hypot(*(early.position - truth)))
+        if late is not None and late.bounces == 0:
+            after_err.append(np.hypot(*(late.position - truth)))
+    b, a = np.array(before_err), np.array(after_err)
+    return {
+        "shots": len(b),
+        "noise_m": noise,
+        "before_bounce_median_m": float(np.median(b)),
+        "before_bounce_within_2cm": float(np.mean(b < 0.02)),
+        "after_bounce_median_m": float(np.median(a)),
+        "after_bounce_within_2cm": float(np.mean(a < 0.02)),
+        "after_bounce_max_m": float(a.max()),
+    }
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
+    ap.add_argument("--hold", type=int, default=0, help="matches baseline (left) vs hold (right)")
+    ap.add_argument("--self", dest="self_play", type=int, default=0, help="baseline vs baseline")
+    ap.add_argument("--steps", type=int, default=3000)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--rim", type=int, default=0, help="rim bounces to measure")
+    ap.add_argument("--predictor", type=int, default=0, help="one-bounce shots to predict")
+    ap.add_argument("--noise", type=float, default=0.0, help="puck reading noise for --predictor")
+    args = ap.parse_args()
+    out: dict = {}
+    if args.rim:
+        out["rim"] = measure_rim(args.rim, args.seed)
+        print(out["rim"])
+    if args.predictor:
+        out["predictor"] = measure_predictor(args.predictor, args.seed, args.noise)
+        print(out["predictor"])
+    if args.hold:
+        reps = run_series(
+            {Side.LEFT: "baseline", Side.RIGHT: "hold"}, args.hold, args.steps, args.seed
+        )
+        out["vs_hold"] = summarise_vs_hold(reps)
+    if args.self_play:
+        reps = run_series(
+            {Side.LEFT: "baseline", Side.RIGHT: "baseline"},
+            args.self_play,
+            args.steps,
+            args.seed + 1000,
+        )
+        out["self_play"] = summarise_self(reps)
+    print(json.dumps(out))
+
+
+if __name__ == "__main__":
+    main()
