@@ -38,7 +38,9 @@ Fixtures (registered by tests/conftest.py; all function-scoped):
     - ``call(service, srv_type, request, timeout=15.0) -> response``, once the server is up.
     - ``spin_until(predicate, timeout, what)``: spin until ``predicate()`` is true.
 
-Helpers: ``fill_random(msg, random.Random(seed))`` sets every field of a message to a seeded
+Helpers: ``make_ament_prefix(root, package, {exe: script})`` installs test node scripts as a package
+in a throw-away ament prefix (put it first on AMENT_PREFIX_PATH) so that they resolve exactly like
+built nodes; ``fill_random(msg, random.Random(seed))`` sets every field of a message to a seeded
 non-default value; ``write_params(path, dict)`` writes a ROS parameter file; ``NODES`` is the
 folder of the test-only node scripts (tests/nodes).
 
@@ -159,6 +161,26 @@ def claim_domain() -> DomainLease:
             continue
         return DomainLease(domain, fd)
     raise RuntimeError("all ROS domain ids are in use by other tests")
+
+
+def make_ament_prefix(root: Path, package: str, executables: dict[str, Path]) -> Path:
+    """An ament prefix with `package` registered and each script as ``lib/<package>/<exe>``.
+
+    Each executable is a wrapper whose shebang is this interpreter, like a colcon console script.
+    """
+    marker = root / "share" / "ament_index" / "resource_index" / "packages" / package
+    marker.parent.mkdir(parents=True, exist_ok=True)
+    marker.touch()
+    lib = root / "lib" / package
+    lib.mkdir(parents=True, exist_ok=True)
+    for exe, script in executables.items():
+        wrapper = lib / exe
+        wrapper.write_text(
+            f"#!{sys.executable}\nimport runpy, sys\nsys.argv[0] = {str(script)!r}\n"
+            f"runpy.run_path({str(script)!r}, run_name='__main__')\n"
+        )
+        wrapper.chmod(0o755)
+    return root
 
 
 def write_params(path: Path, params: dict[str, Any]) -> Path:

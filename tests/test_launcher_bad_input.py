@@ -1,0 +1,136 @@
+"""Launcher bad input: exit status 2 and exactly one clear line on stderr, nothing started."""
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from ros_harness import NODES, REPO, make_ament_prefix
+
+LAUNCH = REPO / "scripts" / "airhockey_launch.py"
+
+
+def _launch(*args: str, prefix: Path | None = None) -> subprocess.CompletedProcess:
+    env = dict(os.environ)
+    if prefix is not None:
+        env["AMENT_PREFIX_PATH"] = f"{prefix}:{env.get('AMENT_PREFIX_PATH', '')}"
+    return subprocess.run(
+        [sys.executable, str(LAUNCH), *args],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=60,
+    )
+
+
+def _one_error_line(result: subprocess.CompletedProcess) -> str:
+    assert result.returncode == 2, result
+    assert result.stdout == ""
+    lines = result.stderr.splitlines()
+    assert len(lines) == 1, result.stderr
+    assert lines[0].startswith("airhockey_launch: error: ")
+    return lines[0]
+
+
+def _profile(tmp_path: Path, body: str) -> Path:
+    config = tmp_path / "config"
+    config.mkdir(exist_ok=True)
+    (config / "test.yaml").write_text(body)
+    return config
+
+
+NODE = """description: t
+nodes:
+  - name: n
+    package: {package}
+    executable: {executable}
+"""
+
+
+def test_when_profile_unknown_expect_one_line_naming_known_profiles():
+    line = _one_error_line(_launch("no-such-profile"))
+    assert "unknown profile 'no-such-profile'" in line
+    assert "match" in line and "sim-only" in line
+
+
+def test_when_package_missing_expect_one_line_naming_package(tmp_path):
+    config = _profile(tmp_path, NODE.format(package="no_such_pkg", executable="x"))
+    line = _one_error_line(_launch("test", "--config-dir", str(config)))
+    assert "package 'no_such_pkg' not found" in line
+
+
+def test_when_executable_missing_expect_one_line_naming_executable(tmp_path):
+    prefix = make_ament_prefix(
+        tmp_path / "prefix", "fake_nodes", {"dummy": NODES / "dummy_node.py"}
+    )
+    config = _profile(tmp_path, NODE.format(package="fake_nodes", executable="no_such_exe"))
+    line = _one_error_line(_launch("test", "--config-dir", str(config), prefix=prefix))
+    assert "has no executable 'no_such_exe'" in line
+
+
+@pytest.mark.parametrize(
+    ("content", "expected"),
+    [
+        ("a: [1, 2\n", "not valid YAML at line"),
+        ("- just\n- a list\n", "expected a mapping of node names"),
+        ("/**:\n  parameters: {a: 1}\n", "needs a 'ros__parameters' mapping"),
+    ],
+)
+def test_when_parameter_file_bad_expect_one_line_naming_it(tmp_path, content, expected):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(content)
+    line = _one_error_line(_launch("sim-only", "--params", f"sim_bridge={bad}"))
+    assert expected in line and str(bad) in line
+
+
+def test_when_parameter_file_missing_expect_one_line(tmp_path):
+    line = _one_error_line(_launch("sim-only", "--params", f"sim_bridge={tmp_path}/none.yaml"))
+    assert "cannot read parameter file" in line
+
+
+def test_when_profile_names_bad_parameter_file_expect_one_line(tmp_path):
+    config = _profile(
+        tmp_path, NODE.format(package="p", executable="e") + "    params_files: [p.yaml]\n"
+    )
+    (config / "p.yaml").write_text("{not: closed\n")
+    line = _one_error_line(_launch("test", "--config-dir", str(config)))
+    assert "p.yaml is not valid YAML" in line
+
+
+def test_when_profile_has_unknown_key_expect_one_line(tmp_path):
+    config = _profile(tmp_path, NODE.format(package="p", executable="e") + "    redy_topic: /x\n")
+    line = _one_error_line(_launch("test", "--config-dir", str(config)))
+    assert "unknown key(s) redy_topic" in line
+
+
+def test_when_option_malformed_expect_one_line():
+    assert "--params expects NODE=FILE" in _one_error_line(_launch("match", "--params", "x.yaml"))
+    assert "--duration must be positive" in _one_error_line(_launch("match", "--duration", "-1"))
+    assert "unrecognized arguments" in _one_error_line(_launch("match", "--bogus"))
+    assert "unknown arm 'middle'" in _one_error_line(_launch("match", "--arms", "left,middle"))
+
+
+def test_when_help_expect_profiles_and_options_listed():
+    result = _launch("--help")
+    assert result.returncode == 0
+    for word in ("match", "sim-only", "--params", "--duration", "--log-dir", "--arms"):
+        assert word in result.stdout
+
+
+def test_when_match_dry_run_expect_installed_executables_in_order_and_namespaced():
+    result = _launch("match", "--dry-run")
+    assert result.returncode == 0, result.stderr
+    lines = result.stdout.splitlines()
+    labels = [line.split(":", 1)[0] for line in lines]
+    assert labels == [
+        "sim_bridge",
+        "left/ik_node",
+        "right/ik_node",
+        "left/policy_node",
+        "right/policy_node",
+    ]
+    for line in lines:
+        exe = Path(line.split()[1])
+        assert exe.is_file() and os.access(exe, os.X_OK), line
+    assert "-r __ns:=/right" in lines[2]
