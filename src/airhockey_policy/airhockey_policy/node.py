@@ -1,0 +1,267 @@
+"""policy_node: one arm's policy as a ROS 2 node (thin shell around a policy object).
+
+Per control step (data-driven: one step per JointState) it assembles the arm's observation from
+the latest joint state, puck and opponent-mallet messages that carry the joint state's stamp,
+hands it to the inference thread (queue of depth one: the newest observation wins) and
+publishes the mallet target stamped with that observation's stamp, so latency can be measured
+end to end. Malformed or non-finite inputs are rejected with a logged reason and produce no
+target. A policy that cannot be loaded (e.g. a missing, corrupt or mismatched checkpoint)
+stops the node at start with one clear line and exit code 2.
+
+Parameters (read-only, logged at start): ``policy`` (ensemble | balanced | aggressive |
+defensive | <checkpoint path> | baseline | hold), ``arm`` (left | right; default: from the
+node namespace), ``match_steps`` (what the ensemble calls the whole match), ``seed``,
+``max_input_age`` (s of stamp difference up to which an older puck/opponent reading is still
+used when the matching one never arrives), ``stats_period`` (s of wall time between inference
+timing reports).
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+from dataclasses import dataclass
+from typing import Any, Protocol
+
+from airhockey_description.types import ArmObservation, MalletTargetCommand
+from geometry_msgs.msg import PointStamped
+from rcl_interfaces.msg import ParameterDescriptor, ParameterType
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
+
+from airhockey_bringup import interfaces
+from airhockey_msgs.msg import MalletTarget, PuckState
+from airhockey_policy.node_io import (
+    Joints,
+    Opponent,
+    Puck,
+    Rejected,
+    build_observation,
+    joints_from_msg,
+    opponent_from_msg,
+    puck_from_msg,
+    stamp_seconds,
+    target_to_msg,
+)
+from airhockey_policy.worker import LatestOnlyWorker
+
+EXIT_LOAD_FAILED = 2
+REJECT_LOG_PERIOD = 1.0  # s between log lines for one kind of rejected input
+
+
+class Policy(Protocol):
+    def reset(self, obs: ArmObservation) -> None: ...
+
+    def act(self, obs: ArmObservation) -> MalletTargetCommand: ...
+
+
+class PolicyLoadError(RuntimeError):
+    """The node cannot start: bad configuration or a policy that does not load."""
+
+
+@dataclass(frozen=True)
+class Step:
+    """One observation handed to the inference thread, with the stamp to answer with."""
+
+    obs: ArmObservation
+    stamp: Any  # builtin_interfaces/Time of the joint state
+
+
+def load_policy(spec: str, match_steps: int, seed: int) -> Policy:
+    """Resolve the `policy` parameter through the shared registry (same as evaluation)."""
+    from airhockey_policy.agent.registry import make_policy
+
+    return make_policy(spec, seed=seed, match_steps=match_steps)
+
+
+def _descriptor(kind: int, text: str) -> ParameterDescriptor:
+    return ParameterDescriptor(type=kind, description=text, read_only=True)
+
+
+class PolicyNode(Node):
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__("policy_node", **kwargs)
+        string, integer, double = (
+            ParameterType.PARAMETER_STRING,
+            ParameterType.PARAMETER_INTEGER,
+            ParameterType.PARAMETER_DOUBLE,
+        )
+        spec = self._param(
+            "policy",
+            "ensemble",
+            string,
+            "ensemble | balanced | aggressive | defensive | <checkpoint path> | baseline | hold",
+        )
+        arm = self._param("arm", "", string, "left | right (empty: the node namespace)")
+        match_steps = self._param("match_steps", 45000, integer, "control steps in a match")
+        seed = self._param("seed", 0, integer, "seed of stochastic policies")
+        self._max_age = self._param(
+            "max_input_age", 0.1, double, "s; oldest puck/opponent reading used as a fallback"
+        )
+        stats_period = self._param("stats_period", 5.0, double, "s between timing reports")
+
+        self.arm = arm or self.get_namespace().strip("/")
+        if self.arm not in interfaces.ARMS:
+            raise PolicyLoadError(
+                f"cannot tell the arm: set parameter arm or use namespace /left or /right "
+                f"(got arm={arm!r}, namespace={self.get_namespace()!r})"
+            )
+        if match_steps <= 0:
+            raise PolicyLoadError(f"match_steps must be positive, got {match_steps}")
+        self.frame = interfaces.base_frame(self.arm)
+        try:
+            self.policy = load_policy(spec, match_steps, seed)
+        except Exception as exc:  # any load failure ends the start with its reason
+            raise PolicyLoadError(f"cannot load policy {spec!r}: {exc}") from exc
+        self.get_logger().info(
+            f"arm={self.arm} policy={spec} ({type(self.policy).__name__}) "
+            f"match_steps={match_steps} seed={seed} max_input_age={self._max_age} "
+            f"stats_period={stats_period}"
+        )
+
+        self._joints: Joints | None = None  # newest joint state not yet stepped
+        self._puck: Puck | None = None
+        self._opponent: Opponent | None = None
+        self._last_time: float | None = None  # worker thread only
+        self.rejected = 0
+        self._logged: dict[str, float] = {}  # kind of rejection -> monotonic time last logged
+        self._pub = self.create_publisher(
+            MalletTarget, interfaces.mallet_target(self.arm), interfaces.STATE_QOS
+        )
+        qos = interfaces.STATE_QOS
+        self.create_subscription(
+            JointState, interfaces.joint_states(self.arm), self._on_joints, qos
+        )
+        self.create_subscription(PuckState, interfaces.puck(self.arm), self._on_puck, qos)
+        self.create_subscription(
+            PointStamped, interfaces.opponent_mallet(self.arm), self._on_opponent, qos
+        )
+        self._worker: LatestOnlyWorker[Step, MalletTargetCommand] = LatestOnlyWorker(
+            self._infer, self._publish, self._on_step_error
+        )
+        self.create_timer(stats_period, self._report, clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+    def close(self) -> None:
+        self._worker.stop()
+        self._report()
+
+    # -- parameters and logging ---------------------------------------------------------------
+
+    def _param(self, name: str, default: Any, kind: int, text: str) -> Any:
+        return self.declare_parameter(name, default, _descriptor(kind, text)).value
+
+    def _reject(self, reason: str) -> None:
+        """Count every rejection; log each kind (its first word) at most once a second."""
+        self.rejected += 1
+        kind = reason.split(" ", 1)[0]
+        now = time.monotonic()
+        if now - self._logged.get(kind, -math.inf) >= REJECT_LOG_PERIOD:
+            self._logged[kind] = now
+            self.get_logger().warning(f"rejected input: {reason} ({self.rejected} so far)")
+
+    def _report(self) -> None:
+        stats = self._worker.stats()
+        if stats is None:
+            return
+        line = f"{stats.line()}; rejected inputs {self.rejected}"
+        active = getattr(self.policy, "active", None)
+        estimate = getattr(self.policy, "estimate", None)
+        if active is not None and estimate is not None:
+            line += (
+                f"; active {active.name.lower()}, estimated score {estimate.score}, "
+                f"expected penalty {estimate.penalty:.2f}"
+            )
+        self.get_logger().info(line)
+
+    # -- executor thread: inputs ---------------------------------------------------------------
+
+    def _on_joints(self, msg: JointState) -> None:
+        try:
+            joints = joints_from_msg(msg)
+        except Rejected as exc:
+            self._reject(str(exc))
+            return
+        if self._joints is not None:  # its puck/opponent never came: use recent ones or drop it
+            self._step_with_latest(self._joints)
+        self._joints = joints
+        self._try_step()
+
+    def _on_puck(self, msg: PuckState) -> None:
+        try:
+            self._puck = puck_from_msg(msg, self.frame)
+        except Rejected as exc:
+            self._reject(str(exc))
+            return
+        self._try_step()
+
+    def _on_opponent(self, msg: PointStamped) -> None:
+        try:
+            self._opponent = opponent_from_msg(msg, self.frame)
+        except Rejected as exc:
+            self._reject(str(exc))
+            return
+        self._try_step()
+
+    def _try_step(self) -> None:
+        joints, puck, opponent = self._joints, self._puck, self._opponent
+        if joints is None or puck is None or opponent is None:
+            return
+        if puck.stamp == joints.stamp and opponent.stamp == joints.stamp:
+            self._submit(joints, puck, opponent)
+
+    def _step_with_latest(self, joints: Joints) -> None:
+        t = stamp_seconds(joints.stamp)
+        puck, opponent = self._puck, self._opponent
+        for name, reading in (("puck", puck), ("opponent_mallet", opponent)):
+            if reading is None or abs(t - stamp_seconds(reading.stamp)) > self._max_age:
+                self._joints = None
+                self._reject(f"no {name} reading within {self._max_age} s of joint state {t:.3f}")
+                return
+        self._submit(joints, puck, opponent)
+
+    def _submit(self, joints: Joints, puck: Puck, opponent: Opponent) -> None:
+        self._joints = None
+        self._worker.submit(Step(build_observation(joints, puck, opponent), joints.stamp))
+
+    # -- inference thread -----------------------------------------------------------------------
+
+    def _infer(self, step: Step) -> MalletTargetCommand:
+        if self._last_time is None or step.obs.time < self._last_time:
+            self.policy.reset(step.obs)  # first observation, or a new match (time went back)
+        self._last_time = step.obs.time
+        return self.policy.act(step.obs)
+
+    def _publish(self, step: Step, command: MalletTargetCommand) -> None:
+        self._pub.publish(target_to_msg(command, step.stamp, self.frame))
+
+    def _on_step_error(self, step: Step, exc: Exception) -> None:
+        self.get_logger().error(
+            f"step at t={step.obs.time:.3f} gave no target: {exc!r}", throttle_duration_sec=1.0
+        )
+
+
+def main(args: list[str] | None = None) -> None:
+    import rclpy
+    from rclpy.executors import ExternalShutdownException
+
+    rclpy.init(args=args)
+    try:
+        node = PolicyNode()
+    except PolicyLoadError as exc:
+        print(f"policy_node: {exc}", file=sys.stderr, flush=True)
+        rclpy.try_shutdown()
+        sys.exit(EXIT_LOAD_FAILED)
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.close()
+        node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,175 @@
+"""policy_node over ROS: targets for baseline/hold, malformed input rejected, load failures."""
+
+import json
+
+import numpy as np
+import pytest
+from airhockey_description.limits import JOINT_NAMES
+from airhockey_ik.kinematics import ArmKinematics
+from builtin_interfaces.msg import Time
+from geometry_msgs.msg import PointStamped
+from sensor_msgs.msg import JointState
+
+from airhockey_bringup import interfaces
+from airhockey_msgs.msg import MalletTarget, PuckState
+
+pytestmark = pytest.mark.ros
+
+ARM = "left"
+FRAME = interfaces.base_frame(ARM)
+Q0 = np.array([0.0, -0.1961, 0.0, -1.8436, 0.0, 0.9704, 0.0])
+
+
+class Inputs:
+    """Probe-side publishers of the three inputs of the node."""
+
+    def __init__(self, probe) -> None:
+        self.probe = probe
+        self.joints = probe.publisher(interfaces.joint_states(ARM), JointState)
+        self.puck = probe.publisher(interfaces.puck(ARM), PuckState)
+        self.opponent = probe.publisher(interfaces.opponent_mallet(ARM), PointStamped)
+        self.targets = probe.subscribe(interfaces.mallet_target(ARM), MalletTarget)
+        for pub in (self.joints, self.puck, self.opponent):
+            probe.wait_for_subscribers(pub, timeout=30.0)
+        probe.wait_for_publishers(interfaces.mallet_target(ARM), timeout=30.0)
+
+    @staticmethod
+    def stamp(step: int) -> Time:
+        ns = step * 20_000_000
+        return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+
+    def joint_state(self, step: int, q=Q0, names=JOINT_NAMES) -> JointState:
+        msg = JointState()
+        msg.header.stamp = self.stamp(step)
+        msg.name = list(names)
+        msg.position = [float(v) for v in q][: len(names)]
+        msg.velocity = [0.0] * len(msg.position)
+        return msg
+
+    def puck_state(self, step: int, x=1.9, y=0.1, vx=-0.3) -> PuckState:
+        msg = PuckState()
+        msg.header.stamp = self.stamp(step)
+        msg.header.frame_id = FRAME
+        msg.position.x, msg.position.y, msg.position.z = x, y, 0.1
+        msg.velocity.x = vx
+        msg.tracked = True
+        return msg
+
+    def opponent_point(self, step: int) -> PointStamped:
+        msg = PointStamped()
+        msg.header.stamp = self.stamp(step)
+        msg.header.frame_id = FRAME
+        msg.point.x, msg.point.y, msg.point.z = 2.37, 0.0, 0.1645
+        return msg
+
+    def send(self, step: int, joints_first: bool = False, **puck) -> None:
+        msgs = [
+            (self.puck, self.puck_state(step, **puck)),
+            (self.opponent, self.opponent_point(step)),
+        ]
+        joints = (self.joints, self.joint_state(step))
+        for pub, msg in [joints, *msgs] if joints_first else [*msgs, joints]:
+            pub.publish(msg)
+
+    def target_for(self, step: int, timeout: float = 20.0) -> MalletTarget:
+        stamp = self.stamp(step)
+        self.probe.spin_until(
+            lambda: any(m.header.stamp == stamp for m in self.targets.messages),
+            timeout,
+            f"a mallet target stamped {stamp}",
+        )
+        return next(m for m in self.targets.messages if m.header.stamp == stamp)
+
+
+def _start(ros_processes, policy: str, **params):
+    return ros_processes.start_node(
+        "airhockey_policy",
+        "policy_node",
+        name="policy_node",
+        namespace=f"/{ARM}",
+        params={"policy": policy, "stats_period": 1.0, **params},
+    )
+
+
+def test_when_hold_policy_gets_inputs_expect_target_at_fk_stamped_with_joint_state(
+    ros_processes, ros_probe
+):
+    _start(ros_processes, "hold")
+    inputs = Inputs(ros_probe)
+    inputs.send(1)
+    target = inputs.target_for(1)
+    assert target.header.frame_id == FRAME
+    assert target.strategy == MalletTarget.STRATEGY_HOLD
+    expected = ArmKinematics().fk(Q0)[:2]
+    np.testing.assert_allclose([target.position.x, target.position.y], expected, atol=1e-9)
+    inputs.send(2, joints_first=True)  # joint state before its puck/opponent: still one step
+    assert inputs.target_for(2).strategy == MalletTarget.STRATEGY_HOLD
+    ros_processes.assert_alive()
+
+
+def test_when_baseline_plays_a_puck_track_expect_one_target_per_joint_state(
+    ros_processes, ros_probe
+):
+    _start(ros_processes, "baseline")
+    inputs = Inputs(ros_probe)
+    for step in range(1, 16):
+        inputs.send(step, x=2.1 - 0.02 * step, vx=-1.0)
+        target = inputs.target_for(step)
+        assert target.strategy == MalletTarget.STRATEGY_BASELINE
+        assert np.isfinite([target.position.x, target.position.y]).all()
+    stamps = [m.header.stamp for m in inputs.targets.messages]
+    assert stamps == [inputs.stamp(s) for s in range(1, 16)]
+    ros_processes.assert_alive()
+
+
+def _wait_log(probe, child, text: str) -> None:
+    probe.spin_until(lambda: text in child.log_tail(20000), 20.0, f"log line {text!r}")
+
+
+def test_when_inputs_are_malformed_expect_reasons_logged_and_no_target_from_them(
+    ros_processes, ros_probe
+):
+    node = _start(ros_processes, "hold")
+    inputs = Inputs(ros_probe)
+    inputs.send(1)
+    inputs.target_for(1)
+    inputs.puck.publish(inputs.puck_state(2))
+    inputs.opponent.publish(inputs.opponent_point(2))
+    inputs.joints.publish(inputs.joint_state(2, names=JOINT_NAMES[:6]))
+    _wait_log(ros_probe, node, "joint_states lacks joints ['joint7']")
+    bad_q = Q0.copy()
+    bad_q[3] = np.nan
+    inputs.joints.publish(inputs.joint_state(3, q=bad_q))
+    _wait_log(ros_probe, node, "joint_states.position has non-finite values")
+    inputs.puck.publish(inputs.puck_state(4, x=float("inf")))
+    _wait_log(ros_probe, node, "puck.position has non-finite values")
+    inputs.send(5)
+    inputs.target_for(5)
+    stamps = [m.header.stamp for m in inputs.targets.messages]
+    assert stamps == [inputs.stamp(1), inputs.stamp(5)]
+    ros_processes.assert_alive()
+
+
+def _exit_line(ros_processes, policy: str) -> str:
+    child = _start(ros_processes, policy)
+    assert child.popen.wait(timeout=60) == 2
+    lines = [line for line in child.log_tail(20000).splitlines() if "policy_node:" in line]
+    assert len(lines) == 1, child.log_tail()
+    return lines[0]
+
+
+def test_when_checkpoint_is_missing_expect_exit_2_with_one_clear_line(ros_processes, tmp_path):
+    missing = tmp_path / "no_such_policy"
+    line = _exit_line(ros_processes, str(missing))
+    assert "cannot load policy" in line and str(missing) in line
+
+
+def test_when_checkpoint_is_corrupt_expect_exit_2_with_one_clear_line(ros_processes, tmp_path):
+    policy_dir = tmp_path / "corrupt"
+    policy_dir.mkdir()
+    (policy_dir / "agent.json").write_text(
+        json.dumps({"format": "airhockey-policy/1", "strategy": "balanced"})
+    )
+    (policy_dir / "agent.pt").write_bytes(b"\x00 not a torch file")
+    line = _exit_line(ros_processes, str(policy_dir))
+    assert "cannot load policy" in line
