@@ -61,6 +61,8 @@ class TrainConfig:
     dreamer: dict[str, Any] = field(default_factory=dict)  # DreamerConfig overrides
     noise: NoiseConfig = field(default_factory=NoiseConfig)
     selfplay: SelfPlayConfig = field(default_factory=SelfPlayConfig)
+    chunk_steps: int = 64  # env steps a worker plays per request of the learner
+    save_replay: bool = True  # checkpoint the replay too (resume keeps the experience)
     checkpoint_every_s: float = 600.0
     sync_every_updates: int = 50  # how often workers pick up the learner's weights
     history_every_episodes: int = 1000  # kept policy snapshots (two-step uses 8 of them)

@@ -15,11 +15,10 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Protocol
 
 import numpy as np
 from airhockey_description.frames import BASE_FRAMES, Side
-from airhockey_description.types import ArmCommand, ArmObservation, MalletTargetCommand, Strategy
+from airhockey_description.types import ArmObservation, MalletTargetCommand, Strategy
 from airhockey_ik.guard import CommandGuard, GuardConfig
 from airhockey_ik.kinematics import ArmKinematics
 from airhockey_policy.agent.action import ActionFilter
@@ -28,15 +27,9 @@ from airhockey_policy.agent.rewards import reward as strategy_reward
 from airhockey_sim_bridge.sim.match import MatchConfig, MatchEnv
 from airhockey_sim_bridge.sim.noise import NoiseConfig as SimNoiseConfig
 
+from airhockey_training.arm import GuardedPolicy, MalletPolicy
 from airhockey_training.config import NoiseConfig
 from airhockey_training.noise import AgentNoise, sim_noise
-
-
-class MalletPolicy(Protocol):
-    def reset(self, obs: ArmObservation) -> None: ...
-
-    def act(self, obs: ArmObservation) -> MalletTargetCommand: ...
-
 
 OpponentDraw = Callable[[], tuple[str, MalletPolicy]]
 
@@ -60,6 +53,16 @@ class StepOutput:
     opponent: str
 
 
+class _Idle:
+    """Placeholder opponent until the first episode draws one."""
+
+    def reset(self, obs: ArmObservation) -> None:
+        pass
+
+    def act(self, obs: ArmObservation) -> MalletTargetCommand:
+        raise ValueError("no opponent drawn yet")
+
+
 def _is_reset(reason: object) -> bool:
     return reason is not None and int(reason) != 0
 
@@ -81,13 +84,12 @@ class TrainingEnv:
         self.filter = ActionFilter(self.strategy)
         self.noise = AgentNoise(config.noise, np.random.default_rng([seed, 1]))
         self._guard = CommandGuard(self.kin, GuardConfig(strategy=self.strategy))
-        self._opp_guard = CommandGuard(self._opp_kin)
-        self._opp_configs: dict[Strategy, GuardConfig] = {}
+        self._opp = GuardedPolicy(_Idle(), self._opp_kin)
         self.side = Side.LEFT
         self._obs: dict[Side, ArmObservation] | None = None
         self._learner_obs: ArmObservation | None = None
         self._match_over = True
-        self._opponent: MalletPolicy | None = None
+        self._has_opponent = False
         self.opponent_name = ""
         self._ep_reward = 0.0
         self._ep_length = 0
@@ -106,10 +108,9 @@ class TrainingEnv:
         if self._match_over or self._obs is None:
             self._new_match()
         assert self._obs is not None
-        self.opponent_name, self._opponent = self._draw()
-        opp_obs = self._obs[self.side.other]
-        self._opponent.reset(opp_obs)
-        self._select_opponent_guard(Strategy.BASELINE)
+        self.opponent_name, opponent = self._draw()
+        self._opp.begin_episode(self._obs[self.side.other], opponent)
+        self._has_opponent = True
         learner = self._learner_obs
         assert learner is not None
         self.builder.reset(learner)
@@ -117,8 +118,6 @@ class TrainingEnv:
         self.filter.reset(self.kin.fk(q)[:2] if np.all(np.isfinite(q)) else None)
         if self._guard.latched:
             self._guard.clear_fault()
-        if self._opp_guard.latched:
-            self._opp_guard.clear_fault()
         self._ep_reward = 0.0
         self._ep_length = 0
         return self.builder.build(learner, self.noise.own_mallet_offset())
@@ -129,12 +128,12 @@ class TrainingEnv:
         self._set_learner_noise()
         self._obs = self._match.reset(seed=int(self._rng.integers(2**31)))
         self._learner_obs = self._obs[self.side]
-        for guard, side in ((self._guard, self.side), (self._opp_guard, self.side.other)):
-            guard.reset(np.asarray(self._obs[side].joint_positions, dtype=float))
+        self._guard.reset(np.asarray(self._learner_obs.joint_positions, dtype=float))
+        self._opp.guard.reset(np.asarray(self._obs[self.side.other].joint_positions, dtype=float))
         self._match_over = False
 
     def step(self, action: np.ndarray) -> StepOutput:
-        if self._obs is None or self._opponent is None:
+        if self._obs is None or not self._has_opponent:
             raise RuntimeError("TrainingEnv.reset() must be called before step()")
         side, other = self.side, self.side.other
         true_learner = self._obs[side]
@@ -142,7 +141,7 @@ class TrainingEnv:
         learner_cmd = self._guard.step(
             target, true_learner.joint_positions, true_learner.joint_velocities
         ).command
-        opp_cmd = self._opponent_command(self._obs[other])
+        opp_cmd, _ = self._opp.command(self._obs[other])
         result = self._match.step({side: learner_cmd, other: opp_cmd})
         self._obs = result.observations
         self._learner_obs = self._obs[side]
@@ -178,22 +177,6 @@ class TrainingEnv:
             puck_yaw=frame.yaw_to_robot(puck.yaw),
             puck_velocity=np.array([v[0], v[1], puck.velocity[2]]),
         )
-
-    def _opponent_command(self, obs: ArmObservation) -> ArmCommand:
-        guard = self._opp_guard
-        try:
-            target = self._opponent.act(obs)
-        except (ValueError, FloatingPointError):
-            return guard.decelerate().command  # a confused opponent brakes to a hold
-        self._select_opponent_guard(Strategy(target.strategy))
-        return guard.step(target.position, obs.joint_positions, obs.joint_velocities).command
-
-    def _select_opponent_guard(self, strategy: Strategy) -> None:
-        """The opponent's guard limits follow the strategy it plays (baseline: widest box)."""
-        if strategy not in self._opp_configs:
-            ik_strategy = strategy if strategy is not Strategy.HOLD else Strategy.BASELINE
-            self._opp_configs[strategy] = GuardConfig(strategy=ik_strategy)
-        self._opp_guard.config = self._opp_configs[strategy]
 
     def report(self) -> dict:
         return self._match.report()

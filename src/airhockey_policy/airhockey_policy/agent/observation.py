@@ -145,10 +145,11 @@ class ObservationBuilder:
         self._puck_own_half = bool(frame.puck_xy[0] < 0.0)
         self._last_time = float(obs.time) if np.isfinite(obs.time) else 0.0
 
-    def build(self, obs: ArmObservation) -> np.ndarray:
+    def build(self, obs: ArmObservation, own_mallet_offset: np.ndarray | None = None) -> np.ndarray:
+        """The observation vector; `own_mallet_offset` (m) is the training's mallet noise."""
         if self._last is None:
             self.reset(obs)
-        frame = self._frame(obs)
+        frame = self._frame(obs, own_mallet_offset)
         self._advance_timer(obs, frame)
         if self._fresh:
             for stack, value, n in (
@@ -194,7 +195,7 @@ class ObservationBuilder:
         else:
             self._side_time += dt
 
-    def _frame(self, obs: ArmObservation) -> _Frame:
+    def _frame(self, obs: ArmObservation, own_offset: np.ndarray | None = None) -> _Frame:
         last = self._last
         zeros2 = np.zeros(2)
         q_raw = _vector(obs, "joint_positions", N_JOINTS)
@@ -211,9 +212,9 @@ class ObservationBuilder:
         opp = _finite_or(
             normalise_xy(_vector(obs, "opponent_mallet", 2)), last.opp_xy if last else zeros2
         )
-        own = _finite_or(
-            normalise_xy(np.asarray(self._kin.fk(q), dtype=np.float64)[:2]),
-            last.own_xy if last else zeros2,
-        )
+        own_xy = np.asarray(self._kin.fk(q), dtype=np.float64)[:2]
+        if own_offset is not None:
+            own_xy = own_xy + np.asarray(own_offset, dtype=np.float64)[:2]
+        own = _finite_or(normalise_xy(own_xy), last.own_xy if last else zeros2)
         joints = np.clip(q / IIWA14.position, -1.0, 1.0)
         return _Frame(puck_xy=puck, yaw_sc=yaw_sc, own_xy=own, opp_xy=opp, joints=joints)

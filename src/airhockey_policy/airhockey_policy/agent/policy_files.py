@@ -1,0 +1,95 @@
+"""The on-disk layout of a trained policy, shared by training exports, the self-play pool, the
+shipped checkpoints and the policy node:
+
+    <policy dir>/agent.json   {"format", "strategy", "dreamer_size", "dreamer", "env_steps", ...}
+    <policy dir>/agent.pt     the DreamerV3 weights (airhockey_policy.dreamer.checkpoint)
+
+A directory is written next to its destination and renamed into place, so a reader never sees a
+half-written policy.
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+import uuid
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from airhockey_description.types import Strategy
+
+FORMAT = "airhockey-policy/1"
+META_FILE = "agent.json"
+WEIGHTS_FILE = "agent.pt"
+LEARNED = {s.name.lower(): s for s in (Strategy.BALANCED, Strategy.AGGRESSIVE, Strategy.DEFENSIVE)}
+
+
+@dataclass(frozen=True)
+class PolicyFiles:
+    directory: Path
+    strategy: Strategy
+    weights: Path
+    meta: dict[str, Any]
+
+
+def resolve_policy_dir(path: Path) -> Path:
+    """Accept the directory itself or either of its two files."""
+    path = Path(path)
+    if path.is_file() and path.name in (META_FILE, WEIGHTS_FILE):
+        return path.parent
+    return path
+
+
+def read_policy_dir(path: Path) -> PolicyFiles:
+    directory = resolve_policy_dir(path)
+    if not directory.is_dir():
+        raise FileNotFoundError(f"policy directory {directory} does not exist")
+    meta_file, weights = directory / META_FILE, directory / WEIGHTS_FILE
+    for f in (meta_file, weights):
+        if not f.is_file():
+            raise FileNotFoundError(
+                f"policy directory {directory} lacks {f.name} "
+                f"(a policy is {META_FILE} + {WEIGHTS_FILE})"
+            )
+    try:
+        meta = json.loads(meta_file.read_text())
+    except json.JSONDecodeError as exc:
+        raise ValueError(f"{meta_file} is not valid JSON: {exc}") from None
+    if meta.get("format") != FORMAT:
+        raise ValueError(f"{meta_file}: format {meta.get('format')!r}, expected {FORMAT!r}")
+    strategy = LEARNED.get(str(meta.get("strategy")))
+    if strategy is None:
+        raise ValueError(f"{meta_file}: strategy {meta.get('strategy')!r} not in {list(LEARNED)}")
+    return PolicyFiles(directory=directory, strategy=strategy, weights=weights, meta=meta)
+
+
+def write_policy_dir(
+    directory: Path,
+    strategy: str,
+    save_weights: Callable[[Path], None],
+    meta: dict[str, Any] | None = None,
+) -> Path:
+    """Write (or atomically replace) a policy directory; `save_weights(path)` writes agent.pt."""
+    if strategy not in LEARNED:
+        raise ValueError(f"strategy {strategy!r} not in {list(LEARNED)}")
+    directory = Path(directory)
+    directory.parent.mkdir(parents=True, exist_ok=True)
+    tmp = directory.parent / f".{directory.name}.{uuid.uuid4().hex}.tmp"
+    tmp.mkdir()
+    try:
+        save_weights(tmp / WEIGHTS_FILE)
+        data = {"format": FORMAT, "strategy": strategy, **(meta or {})}
+        (tmp / META_FILE).write_text(json.dumps(data, indent=1))
+        old = None
+        if directory.exists():
+            old = directory.parent / f".{directory.name}.{uuid.uuid4().hex}.old"
+            directory.rename(old)
+        tmp.rename(directory)
+        if old is not None:
+            shutil.rmtree(old, ignore_errors=True)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    return directory

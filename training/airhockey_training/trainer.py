@@ -1,0 +1,334 @@
+"""The learner: one DreamerV3 agent, one replay, N environment workers, self-play, resume.
+
+Run directory layout (everything a resumed run needs; each file written atomically):
+
+    config.yaml      the full config of the run
+    progress.json    step/update/episode counters (written last at every checkpoint)
+    learner.pt       agent weights + optimiser state (dreamer.checkpoint)
+    replay.npz       the replay (optional: save_replay)
+    policy/          the newest exported policy (agent.json + agent.pt): what workers act with
+    history/         policy snapshots every `history_every_episodes` (two-step uses them)
+    pool/            the self-play opponent pool (pool.json + snapshot policy dirs)
+    episodes.csv     one row per episode; curve.png the learning curve; tb/ TensorBoard
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+import signal
+import time
+from collections import deque
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+
+from airhockey_training.config import TrainConfig, atomic_write_text, save_config
+from airhockey_training.curves import EpisodeRecord, plot_curve, read_csv, write_csv
+from airhockey_training.selfplay import OpponentPool
+from airhockey_training.workers import ACT_DIM, OBS_DIM, Chunk, make_pool
+
+
+@dataclass
+class Progress:
+    env_steps: int = 0
+    updates: int = 0
+    episodes: int = 0
+    policy_version: int = -1
+    wall_s: float = 0.0  # training time summed over sessions
+
+
+@dataclass(frozen=True)
+class RunPaths:
+    root: Path
+
+    @property
+    def config(self) -> Path:
+        return self.root / "config.yaml"
+
+    @property
+    def progress(self) -> Path:
+        return self.root / "progress.json"
+
+    @property
+    def learner(self) -> Path:
+        return self.root / "learner.pt"
+
+    @property
+    def replay(self) -> Path:
+        return self.root / "replay.npz"
+
+    @property
+    def policy(self) -> Path:
+        return self.root / "policy"
+
+    @property
+    def history(self) -> Path:
+        return self.root / "history"
+
+    @property
+    def pool(self) -> Path:
+        return self.root / "pool"
+
+    @property
+    def episodes(self) -> Path:
+        return self.root / "episodes.csv"
+
+    @property
+    def curve(self) -> Path:
+        return self.root / "curve.png"
+
+
+def load_progress(path: Path) -> Progress:
+    return Progress(**json.loads(Path(path).read_text()))
+
+
+class Trainer:
+    """Builds or resumes the run in `run_dir`; `run()` trains until `total_steps`."""
+
+    def __init__(self, config: TrainConfig, run_dir: Path, progress_bar: bool = True) -> None:
+        import torch
+        from airhockey_policy.dreamer.agent import DreamerAgent, TrainRatio
+        from airhockey_policy.dreamer.config import preset
+        from airhockey_policy.dreamer.replay import Replay
+
+        config.validate()
+        self.config = config
+        self.paths = RunPaths(Path(run_dir))
+        self.paths.root.mkdir(parents=True, exist_ok=True)
+        self.progress_bar = progress_bar
+        torch.set_num_threads(max(1, config.torch_threads))
+        self.dreamer_config = preset(config.dreamer_size, **config.dreamer)
+        self.agent = DreamerAgent(
+            self.dreamer_config, OBS_DIM, ACT_DIM, device=config.device, seed=config.seed
+        )
+        n_envs = max(1, config.workers)
+        self.replay = Replay(self.dreamer_config, OBS_DIM, ACT_DIM, n_envs=n_envs, seed=config.seed)
+        bc = self.dreamer_config
+        self.ratio = TrainRatio(bc.train_ratio, bc.batch_size * bc.batch_length)
+        self.progress = Progress()
+        self.records: list[EpisodeRecord] = []
+        self.resumed = self.paths.progress.exists()
+        if self.resumed:
+            self._restore()
+        save_config(config, self.paths.config)
+        self.pool = OpponentPool.open(self.paths.pool, config.selfplay.capacity, seed=config.seed)
+        if not self.resumed:
+            self._prefill_pool()
+        self._stop = False
+
+    # -- state --------------------------------------------------------------------------------
+
+    def _restore(self) -> None:
+        from airhockey_policy.dreamer.checkpoint import load_checkpoint
+
+        self.progress = load_progress(self.paths.progress)
+        if self.paths.learner.exists():
+            load_checkpoint(self.paths.learner, self.agent)
+        if self.paths.replay.exists():
+            self.replay.load(self.paths.replay)
+        if self.paths.episodes.exists():
+            self.records = read_csv(self.paths.episodes)
+
+    def _prefill_pool(self) -> None:
+        """Two-step, step 2: the pool starts with given checkpoints besides the baseline."""
+        sp = self.config.selfplay
+        for path, strategy in zip(sp.prefill, sp.prefill_strategies, strict=True):
+            self.pool.add(Path(path), strategy)
+
+    def save(self) -> None:
+        from airhockey_policy.dreamer.checkpoint import save_checkpoint
+
+        save_checkpoint(self.paths.learner, self.agent)
+        if self.config.save_replay:
+            self.replay.save(self.paths.replay)
+        write_csv(self.records, self.paths.episodes)
+        self.plot()
+        atomic_write_text(self.paths.progress, json.dumps(asdict(self.progress), indent=1))
+
+    def plot(self) -> None:
+        title = f"{self.config.strategy} ({self.config.preset} preset)"
+        plot_curve(self.records, self.paths.curve, title, window=self.config.score_window)
+
+    def export_policy(self) -> Path:
+        """Write the acting policy to <run>/policy (workers pick it up at episode starts)."""
+        from airhockey_policy.agent.policy_files import write_policy_dir
+        from airhockey_policy.dreamer.checkpoint import save_checkpoint
+
+        meta = {
+            "dreamer_size": self.config.dreamer_size,
+            "dreamer": self.dreamer_config.to_dict(),
+            "env_steps": self.progress.env_steps,
+            "updates": self.progress.updates,
+            "episodes": self.progress.episodes,
+            "run": str(self.paths.root),
+        }
+        write_policy_dir(
+            self.paths.policy,
+            self.config.strategy,
+            lambda p: save_checkpoint(p, self.agent, optimizer=False),
+            meta,
+        )
+        self.progress.policy_version += 1
+        return self.paths.policy
+
+    # -- episodes -----------------------------------------------------------------------------
+
+    def _ingest(self, chunk: Chunk, start_wall: float) -> None:
+        env_id = chunk.worker % self.replay.n_envs
+        for i in range(len(chunk.reward)):
+            self.replay.add(
+                env_id,
+                chunk.obs[i],
+                chunk.action[i],
+                float(chunk.reward[i]),
+                bool(chunk.is_first[i]),
+                bool(chunk.is_last[i]),
+                bool(chunk.is_terminal[i]),
+            )
+        steps_before = self.progress.env_steps
+        self.progress.env_steps += chunk.env_steps
+        for k, (reward, length, opponent) in enumerate(chunk.episodes):
+            self.progress.episodes += 1
+            step = steps_before + int(chunk.env_steps * (k + 1) / len(chunk.episodes))
+            wall = self.progress.wall_s + time.perf_counter() - start_wall
+            self.records.append(
+                EpisodeRecord(step, self.progress.episodes, reward, length, opponent, wall)
+            )
+            self._on_episode()
+
+    def _on_episode(self) -> None:
+        cfg = self.config
+        n = self.progress.episodes
+        snapshot = cfg.selfplay.enabled and n % cfg.selfplay.snapshot_every_episodes == 0
+        history = n % cfg.history_every_episodes == 0
+        if not (snapshot or history):
+            return
+        policy = self.export_policy()
+        if snapshot:
+            self.pool.add(policy, cfg.strategy)
+        if history:
+            dest = self.paths.history / f"ep{n:08d}"
+            tmp = self.paths.history / f".ep{n:08d}.tmp"
+            shutil.rmtree(tmp, ignore_errors=True)
+            shutil.copytree(policy, tmp)
+            shutil.rmtree(dest, ignore_errors=True)
+            tmp.rename(dest)
+
+    # -- main loop ----------------------------------------------------------------------------
+
+    def run(self) -> Progress:
+        cfg, prog = self.config, self.progress
+        from torch.utils.tensorboard import SummaryWriter
+
+        writer = SummaryWriter(str(self.paths.root / "tb"), purge_step=prog.env_steps or None)
+        if prog.policy_version < 0 or not self.paths.policy.exists():
+            self.export_policy()
+        workers = make_pool(cfg, self.paths.root)
+        chunk_steps = max(16, int(cfg.chunk_steps))
+        per_update = self.ratio.per_step
+        backlog_limit = max(1.0, chunk_steps * per_update * workers.size)
+        in_flight: dict[int, int] = {}
+        due = 0
+        start = time.perf_counter()
+        last_ckpt = start
+        last_log_step = prog.env_steps
+        last_log_time, last_log_updates = start, prog.updates
+        metrics_sum: dict[str, float] = {}
+        metrics_n = 0
+        recent = deque((r.reward for r in self.records[-cfg.score_window :]), cfg.score_window)
+        bar = self._bar()
+        previous = signal.getsignal(signal.SIGTERM)
+        signal.signal(signal.SIGTERM, self._request_stop)
+        try:
+            while not self._stop:
+                queued = sum(in_flight.values())
+                if prog.env_steps >= cfg.total_steps and not in_flight:
+                    break
+                for w in range(workers.size):
+                    if w in in_flight or prog.env_steps + queued >= cfg.total_steps:
+                        continue
+                    if due > backlog_limit:
+                        break
+                    workers.request(w, chunk_steps, prog.policy_version)
+                    in_flight[w] = chunk_steps
+                    queued += chunk_steps
+                chunks = workers.poll(0.0 if due > 0 else 0.5)
+                for chunk in chunks:
+                    in_flight.pop(chunk.worker, None)
+                    before = prog.episodes
+                    self._ingest(chunk, start)
+                    new = self.records[len(self.records) - (prog.episodes - before) :]
+                    if len(self.replay) >= cfg.prefill_steps:
+                        due += self.ratio(chunk.env_steps)
+                    if bar is not None:
+                        bar.update(chunk.env_steps)
+                    for r in new:
+                        recent.append(r.reward)
+                        writer.add_scalar("episode/reward", r.reward, r.env_step)
+                        writer.add_scalar("episode/length", r.length, r.env_step)
+                if due > 0 and self.replay.can_sample():
+                    out = self.agent.update(self.replay)
+                    due -= 1
+                    prog.updates += 1
+                    metrics_n += 1
+                    for k, v in out.items():
+                        metrics_sum[k] = metrics_sum.get(k, 0.0) + v
+                    if prog.updates % cfg.sync_every_updates == 0:
+                        self.export_policy()
+                now = time.perf_counter()
+                if prog.env_steps - last_log_step >= cfg.log_every_steps:
+                    dt = max(now - last_log_time, 1e-9)
+                    env_rate = (prog.env_steps - last_log_step) / dt
+                    upd_rate = (prog.updates - last_log_updates) / dt
+                    score = float(np.mean(recent)) if recent else float("nan")
+                    writer.add_scalar("speed/env_steps_per_s", env_rate, prog.env_steps)
+                    writer.add_scalar("speed/updates_per_s", upd_rate, prog.env_steps)
+                    writer.add_scalar("episode/recent_score", score, prog.env_steps)
+                    writer.add_scalar("replay/steps", len(self.replay), prog.env_steps)
+                    writer.add_scalar("selfplay/pool_size", len(self.pool), prog.env_steps)
+                    for k, v in metrics_sum.items():
+                        writer.add_scalar(f"train/{k}", v / max(metrics_n, 1), prog.env_steps)
+                    metrics_sum, metrics_n = {}, 0
+                    if bar is not None:
+                        bar.set_postfix(
+                            env_s=f"{env_rate:.0f}",
+                            upd_s=f"{upd_rate:.2f}",
+                            eps=prog.episodes,
+                            score=f"{score:+.3f}",
+                            pool=len(self.pool),
+                        )
+                    last_log_step, last_log_time = prog.env_steps, now
+                    last_log_updates = prog.updates
+                if now - last_ckpt >= cfg.checkpoint_every_s:
+                    prog.wall_s += now - start
+                    start = now
+                    self.save()
+                    last_ckpt = now
+        finally:
+            signal.signal(signal.SIGTERM, previous)
+            workers.close()
+            prog.wall_s += time.perf_counter() - start
+            self.export_policy()
+            self.save()
+            writer.close()
+            if bar is not None:
+                bar.close()
+        return prog
+
+    def _request_stop(self, signum: int, frame: object) -> None:
+        self._stop = True  # finish the current update, checkpoint, exit
+
+    def _bar(self):
+        if not self.progress_bar:
+            return None
+        from tqdm import tqdm
+
+        return tqdm(
+            total=self.config.total_steps,
+            initial=self.progress.env_steps,
+            unit="step",
+            dynamic_ncols=True,
+            desc=f"{self.config.strategy}",
+        )

@@ -1,0 +1,350 @@
+"""Environment workers feeding the one learner: inline, multiprocessing or Ray actors.
+
+Pull model: the learner asks a worker for `n` environment steps with the current policy
+version; the worker plays them (loading the learner's newest exported policy at episode starts)
+and sends the steps back. The learner only asks for as many steps as the train ratio allows, so
+the ratio holds whatever the relative speed of acting and learning; while workers play, the
+learner trains on what already arrived (one request in flight per worker).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import multiprocessing as mp
+import os
+import time
+import traceback
+from collections import OrderedDict
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Protocol
+
+import numpy as np
+
+from airhockey_training.config import TrainConfig
+from airhockey_training.selfplay import BASELINE, POOL_FILE, OpponentPool, PoolEntry
+
+OBS_DIM, ACT_DIM = 40, 2
+
+
+@dataclass
+class Chunk:
+    """Steps of one worker in time order, in the replay's convention (obs_t, action at obs_t,
+    reward that arrived with obs_t, flags of obs_t)."""
+
+    worker: int
+    obs: np.ndarray  # (n, 40) float32
+    action: np.ndarray  # (n, 2)
+    reward: np.ndarray  # (n,)
+    is_first: np.ndarray  # (n,) bool
+    is_last: np.ndarray
+    is_terminal: np.ndarray
+    env_steps: int  # simulation steps played (records minus the extra terminal records)
+    episodes: list[tuple[float, int, str]] = field(default_factory=list)  # reward, length, opp
+    wall_s: float = 0.0
+
+
+class ChunkBuilder:
+    def __init__(self) -> None:
+        self.rows: list[tuple] = []
+        self.episodes: list[tuple[float, int, str]] = []
+
+    def add(self, obs, action, reward, first, last, terminal) -> None:
+        self.rows.append((obs, action, float(reward), bool(first), bool(last), bool(terminal)))
+
+    def build(self, worker: int, env_steps: int, wall_s: float) -> Chunk:
+        obs, action, reward, first, last, term = zip(*self.rows, strict=True)
+        return Chunk(
+            worker=worker,
+            obs=np.asarray(obs, np.float32),
+            action=np.asarray(action, np.float32),
+            reward=np.asarray(reward, np.float32),
+            is_first=np.asarray(first),
+            is_last=np.asarray(last),
+            is_terminal=np.asarray(term),
+            env_steps=env_steps,
+            episodes=list(self.episodes),
+            wall_s=wall_s,
+        )
+
+
+class EnvWorker:
+    """One environment with the learner's acting policy and pool opponents."""
+
+    OPPONENT_CACHE = 6  # frozen opponent models kept loaded
+
+    def __init__(self, config: TrainConfig, run_dir: Path, index: int) -> None:
+        from airhockey_description.types import Strategy
+        from airhockey_ik.kinematics import ArmKinematics
+
+        from airhockey_training.env import EnvConfig, TrainingEnv
+
+        self.config = config
+        self.run_dir = Path(run_dir)
+        self.index = index
+        seed = config.seed * 1000 + index
+        self.rng = np.random.default_rng([seed, 7])
+        self.opp_kin = ArmKinematics()
+        self._opponents: OrderedDict[str, Any] = OrderedDict()
+        self._pool: OpponentPool | None = None
+        self._pool_mtime = -1.0
+        env_config = EnvConfig(
+            strategy=Strategy[config.strategy.upper()],
+            match_steps=config.match_steps,
+            noise=config.noise,
+        )
+        self.env = TrainingEnv(env_config, self._draw_opponent, seed=seed)
+        self._actor: Any = None
+        self._actor_version = -1
+        self._seed = seed
+        self.obs: np.ndarray | None = None
+        self.first = True
+        self.reward = 0.0
+
+    # -- opponents --------------------------------------------------------------------------
+
+    def _refresh_pool(self) -> None:
+        file = self.run_dir / "pool" / POOL_FILE
+        if not self.config.selfplay.enabled or not file.exists():
+            return
+        mtime = file.stat().st_mtime
+        if mtime != self._pool_mtime:
+            self._pool = OpponentPool.open(file.parent, self.config.selfplay.capacity)
+            self._pool_mtime = mtime
+
+    def _draw_opponent(self) -> tuple[str, Any]:
+        self._refresh_pool()
+        entry = self._pool.sample(self.rng) if self._pool is not None else None
+        if entry is None or entry.is_baseline:
+            return BASELINE, self._opponent(BASELINE, None)
+        try:
+            return entry.name, self._opponent(entry.name, entry)
+        except (FileNotFoundError, ValueError, RuntimeError, OSError):
+            return BASELINE, self._opponent(BASELINE, None)  # replaced meanwhile: baseline
+
+    def _opponent(self, name: str, entry: PoolEntry | None) -> Any:
+        if name in self._opponents:
+            self._opponents.move_to_end(name)
+            return self._opponents[name]
+        if entry is None:
+            from airhockey_policy.baseline.agent import BaselinePolicy
+
+            policy = BaselinePolicy(self.opp_kin)
+        else:
+            from airhockey_policy.agent.dreamer_policy import DreamerPolicy
+
+            assert self._pool is not None
+            policy = DreamerPolicy(
+                self._pool.policy_path(entry),
+                kinematics=self.opp_kin,
+                seed=self._seed,
+                deterministic=False,
+            )
+        self._opponents[name] = policy
+        while len(self._opponents) > self.OPPONENT_CACHE:
+            self._opponents.popitem(last=False)
+        return policy
+
+    # -- acting -------------------------------------------------------------------------------
+
+    def _load_actor(self, version: int) -> None:
+        """The learner's newest exported policy (or a random one before the first export)."""
+        if version == self._actor_version and self._actor is not None:
+            return
+        policy_dir = self.run_dir / "policy"
+        if version >= 0 and (policy_dir / "agent.pt").exists():
+            from airhockey_policy.agent.policy_files import read_policy_dir
+            from airhockey_policy.dreamer.inference import Policy
+
+            try:
+                files = read_policy_dir(policy_dir)
+                self._actor = Policy(files.weights, n_envs=1, seed=self._seed, deterministic=False)
+                self._actor_version = version
+                return
+            except (FileNotFoundError, ValueError, RuntimeError, OSError):
+                pass  # being replaced right now: keep the current actor
+        if self._actor is None:
+            self._actor = RandomActor(self.rng)
+
+    def collect(self, n_steps: int, version: int) -> Chunk:
+        start = time.perf_counter()
+        out = ChunkBuilder()
+        played = 0
+        if self.obs is None:
+            self._load_actor(version)
+            self.obs, self.first, self.reward = self.env.reset(), True, 0.0
+        while played < n_steps:
+            if self.first:
+                self._load_actor(version)
+            action = np.asarray(
+                self._actor.act(self.obs[None], np.array([self.first])), np.float32
+            ).reshape(-1)[:ACT_DIM]
+            out.add(self.obs, action, self.reward, self.first, False, False)
+            step = self.env.step(action)
+            played += 1
+            if step.is_last:
+                out.add(step.obs, np.zeros(ACT_DIM), step.reward, False, True, step.is_terminal)
+                out.episodes.append((step.episode_reward, step.episode_length, step.opponent))
+                self.obs, self.first, self.reward = self.env.reset(), True, 0.0
+            else:
+                self.obs, self.first, self.reward = step.obs, False, step.reward
+        return out.build(self.index, played, time.perf_counter() - start)
+
+
+class RandomActor:
+    """Uniform actions until the learner has exported its first policy."""
+
+    def __init__(self, rng: np.random.Generator) -> None:
+        self.rng = rng
+
+    def act(self, obs: np.ndarray, is_first: np.ndarray) -> np.ndarray:
+        return self.rng.uniform(-1.0, 1.0, (len(obs), ACT_DIM)).astype(np.float32)
+
+
+class WorkerPool(Protocol):
+    size: int
+
+    def request(self, worker: int, n_steps: int, version: int) -> None: ...
+
+    def poll(self, timeout: float) -> list[Chunk]: ...
+
+    def close(self) -> None: ...
+
+
+class InlinePool:
+    """The environment in the learner's process (workers = 0, and the tests' fast path)."""
+
+    def __init__(self, config: TrainConfig, run_dir: Path) -> None:
+        self.size = 1
+        self.worker = EnvWorker(config, run_dir, 0)
+        self._pending: tuple[int, int] | None = None
+
+    def request(self, worker: int, n_steps: int, version: int) -> None:
+        self._pending = (n_steps, version)
+
+    def poll(self, timeout: float) -> list[Chunk]:
+        if self._pending is None:
+            return []
+        n, version = self._pending
+        self._pending = None
+        return [self.worker.collect(n, version)]
+
+    def close(self) -> None:
+        pass
+
+
+def _worker_main(config_dict: dict, run_dir: str, index: int, conn: Any) -> None:
+    """Process body: serve collect requests until told to stop."""
+    import torch
+
+    torch.set_num_threads(1)
+    try:
+        worker = EnvWorker(TrainConfig.from_dict(config_dict), Path(run_dir), index)
+        while True:
+            msg = conn.recv()
+            if msg is None:
+                break
+            n, version = msg
+            conn.send(("ok", worker.collect(n, version)))
+    except (KeyboardInterrupt, EOFError):
+        pass
+    except Exception:  # report the worker's crash to the learner instead of hanging it
+        conn.send(("error", traceback.format_exc()))
+
+
+class ProcessPool:
+    """N worker processes (spawned: no fork of the learner's torch state)."""
+
+    def __init__(self, config: TrainConfig, run_dir: Path) -> None:
+        ctx = mp.get_context("spawn")
+        self.size = config.workers
+        self._conns = []
+        self._procs = []
+        for i in range(self.size):
+            parent, child = ctx.Pipe()
+            proc = ctx.Process(
+                target=_worker_main,
+                args=(config.to_dict(), str(run_dir), i, child),
+                daemon=True,
+                name=f"airhockey-env-{i}",
+            )
+            proc.start()
+            child.close()
+            self._conns.append(parent)
+            self._procs.append(proc)
+
+    def request(self, worker: int, n_steps: int, version: int) -> None:
+        self._conns[worker].send((n_steps, version))
+
+    def poll(self, timeout: float) -> list[Chunk]:
+        ready = mp.connection.wait(self._conns, timeout)
+        chunks = []
+        for conn in ready:
+            try:
+                status, payload = conn.recv()
+            except EOFError:
+                raise RuntimeError("an environment worker died") from None
+            if status == "error":
+                raise RuntimeError(f"environment worker failed:\n{payload}")
+            chunks.append(payload)
+        return chunks
+
+    def close(self) -> None:
+        for conn in self._conns:
+            with contextlib.suppress(BrokenPipeError, OSError):
+                conn.send(None)
+        for proc in self._procs:
+            proc.join(timeout=10)
+            if proc.is_alive():
+                proc.terminate()
+                proc.join(timeout=5)
+
+
+class RayPool:
+    """Workers as Ray actors: the same script scales from this machine to a cluster."""
+
+    def __init__(self, config: TrainConfig, run_dir: Path) -> None:
+        try:
+            import ray
+        except ImportError:
+            raise SystemExit(
+                "--backend ray needs Ray, which is not installed: `pip install ray` (it is not "
+                "in requirements.txt), or use the default backend (mp)."
+            ) from None
+        if not ray.is_initialized():
+            ray.init(address=os.environ.get("RAY_ADDRESS"), ignore_reinit_error=True)
+        self._ray = ray
+        remote = ray.remote(num_cpus=1)(EnvWorker)
+        self.size = config.workers
+        self._actors = [remote.remote(config, Path(run_dir), i) for i in range(self.size)]
+        self._pending: dict[Any, int] = {}
+
+    def request(self, worker: int, n_steps: int, version: int) -> None:
+        self._pending[self._actors[worker].collect.remote(n_steps, version)] = worker
+
+    def poll(self, timeout: float) -> list[Chunk]:
+        if not self._pending:
+            return []
+        done, _ = self._ray.wait(list(self._pending), num_returns=1, timeout=timeout)
+        chunks = []
+        for ref in done:
+            self._pending.pop(ref)
+            chunks.append(self._ray.get(ref))
+        return chunks
+
+    def close(self) -> None:
+        for actor in self._actors:
+            self._ray.kill(actor)
+
+
+def make_pool(config: TrainConfig, run_dir: Path) -> WorkerPool:
+    if config.backend == "inline" or config.workers == 0:
+        return InlinePool(config, run_dir)
+    if config.backend == "ray":
+        return RayPool(config, run_dir)
+    return ProcessPool(config, run_dir)
+
+
+def default_workers() -> int:
+    """What the cores allow: one core stays with the learner."""
+    return max(1, (os.cpu_count() or 2) - 1)
