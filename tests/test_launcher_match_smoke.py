@@ -1,0 +1,36 @@
+"""`make run`'s script: for now a launcher smoke run that says honestly what it did."""
+
+import subprocess
+import sys
+
+import pytest
+from ros_harness import REPO
+
+pytestmark = pytest.mark.ros
+
+
+def test_when_match_script_runs_expect_smoke_run_stopped_cleanly_and_honest_note(tmp_path, ros_env):
+    script = str(REPO / "scripts" / "airhockey_match.py")
+    result = subprocess.run(
+        [sys.executable, script, "--steps", "25", "--seed", "3", "--log-dir", str(tmp_path)],
+        env=ros_env,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert result.returncode == 0, result.stdout + result.stderr
+    assert "[match] smoke run: profile" in result.stdout
+    assert "ended by SIGINT" in result.stdout
+    assert "no match was played" in result.stdout
+    assert len(list(tmp_path.glob("*/run.json"))) == 1
+
+
+def test_when_steps_not_positive_expect_usage_error():
+    result = subprocess.run(
+        [sys.executable, str(REPO / "scripts" / "airhockey_match.py"), "--steps", "0"],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert result.returncode == 2
+    assert "--steps must be positive" in result.stderr
