@@ -151,10 +151,18 @@ class CommandGuard:
         self._last: ArmCommand | None = None  # last command that passed the hard check
         self._fault: Violation | None = None
         self._resync = False
-        cfg = self.config
-        vmax = np.minimum(cfg.velocity_scale * IIWA14.velocity, VELOCITY_BOUND)
+
+    @property
+    def config(self) -> GuardConfig:
+        return self._config
+
+    @config.setter
+    def config(self, config: GuardConfig) -> None:
+        """Swappable between cycles (e.g. when the strategy changes); keeps the last command."""
+        self._config = config
+        vmax = np.minimum(config.velocity_scale * IIWA14.velocity, VELOCITY_BOUND)
         self._inv_vmax = 1.0 / vmax
-        self._dv = (cfg.acceleration * cfg.dt).tolist()
+        self._dv = (config.acceleration * config.dt).tolist()
 
     @property
     def last_command(self) -> ArmCommand | None:
