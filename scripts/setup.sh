@@ -16,7 +16,7 @@ hash_of() { cat "$@" 2>/dev/null | sha256sum | cut -d' ' -f1; }
 CURRENT_STEP="create venv ($PY)"
 if [ ! -x "$VENV/bin/python" ]; then
   step "$CURRENT_STEP"
-  command -v "$PY" >/dev/null || { echo "[setup] $PY not found; set AIRHOCKEY_PYTHON" >&2; exit 1; }
+  command -v "$PY" >/dev/null || { echo "[setup] $PY not found; set AIRHOCKEY_PYTHON" >&2; fail; }
   "$PY" -m venv "$VENV"
 fi
 
