@@ -5,6 +5,7 @@ from __future__ import annotations
 from collections.abc import Callable
 
 from airhockey_training.config import SelfPlayConfig, TrainConfig
+from airhockey_training.workers import default_workers
 
 
 def paper() -> TrainConfig:
@@ -33,14 +34,14 @@ def paper() -> TrainConfig:
 
 
 def cpu() -> TrainConfig:
-    """Two CPU cores: size1m, one env worker beside the learner, train ratio 32 with batch
+    """Two CPU cores: size1m, cores - 1 env workers beside the learner, train ratio 32, batch
     16 x 64 (one update per 32 env steps), horizon 15, replay 1e6 steps, 3 M env steps; the
     self-play snapshot interval is cut to 200 episodes so the pool grows within hours."""
     return TrainConfig(
         preset="cpu",
         device="cpu",
         total_steps=3_000_000,
-        workers=1,
+        workers=default_workers(),
         backend="mp",
         torch_threads=1,
         prefill_steps=5_000,

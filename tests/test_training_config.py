@@ -1,0 +1,46 @@
+"""Training config: presets, --set overrides and the saved full config."""
+
+from __future__ import annotations
+
+import pytest
+from airhockey_training.config import apply_overrides, load_config, save_config
+from airhockey_training.presets import make_preset
+
+
+def test_when_paper_preset_expect_the_papers_setup():
+    cfg = make_preset("paper")
+    assert cfg.dreamer_size == "size12m" and cfg.workers == 10
+    d = cfg.dreamer
+    assert (d["train_ratio"], d["batch_size"], d["batch_length"]) == (512.0, 32, 64)
+    assert d["imag_horizon"] == 50 and d["replay_capacity"] == 10_000_000
+    assert cfg.selfplay.capacity == 25 and cfg.selfplay.snapshot_every_episodes == 1000
+
+
+def test_when_overrides_are_given_expect_typed_nested_values():
+    cfg = apply_overrides(
+        make_preset("cpu"),
+        ["total_steps=1e6", "dreamer.imag_horizon=50", "selfplay.enabled=false", "seed=7"],
+    )
+    assert cfg.total_steps == 1_000_000 and isinstance(cfg.total_steps, int)
+    assert cfg.dreamer["imag_horizon"] == 50
+    assert cfg.selfplay.enabled is False and cfg.seed == 7
+
+
+@pytest.mark.parametrize(
+    "bad", ["nosuchfield=1", "selfplay.nosuch=1", "total_steps", "total_steps=1.5", "seed.x=1"]
+)
+def test_when_override_is_bad_expect_clear_error(bad):
+    with pytest.raises(ValueError, match="override"):
+        apply_overrides(make_preset("cpu"), [bad])
+
+
+def test_when_unknown_dreamer_field_expect_validation_error():
+    cfg = apply_overrides(make_preset("cpu"), ["dreamer.not_a_field=3"])
+    with pytest.raises(ValueError, match="unknown DreamerConfig"):
+        cfg.validate()
+
+
+def test_when_config_is_saved_expect_identical_after_load(tmp_path):
+    cfg = apply_overrides(make_preset("cpu"), ["noise.puck_std=0.003", "strategy=defensive"])
+    save_config(cfg, tmp_path / "config.yaml")
+    assert load_config(tmp_path / "config.yaml") == cfg

@@ -1,0 +1,53 @@
+"""The evaluation command on 2 short matches (issue 7 item 7)."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+@pytest.mark.slow
+def test_when_two_short_matches_are_evaluated_expect_results_file_plot_and_json_line(tmp_path):
+    out = tmp_path / "eval.json"
+    cmd = [
+        sys.executable,
+        str(ROOT / "training" / "evaluate.py"),
+        "--left", "baseline", "--right", "hold",
+        "--matches", "2", "--steps", "250", "--seed", "3", "--workers", "2",
+        "--output", str(out),
+    ]  # fmt: skip
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=300, env=os.environ)
+    assert proc.returncode == 0, proc.stderr
+    summary = json.loads(proc.stdout.strip().splitlines()[-1])
+    assert summary["matches"] == 2
+    assert 0 <= summary["draws"] <= 2
+    for side in ("left", "right"):
+        s = summary[side]
+        for key in (
+            "wins", "score_per_match", "goals_per_match", "faults_per_match",
+            "penalty_points_max", "inference_ms_p99",
+        ):  # fmt: skip
+            assert key in s
+        assert s["inference_ms_p99"] > 0
+    assert summary["left"]["wins"] + summary["right"]["wins"] + summary["draws"] == 2
+    results = json.loads(out.read_text())
+    assert [m["seed"] for m in results["matches"]] == [3, 4]
+    assert all(m["steps"] == 250 for m in results["matches"])
+    assert out.with_suffix(".png").stat().st_size > 1000
+
+
+def test_when_agent_is_unknown_expect_exit_2_with_message(tmp_path):
+    cmd = [
+        sys.executable, str(ROOT / "training" / "evaluate.py"),
+        "--left", "nonsense", "--right", "hold", "--matches", "1", "--steps", "10",
+    ]  # fmt: skip
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=120, env=os.environ)
+    assert proc.returncode == 2
+    assert "unknown policy" in proc.stderr

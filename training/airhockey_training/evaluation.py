@@ -1,0 +1,137 @@
+"""Head-to-head evaluation: N tournament matches between two agents, in parallel processes.
+
+Each arm runs its policy behind its own CommandGuard; the time the policy and the guard take is
+measured per step and handed to the simulation as the computation time (late answers are
+held and penalised, as in the tournament). The per-match report is the simulation's
+(`MatchEnv.report()`) plus the measured inference times.
+"""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+SIDES = ("left", "right")
+
+
+@dataclass(frozen=True)
+class MatchSpec:
+    left: str
+    right: str
+    steps: int
+    seed: int
+    index: int
+
+
+def play_match(spec: MatchSpec) -> dict:
+    """One match; returns the simulation's report plus per-arm inference times."""
+    import torch
+    from airhockey_description.frames import Side
+    from airhockey_ik.kinematics import ArmKinematics
+    from airhockey_policy.agent.registry import make_policy
+    from airhockey_sim_bridge.sim.match import MatchConfig, MatchEnv
+
+    from airhockey_training.arm import GuardedPolicy
+
+    torch.set_num_threads(1)
+    env = MatchEnv(MatchConfig(steps=spec.steps), seed=spec.seed)
+    obs = env.reset(seed=spec.seed)
+    arms = {}
+    for side, name in ((Side.LEFT, spec.left), (Side.RIGHT, spec.right)):
+        kin = ArmKinematics()
+        policy = make_policy(name, kinematics=kin, seed=spec.seed, match_steps=spec.steps)
+        arms[side] = GuardedPolicy(policy, kin)
+        arms[side].reset(obs[side])
+    times: dict[Side, list[float]] = {side: [] for side in Side}
+    while True:
+        commands, compute = {}, {}
+        for side, arm in arms.items():
+            commands[side], compute[side] = arm.command(obs[side])
+            times[side].append(compute[side])
+        result = env.step(commands, compute_time=compute)
+        obs = result.observations
+        if result.events.match_over:
+            break
+    report = env.report()
+    report["index"], report["seed"] = spec.index, spec.seed
+    report["agents"] = {"left": spec.left, "right": spec.right}
+    for side in Side:
+        ms = 1000.0 * np.asarray(times[side])
+        report["arms"][side.value]["inference_ms"] = {
+            "mean": float(ms.mean()),
+            "p99": float(np.percentile(ms, 99)),
+            "max": float(ms.max()),
+        }
+    return report
+
+
+def run_matches(
+    left: str, right: str, matches: int, steps: int, seed: int = 0, workers: int = 1
+) -> list[dict]:
+    specs = [MatchSpec(left, right, steps, seed + i, i) for i in range(matches)]
+    if workers <= 1 or matches == 1:
+        return [play_match(s) for s in specs]
+    with mp.get_context("spawn").Pool(min(workers, matches)) as pool:
+        return pool.map(play_match, specs, chunksize=1)
+
+
+def summarise(left: str, right: str, reports: list[dict]) -> dict:
+    """The issue's JSON: matches, draws and per-side means over the matches."""
+    if not reports:
+        raise ValueError("no match reports to summarise")
+    summary: dict = {"matches": len(reports), "draws": sum(r["winner"] == "draw" for r in reports)}
+    for side, agent in zip(SIDES, (left, right), strict=True):
+        arms = [r["arms"][side] for r in reports]
+
+        def mean(key: str, arms: list[dict] = arms) -> float:
+            return float(np.mean([a[key] for a in arms]))
+
+        summary[side] = {
+            "agent": agent,
+            "wins": sum(r["winner"] == side for r in reports),
+            "score_per_match": mean("score"),
+            "goals_per_match": mean("goals"),
+            "faults_per_match": mean("faults"),
+            "penalty_points_mean": mean("penalty_points"),
+            "penalty_points_max": float(max(a["penalty_points"] for a in arms)),
+            "inference_ms_mean": float(np.mean([a["inference_ms"]["mean"] for a in arms])),
+            "inference_ms_p99": float(max(a["inference_ms"]["p99"] for a in arms)),
+        }
+    return summary
+
+
+def plot_scores(reports: list[dict], summary: dict, path: Path) -> None:
+    """Bar chart of each side's score per match."""
+    import os
+    import tempfile
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    idx = np.arange(len(reports))
+    fig, ax = plt.subplots(figsize=(max(5, 0.5 * len(reports) + 3), 3.5), dpi=100)
+    for k, side in enumerate(SIDES):
+        scores = [r["arms"][side]["score"] for r in reports]
+        label = f"{side}: {summary[side]['agent']} ({summary[side]['score_per_match']:.2f}/match)"
+        ax.bar(idx + (k - 0.5) * 0.4, scores, width=0.4, label=label)
+    ax.set_xlabel("match")
+    ax.set_ylabel("score")
+    ax.set_xticks(idx)
+    ax.legend(fontsize=8)
+    ax.set_title(f"{summary['matches']} matches, {summary['draws']} draws")
+    fig.tight_layout()
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".png")
+    os.close(fd)
+    try:
+        fig.savefig(tmp, format="png")
+        os.replace(tmp, path)
+    finally:
+        plt.close(fig)
+        Path(tmp).unlink(missing_ok=True)

@@ -1,0 +1,67 @@
+"""Evaluate two agents head to head over tournament matches (matches run in parallel processes).
+
+AGENT: baseline | hold | ensemble | ensemble:<root> | balanced | aggressive | defensive |
+a policy directory (agent.json + agent.pt), e.g. <run>/policy. Writes a JSON results file (the
+per-match reports and the summary) and a PNG of the score per match; the last stdout line is the
+summary as one JSON object.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+from airhockey_training.config import atomic_write_text
+from airhockey_training.evaluation import plot_scores, run_matches, summarise
+from airhockey_training.workers import default_workers
+
+
+def _slug(spec: str) -> str:
+    name = Path(spec).name if ("/" in spec or spec.startswith(".")) else spec
+    return "".join(c if c.isalnum() or c in "-_" else "_" for c in name) or "agent"
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument("--left", required=True, metavar="AGENT")
+    parser.add_argument("--right", required=True, metavar="AGENT")
+    parser.add_argument("--matches", type=int, default=20)
+    parser.add_argument("--steps", type=int, default=45_000, help="control steps per match")
+    parser.add_argument("--seed", type=int, default=0, help="match i uses seed + i")
+    parser.add_argument("--workers", type=int, default=default_workers())
+    parser.add_argument(
+        "--output", type=Path, help="results JSON (default eval_results/<left>_vs_<right>.json)"
+    )
+    args = parser.parse_args(argv)
+    if args.matches < 1 or args.steps < 1 or args.workers < 1:
+        print("evaluate.py: --matches, --steps and --workers must be >= 1", file=sys.stderr)
+        return 2
+    from airhockey_policy.agent.registry import make_policy
+
+    for spec in (args.left, args.right):  # fail fast, before any process starts
+        try:
+            make_policy(spec)
+        except (ValueError, FileNotFoundError) as exc:
+            print(f"evaluate.py: {exc}", file=sys.stderr)
+            return 2
+    output = args.output or Path("eval_results") / f"{_slug(args.left)}_vs_{_slug(args.right)}.json"
+    start = time.perf_counter()
+    reports = run_matches(args.left, args.right, args.matches, args.steps, args.seed, args.workers)
+    summary = summarise(args.left, args.right, reports)
+    summary["steps"], summary["seed"] = args.steps, args.seed
+    summary["wall_s"] = round(time.perf_counter() - start, 2)
+    summary["results"] = str(output)
+    summary["plot"] = str(output.with_suffix(".png"))
+    atomic_write_text(output, json.dumps({"summary": summary, "matches": reports}, indent=1))
+    plot_scores(reports, summary, output.with_suffix(".png"))
+    print(json.dumps(summary))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
