@@ -66,6 +66,10 @@ class GuardConfig:
     workspace: Workspace | None = None  # None: WORKSPACES[strategy]
     weights: tuple[float, float, float] | None = PAPER_WEIGHTS  # None: singular-value weights
     soft_limit_gain: float = 20.0  # 1/s: velocity bound k * (distance to the position bound)
+    # Targets are also kept this far inside the end-effector constraint box: the linear IK step
+    # overshoots a target on the border by up to ~1 mm, and the hard check would then latch
+    # (the aggressive box IS the constraint box in x_min and |y|).
+    box_margin: float = 0.003
     acceleration: np.ndarray = field(default_factory=lambda: IIWA14.acceleration.copy())
 
     def __post_init__(self) -> None:
@@ -80,6 +84,14 @@ class GuardConfig:
             raise ValueError(f"velocity_scale must be in (0, 1], got {self.velocity_scale}")
         if self.workspace is None:
             self.workspace = WORKSPACES.get(self.strategy, WORKSPACES[Strategy.BALANCED])
+        if not 0.0 <= self.box_margin < 0.05:
+            raise ValueError(f"box_margin must be in [0, 0.05) m, got {self.box_margin}")
+        c, w = CARTESIAN, self.workspace
+        self.target_box = Workspace(
+            x_min=max(w.x_min, c.ee_x_min + self.box_margin),
+            x_max=w.x_max,
+            y_max=min(w.y_max, c.ee_y_abs_max - self.box_margin),
+        )
         self.acceleration = np.asarray(self.acceleration, dtype=float)
         if self.acceleration.shape != (N_JOINTS,) or not np.all(self.acceleration > 0):
             raise ValueError("acceleration must be 7 positive values")
@@ -230,8 +242,8 @@ class CommandGuard:
         prev = self._last
         dt = cfg.dt
         k = cfg.soft_limit_gain
-        # 2. Clamp the target to the workspace; z at the mallet height.
-        x, y = cfg.workspace.clamp(target).tolist()
+        # 2. Clamp the target to the workspace (within the box margin); z at the mallet height.
+        x, y = cfg.target_box.clamp(target).tolist()
         # 3. IK from the measured state (the paper's step); one common factor keeps every joint
         #    under min(strategy scale x limit, 95 % constraint) without changing the direction.
         jac, xdot = task_velocity(self.kin, q, np.array([x, y, MALLET_Z]), dt, cfg.weights)
