@@ -64,7 +64,13 @@
                                damping="0" frictionloss="0"/>
                         <inertial pos="0 0 0.0345" mass="0.283" diaginertia="0.00025 0.00025 0.00033"/>
                         <site name="ee" pos="0 0 0" size="0.01"/>
-                        <geom name="mallet" class="mallet" pos="0 0 0.0345"/>
+                        <!-- Collision cylinder centred 0.0545 below the ee point (nominally
+                             spanning 2 cm below to 4 cm above the table surface, which it does
+                             not collide with): the puck (z 0..0.006) meets its SIDE for any ee
+                             height in the constraint band 0.1645 +- 0.02. Centred at 0.0345 its
+                             cap sat at the table, and a few mm of ee lift made mallet-puck
+                             contacts take near-vertical normals (shots off by up to 20 deg). -->
+                        <geom name="mallet" class="mallet" pos="0 0 0.0545"/>
                       </body>
                     </body>
                   </body>
