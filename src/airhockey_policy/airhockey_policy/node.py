@@ -144,8 +144,14 @@ class PolicyNode(Node):
         self.create_timer(stats_period, self._report, clock=Clock(clock_type=ClockType.STEADY_TIME))
 
     def close(self) -> None:
+        """Stop the inference thread and log the last timing report (after a SIGINT the
+        context is already shut down, so it goes to stdout, not to /rosout)."""
         self._worker.stop()
-        self._report()
+        line = self._stats_line()
+        if line and self.context.ok():
+            self.get_logger().info(line)
+        elif line:
+            print(f"[{self.get_logger().name}] final: {line}", flush=True)
 
     # -- parameters and logging ---------------------------------------------------------------
 
@@ -162,9 +168,14 @@ class PolicyNode(Node):
             self.get_logger().warning(f"rejected input: {reason} ({self.rejected} so far)")
 
     def _report(self) -> None:
+        line = self._stats_line()
+        if line:
+            self.get_logger().info(line)
+
+    def _stats_line(self) -> str | None:
         stats = self._worker.stats()
         if stats is None:
-            return
+            return None
         line = f"{stats.line()}; rejected inputs {self.rejected}"
         active = getattr(self.policy, "active", None)
         estimate = getattr(self.policy, "estimate", None)
@@ -173,7 +184,7 @@ class PolicyNode(Node):
                 f"; active {active.name.lower()}, estimated score {estimate.score}, "
                 f"expected penalty {estimate.penalty:.2f}"
             )
-        self.get_logger().info(line)
+        return line
 
     # -- executor thread: inputs ---------------------------------------------------------------
 
