@@ -3,7 +3,7 @@
   shared/SPEC.md section 1 (world frame: origin at the table centre, z up, surface at z = 0).
   The two arms (iiwa14.xml) are attached by airhockey_sim_bridge/sim/scene.py.
   Collision bits: rims contype 1; puck contype 2 / conaffinity 5 (rims and mallets); mallets get
-  contype 4 / conaffinity 1 in scene.py. The table surface and all visual shapes never collide:
+  contype 4 / conaffinity 0 in scene.py (they touch only the puck). The table surface and all visual shapes never collide:
   the puck floats on its slide joints.
 -->
 <mujoco model="airhockey_table">

@@ -14,7 +14,6 @@ every substep. The PD terms, the interpolation, the limiter and the torque clipp
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from enum import Enum
 
 import numpy as np
@@ -49,17 +48,19 @@ def interpolate(
     ends_only: bool = False,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Set points (q, qd, qdd), each (20, n) (or (2, n): first and last substep), from the
-    previous set point (q0, qd0) to the command (q1, qd1)."""
+    previous set point (q0, qd0) to the command (q1, qd1). For the affine modes qdd is
+    constant and returned as one (n,) row."""
     s = _S_ENDS if ends_only else _S_ALL
     dq = q1 - q0
     if mode is Interpolation.LINEAR:
         q = q0 + s * dq
-        qd = qd0 + s * (qd1 - qd0)
-        qdd = np.broadcast_to((qd1 - qd0) / _T, q.shape)
+        dqd = qd1 - qd0
+        qd = qd0 + s * dqd
+        qdd = dqd / _T  # (n,): constant, broadcasts over the rows
     elif mode is Interpolation.Q_LINEAR:
         q = q0 + s * dq
-        qd = np.broadcast_to(dq / _T, q.shape)
-        qdd = np.zeros_like(q)
+        qd = np.tile(dq / _T, (s.shape[0], 1))
+        qdd = np.zeros(q.shape[1])
     else:
         # Hermite cubic q(t) = q0 + qd0 t + a2 t^2 + a3 t^3 on [0, T].
         t = s * _T
@@ -71,7 +72,6 @@ def interpolate(
     return q, qd, qdd
 
 
-@dataclass(frozen=True)
 class JointLimiter:
     """The challenge's joint safety limiter (k = 20) for n stacked joints.
 
@@ -80,9 +80,15 @@ class JointLimiter:
     velocity clipped to them and the position clipped to p + bound * 1 ms.
     """
 
-    position: np.ndarray  # (n,) q_max
-    velocity: np.ndarray  # (n,) v_max
-    k: float = LIMITER_K
+    def __init__(self, position: np.ndarray, velocity: np.ndarray, k: float = LIMITER_K) -> None:
+        self.position = np.asarray(position, float)  # (n,) q_max
+        self.velocity = np.asarray(velocity, float)  # (n,) v_max
+        self.k = k
+        # Fast accept (passes_affine): start and end positions where no narrowing applies,
+        # end velocities, and the constant position step as a velocity.
+        safe = self.position - self.velocity / k
+        v = self.velocity
+        self._fast_bounds = np.concatenate((safe, safe, safe, v, v, v))
 
     def passes(self, q: np.ndarray, qd: np.ndarray, prev: np.ndarray) -> bool:
         """True when no set point row (q[i], qd[i]) after prev[i] would be clipped."""
@@ -93,7 +99,14 @@ class JointLimiter:
 
     def passes_affine(self, q_ends: np.ndarray, qd_ends: np.ndarray, q_start: np.ndarray) -> bool:
         """Exact check for an affine cycle from its first and last rows: every bound is affine,
-        concave or convex in the substep index, so its worst case is at an end."""
+        concave or convex in the substep index, so its worst case is at an end.
+
+        Fast accept first: away from the position limits (|p| <= q_max - v / k) the bounds are
+        just +-v, so the cycle passes when its velocities and position steps stay within v."""
+        step = (q_ends[0] - q_start) / PHYSICS_DT
+        values = np.concatenate((q_start, q_ends.ravel(), qd_ends.ravel(), step))
+        if (np.abs(values) <= self._fast_bounds).all():
+            return True
         dq = (q_ends[1] - q_ends[0]) / (SUBSTEPS - 1)
         prev = np.vstack((q_start, q_ends[1] - dq))
         return self.passes(q_ends, qd_ends, prev)
@@ -153,13 +166,16 @@ def pd_torque(
     return np.clip(tau, -torque_limit, torque_limit)
 
 
-def mallet_flat_angles(link7_rotation: np.ndarray) -> np.ndarray:
-    """Universal-joint angles (about x, then y) that point the mallet axis straight down.
+def mallet_flat_angles(link7_rotations: np.ndarray) -> np.ndarray:
+    """Universal-joint angles (a about x, then b about y) that point each mallet axis down.
 
-    The mallet frame is link7's frame rotated by Rx(a) Ry(b); its z axis must equal world -z,
-    i.e. Rx(a) Ry(b) e_z = R7^T (0, 0, -1) = r, which gives b = asin(r_x), a = atan2(-r_y, r_z).
+    link7_rotations: (k, 9) row-major rotation matrices R7 (MuJoCo xmat). The mallet frame is
+    link7's frame rotated by Rx(a) Ry(b); its z axis must equal world -z, i.e.
+    Rx(a) Ry(b) e_z = R7^T (0, 0, -1) = r, so b = asin(r_x), a = atan2(-r_y, r_z).
+    Returns (2k,): a0, b0, a1, b1, ...
     """
-    r = -link7_rotation[2, :]  # R7^T (0, 0, -1): minus the third row of R7
-    b = np.arcsin(np.clip(r[0], -1.0, 1.0))
-    a = np.arctan2(-r[1], r[2])
-    return np.array([a, b])
+    angles = np.empty(2 * link7_rotations.shape[0])
+    # r = R7^T (0, 0, -1) = -(R7[2, 0], R7[2, 1], R7[2, 2])
+    angles[1::2] = np.arcsin(np.clip(-link7_rotations[:, 6], -1.0, 1.0))
+    angles[0::2] = np.arctan2(link7_rotations[:, 7], -link7_rotations[:, 8])
+    return angles

@@ -13,6 +13,8 @@ occur within it (a conservative distance bound, see `_contact_possible`).
 
 from __future__ import annotations
 
+import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import mujoco
@@ -49,7 +51,10 @@ Q0 = np.array([0.0, -0.1961, 0.0, -1.8436, 0.0, 0.9704, 0.0])
 EE_HOME = np.array([0.65, 0.0, 0.1645])  # robot frame
 VELOCITY_FILTER = 0.274  # qd_f = a qd + (1 - a) qd_f_prev per control step
 PUCK_HEIGHT = TABLE.puck_half_height  # world z of the puck centre
-MAX_MALLET_SPEED = 6.0  # m/s, bound used only to decide whether a contact is possible
+MAX_MALLET_ACCEL = 400.0  # m/s^2, bound used only to decide whether a contact is possible
+CONTACT_SLACK = 0.005  # m
+_HALF_LENGTH, _HALF_WIDTH = TABLE.half_length, TABLE.half_width
+_PUCK_R, _MALLET_R = TABLE.puck_radius, TABLE.mallet_radius
 
 SIDES = (Side.LEFT, Side.RIGHT)  # order of the stacked 14-joint vectors
 _KP14 = np.tile(KP, 2)
@@ -57,6 +62,7 @@ _KD14 = np.tile(KD, 2)
 _TORQUE14 = np.tile(IIWA14.torque, 2)
 _ZERO7 = np.zeros(N_JOINTS)
 _ZERO7.setflags(write=False)
+_NO_CONTACT = int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
 
 
 @dataclass
@@ -118,8 +124,6 @@ class StepResult:
 
 @dataclass
 class _ArmState:
-    qd_filtered: np.ndarray
-    mallet_target: np.ndarray  # (2,)
     monitor: ConstraintMonitor
     noise: ObservationNoise
     held_commands: int = 0
@@ -153,13 +157,42 @@ class MatchEnv:
         order = [self.arm[s] for s in SIDES]
         self._qpos14 = np.concatenate([a.qpos for a in order])
         self._dof14 = np.concatenate([a.dof for a in order])
-        self._act14 = np.concatenate([a.actuators for a in order])
         self._ix14 = np.ix_(self._dof14, self._dof14)
+        self._act14 = _block(np.concatenate([a.actuators for a in order]))
+        self._mallet_acts = _block(np.concatenate([a.mallet_actuators for a in order]))
+        # Both arms' joints as (2, 7) strided views of qpos / qvel (each arm: 7 joints, then
+        # its 2 mallet joints), so reading them needs no gather.
+        first = int(order[0].qpos[0])
+        if not np.array_equal(self._qpos14, _arm_layout(first)) or not np.array_equal(
+            self._dof14, _arm_layout(int(order[0].dof[0]))
+        ):
+            raise RuntimeError("unexpected joint layout in the scene model")
+        self._q_view = self.data.qpos[first : first + 18].reshape(2, 9)[:, :N_JOINTS]
+        dof0 = int(order[0].dof[0])
+        self._qd_view = self.data.qvel[dof0 : dof0 + 18].reshape(2, 9)[:, :N_JOINTS]
         self._limiter = JointLimiter(np.tile(IIWA14.position, 2), np.tile(IIWA14.velocity, 2))
         self._set_q = np.zeros(2 * N_JOINTS)  # limited set point at the end of the last cycle
         self._set_qd = np.zeros(2 * N_JOINTS)
         self._q_cmd = np.zeros(2 * N_JOINTS)
         self._qd_cmd = np.zeros(2 * N_JOINTS)
+        self._puck_x, self._puck_y = int(self.puck.qpos[0]), int(self.puck.qpos[1])
+        self._ee_sites = [a.ee_site for a in order]
+        self._site_vel = np.zeros(6)
+        self._saved_state = np.zeros(
+            mujoco.mj_stateSize(self.model, mujoco.mjtState.mjSTATE_INTEGRATION)
+        )
+        self._puck_q, self._puck_v = self.puck.qpos, self.puck.dof
+        self._wrists = np.array([a.wrist_body for a in order])
+        self._links = np.array([b for a in order for b in (a.elbow_body, a.wrist_body)])
+        self._mallet_target = np.zeros(4)
+        self._qd_f = np.zeros((2, N_JOINTS))  # low-pass filtered joint velocities
+        frames = [BASE_FRAMES[s] for s in SIDES]
+        for f in frames:  # the SPEC's bases: yaw 0 or pi, so robot = flip * (world - t)
+            assert np.allclose(np.abs(np.diag(f.rotation)), 1.0)
+        self._base_t = np.array([f.translation for f in frames])
+        self._flip = np.array([np.diag(f.rotation) for f in frames])
+        self._base_yaw = np.array([f.yaw for f in frames])
+        self.gating_misses = 0  # gated cycles re-run because a contact appeared (diagnostic)
         self.rules = Rules(self.config.rules)
         self.initial_q = self._refine_home(Q0)
         self.trajectory: list[np.ndarray] = []
@@ -220,19 +253,18 @@ class MatchEnv:
             d.qpos[self.arm[side].qpos] = q
             self._set_q[i * N_JOINTS : (i + 1) * N_JOINTS] = q
             self._arms[side] = _ArmState(
-                qd_filtered=np.zeros(N_JOINTS),
-                mallet_target=np.zeros(2),
                 monitor=ConstraintMonitor(),
                 noise=ObservationNoise(self.config.noise[side], noise_rngs[i]),
             )
         mujoco.mj_kinematics(m, d)
-        for side, a in self.arm.items():
-            target = mallet_flat_angles(d.xmat[a.wrist_body].reshape(3, 3))
-            d.qpos[a.mallet_qpos] = target
-            self._arms[side].mallet_target = target
+        target = mallet_flat_angles(d.xmat[self._wrists])
+        for i, a in enumerate(self.arm[s] for s in SIDES):
+            d.qpos[a.mallet_qpos] = target[2 * i : 2 * i + 2]
             d.act[a.actuators] = d.qpos[a.qpos]
-            d.act[a.mallet_actuators] = target
+        d.act[self._mallet_acts] = target
+        self._mallet_target = target
         self._set_qd[:] = 0.0
+        self._qd_f[:] = 0.0
         self._place_puck(puck_position, puck_velocity, start_side)
         mujoco.mj_forward(m, d)
         self.trajectory = [d.qpos.copy()] if self.config.record else []
@@ -337,26 +369,53 @@ class MatchEnv:
         self._set_q, self._set_qd = q[-1].copy(), qd[-1].copy()
         self._ramp_mallets()
         self._disturb()
-        gated = self.config.contact_gating and not self._contact_possible()
-        if gated:
-            m.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
         if ramp is not None:
             d.act[self._act14] = ramp[0]
             d.ctrl[self._act14] = ramp[1]
-            mujoco.mj_step(m, d, SUBSTEPS)
+            substeps = self._substeps_ramp
         elif self._exact:
-            self._substeps_exact(q, qd, qdd)
+            qdd = np.broadcast_to(qdd, q.shape)
+            substeps = lambda: self._substeps_exact(q, qd, qdd)  # noqa: E731
         else:
             act = activations(q, qd, qdd, mass, bias, _KP14, _KD14)
-            d.ctrl[self._act14] = 0.0
-            for i in range(SUBSTEPS):
-                d.act[self._act14] = act[i]
-                mujoco.mj_step(m, d)
-        if gated:
-            m.opt.disableflags &= ~mujoco.mjtDisableBit.mjDSBL_CONTACT
-        mujoco.mj_kinematics(m, d)
+            substeps = lambda: self._substeps_table(act)  # noqa: E731
+        if self.config.contact_gating and not self._contact_possible():
+            self._run_gated(substeps)
+        else:
+            substeps()
+            mujoco.mj_kinematics(m, d)
         self.step_count += 1
         return self._after_physics(events, times)
+
+    def _substeps_ramp(self) -> None:
+        mujoco.mj_step(self.model, self.data, SUBSTEPS)
+
+    def _substeps_table(self, act: np.ndarray) -> None:
+        d = self.data
+        d.ctrl[self._act14] = 0.0
+        for i in range(SUBSTEPS):
+            d.act[self._act14] = act[i]
+            mujoco.mj_step(self.model, d)
+
+    def _run_gated(self, substeps: Callable[[], None]) -> None:
+        """Run the cycle without collision detection; if it ends in contact, redo it with."""
+        m, d = self.model, self.data
+        state = self._saved_state
+        mujoco.mj_getState(m, d, state, mujoco.mjtState.mjSTATE_INTEGRATION)
+        ctrl = d.ctrl.copy()
+        m.opt.disableflags |= _NO_CONTACT
+        try:
+            substeps()
+        finally:
+            m.opt.disableflags &= ~_NO_CONTACT
+        mujoco.mj_kinematics(m, d)
+        mujoco.mj_collision(m, d)
+        if d.ncon:
+            self.gating_misses += 1
+            mujoco.mj_setState(m, d, state, mujoco.mjtState.mjSTATE_INTEGRATION)
+            d.ctrl[:] = ctrl
+            substeps()
+            mujoco.mj_kinematics(m, d)
 
     def _substeps_exact(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> None:
         """Reference controller: the challenge's torque recomputed from the state every substep."""
@@ -384,35 +443,35 @@ class MatchEnv:
     def _ramp_mallets(self) -> None:
         """Mallet PD targets: flat at the cycle start, ramped at the rate of the last cycle."""
         d = self.data
-        for side, a in self.arm.items():
-            arm = self._arms[side]
-            target = mallet_flat_angles(d.xmat[a.wrist_body].reshape(3, 3))
-            d.act[a.mallet_actuators] = target
-            d.ctrl[a.mallet_actuators] = (target - arm.mallet_target) / CONTROL_DT
-            arm.mallet_target = target
+        target = mallet_flat_angles(d.xmat[self._wrists])
+        d.act[self._mallet_acts] = target
+        d.ctrl[self._mallet_acts] = (target - self._mallet_target) / CONTROL_DT
+        self._mallet_target = target
 
     def _contact_possible(self) -> bool:
-        """Can any mallet-puck, puck-rim or mallet-rim contact start within the next cycle?
+        """Can a puck-rim or puck-mallet contact exist at any substep of the next cycle?
 
-        Distances shrink at most by the relative speed times the cycle; the puck's speed only
-        drops without contact, and the mallet speed is bounded by MAX_MALLET_SPEED (far above
-        what the joint velocity limits allow at the mallet).
+        Conservative distance bound: the puck's speed only drops without contact; a mallet moves
+        at most (v + a 1 ms) T + a T^2 / 2 with its measured speed v (1 ms old) and a bound a on
+        its acceleration (MAX_MALLET_ACCEL, well above what the torque limits allow). A contact
+        still found at the end of a gated cycle undoes and re-runs it with contacts (see step).
         """
         d = self.data
-        px, py = d.qpos[self.puck.qpos[0]], d.qpos[self.puck.qpos[1]]
-        pv = float(np.hypot(d.qvel[self.puck.dof[0]], d.qvel[self.puck.dof[1]]))
-        reach_puck = pv * CONTROL_DT + 0.01
-        reach_mallet = MAX_MALLET_SPEED * CONTROL_DT + 0.01
-        r_p, r_m = TABLE.puck_radius, TABLE.mallet_radius
-        hx, hy = TABLE.half_length, TABLE.half_width
-        if hx - abs(px) - r_p < reach_puck or hy - abs(py) - r_p < reach_puck:
+        px, py = d.qpos[self._puck_x], d.qpos[self._puck_y]
+        pv = math.hypot(d.qvel[self._puck_x], d.qvel[self._puck_y])
+        reach_puck = pv * CONTROL_DT + CONTACT_SLACK
+        if (
+            _HALF_LENGTH - abs(px) - _PUCK_R < reach_puck
+            or _HALF_WIDTH - abs(py) - _PUCK_R < reach_puck
+        ):
             return True
-        for a in self.arm.values():
-            mx, my = d.site_xpos[a.ee_site][:2]
-            gap = np.hypot(mx - px, my - py) - r_p - r_m
-            if gap < reach_puck + reach_mallet:
-                return True
-            if hx - abs(mx) - r_m < reach_mallet or hy - abs(my) - r_m < reach_mallet:
+        vel = self._site_vel
+        for site in self._ee_sites:
+            mujoco.mj_objectVelocity(self.model, d, mujoco.mjtObj.mjOBJ_SITE, site, vel, 0)
+            vm = math.hypot(vel[3], vel[4]) + MAX_MALLET_ACCEL * PHYSICS_DT
+            reach = reach_puck + vm * CONTROL_DT + 0.5 * MAX_MALLET_ACCEL * CONTROL_DT**2
+            mx, my = d.site_xpos[site, 0], d.site_xpos[site, 1]
+            if math.hypot(mx - px, my - py) - _PUCK_R - _MALLET_R < reach:
                 return True
         return False
 
@@ -422,30 +481,26 @@ class MatchEnv:
             self.data.qvel[self.puck.dof[:2]] += self._disturb_rng.normal(0.0, dist.impulse_std, 2)
 
     def puck_state(self) -> PuckWorldState:
-        d, p = self.data, self.puck
-        x, y, yaw = d.qpos[p.qpos]
+        d = self.data
+        x, y, yaw = d.qpos[self._puck_q].tolist()
         return PuckWorldState(
             position=np.array([x, y, PUCK_HEIGHT]),
-            yaw=float(np.arctan2(np.sin(yaw), np.cos(yaw))),
-            velocity=d.qvel[p.dof].copy(),
+            yaw=math.atan2(math.sin(yaw), math.cos(yaw)),
+            velocity=d.qvel[self._puck_v],
         )
 
     def _after_physics(self, events: StepEvents, times: dict[Side, float]) -> StepResult:
         d = self.data
-        for side, a in self.arm.items():
-            arm = self._arms[side]
-            qd = d.qvel[a.dof]
-            arm.qd_filtered = VELOCITY_FILTER * qd + (1 - VELOCITY_FILTER) * arm.qd_filtered
-            if self.config.monitor_enabled:
-                frame = BASE_FRAMES[side]
-                ee = frame.to_robot(d.site_xpos[a.ee_site])
-                elbow_z = d.xpos[a.elbow_body][2] - frame.translation[2]
-                wrist_z = d.xpos[a.wrist_body][2] - frame.translation[2]
-                found = violations(d.qpos[a.qpos], arm.qd_filtered, ee, elbow_z, wrist_z)
-                arm.monitor.record(found, times.get(side))
+        self._qd_f = VELOCITY_FILTER * self._qd_view + (1 - VELOCITY_FILTER) * self._qd_f
+        if self.config.monitor_enabled:
+            ee = (d.site_xpos[self._ee_sites] - self._base_t) * self._flip
+            link_z = d.xpos[self._links, 2].reshape(2, 2) - self._base_t[:, 2:3]
+            found = violations(self._q_view, self._qd_f, ee, link_z)
+            for i, side in enumerate(SIDES):
+                self._arms[side].monitor.record(found[i], times.get(side))
         puck = self.puck_state()
         if self.config.rules_enabled:
-            event = self.rules.update(puck.position[:2], puck.velocity[:2], CONTROL_DT)
+            event = self.rules.update(puck.position, puck.velocity, CONTROL_DT)
             if event.reset_reason is not None:
                 events.goal_by, events.foul_by = event.goal_by, event.foul_by
                 events.reset_reason = event.reset_reason
@@ -460,34 +515,38 @@ class MatchEnv:
         if self.config.record:
             self.trajectory.append(d.qpos.copy())
         return StepResult(
-            observations=self._observe(), events=events, puck_world=puck, game=self.status()
+            observations=self._observe(puck), events=events, puck_world=puck, game=self.status()
         )
 
     # ------------------------------------------------------------------ views
-    def _observe(self) -> dict[Side, ArmObservation]:
+    def _observe(self, puck: PuckWorldState | None = None) -> dict[Side, ArmObservation]:
         d = self.data
-        puck = self.puck_state()
+        puck = puck or self.puck_state()
+        q = self._q_view.copy()
+        qd = self._qd_f
+        mallets = (d.site_xpos[self._ee_sites[::-1]] - self._base_t) * self._flip  # opponents'
+        puck_xy = (puck.position[:2] - self._base_t[:, :2]) * self._flip[:, :2]
+        vx, vy, w = puck.velocity.tolist()
         obs = {}
-        for side, a in self.arm.items():
-            frame = BASE_FRAMES[side]
-            arm = self._arms[side]
-            v = frame.vec_to_robot(np.array([puck.velocity[0], puck.velocity[1], 0.0]))
+        for i, side in enumerate(SIDES):
+            c = self._flip[i, 0]
+            yaw = puck.yaw - self._base_yaw[i]
             true = PuckReading(
-                position=frame.to_robot(puck.position)[:2],
-                yaw=frame.yaw_to_robot(puck.yaw),
-                velocity=np.array([v[0], v[1], puck.velocity[2]]),
+                position=puck_xy[i],
+                yaw=math.atan2(math.sin(yaw), math.cos(yaw)),
+                velocity=np.array([c * vx, c * vy, w]),
             )
-            reading, tracked = arm.noise.puck(true)
-            opponent = frame.to_robot(d.site_xpos[self.arm[side.other].ee_site])
-            obs[side] = ArmObservation(
-                puck_position=reading.position.copy(),
+            noise = self._arms[side].noise
+            reading, tracked = noise.puck(true)
+            obs[side] = ArmObservation(  # arrays are fresh each step; treat them as read-only
+                puck_position=reading.position,
                 puck_yaw=reading.yaw,
-                puck_velocity=reading.velocity.copy(),
+                puck_velocity=reading.velocity,
                 puck_tracked=tracked,
-                joint_positions=d.qpos[a.qpos].copy(),
-                joint_velocities=arm.qd_filtered.copy(),
-                opponent_mallet=arm.noise.opponent(opponent),
-                time=float(d.time),
+                joint_positions=q[i],
+                joint_velocities=qd[i],
+                opponent_mallet=noise.opponent(mallets[i]),
+                time=d.time,
                 step=self.step_count,
             )
         return obs
@@ -512,6 +571,19 @@ class MatchEnv:
 
     def report(self) -> dict:
         return match_report(self)
+
+
+def _block(indices: np.ndarray) -> slice:
+    """The contiguous index range `indices` spans (the scene builder guarantees contiguity)."""
+    lo, hi = int(indices[0]), int(indices[-1]) + 1
+    if not np.array_equal(indices, np.arange(lo, hi)):
+        raise RuntimeError("actuators are not laid out as the scene builder promises")
+    return slice(lo, hi)
+
+
+def _arm_layout(first: int) -> np.ndarray:
+    """Joint addresses of both arms when each is 7 joints followed by 2 mallet joints."""
+    return np.concatenate([np.arange(first, first + 7), np.arange(first + 9, first + 16)])
 
 
 def match_report(env: MatchEnv) -> dict:

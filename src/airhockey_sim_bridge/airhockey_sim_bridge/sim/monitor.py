@@ -46,20 +46,37 @@ def computation_time_points(times: list[float]) -> float:
     return 0.0
 
 
+_POSITION_BOUND = IIWA14.position_constraint
+_VELOCITY_BOUND = IIWA14.velocity_constraint
+
+
 def violations(
-    q: np.ndarray, qd: np.ndarray, ee: np.ndarray, elbow_z: float, wrist_z: float
-) -> list[Violation]:
-    """State constraints broken by one measurement (robot frame positions, metres)."""
-    found = []
-    if np.any(np.abs(q) > IIWA14.position_constraint):
-        found.append(Violation.JOINT_POSITION)
-    if np.any(np.abs(qd) > IIWA14.velocity_constraint):
-        found.append(Violation.JOINT_VELOCITY)
+    q: np.ndarray, qd: np.ndarray, ee: np.ndarray, link_z: np.ndarray
+) -> list[list[Violation]]:
+    """State constraints broken by k arms' measurements, stacked: q, qd (k, 7), ee (k, 3),
+    link_z (k, 2) elbow and wrist heights; all in each arm's robot frame, metres."""
     c = CARTESIAN
-    if not (ee[0] > c.ee_x_min and abs(ee[1]) < c.ee_y_abs_max and c.ee_z_min < ee[2] < c.ee_z_max):
-        found.append(Violation.END_EFFECTOR)
-    if elbow_z <= c.link_z_min or wrist_z <= c.link_z_min:
-        found.append(Violation.LINK_HEIGHT)
+    joint_pos = (np.abs(q) > _POSITION_BOUND).any(axis=1)
+    joint_vel = (np.abs(qd) > _VELOCITY_BOUND).any(axis=1)
+    ee_ok = (
+        (ee[:, 0] > c.ee_x_min)
+        & (np.abs(ee[:, 1]) < c.ee_y_abs_max)
+        & (ee[:, 2] > c.ee_z_min)
+        & (ee[:, 2] < c.ee_z_max)
+    )
+    links_low = (link_z <= c.link_z_min).any(axis=1)
+    found = []
+    for i in range(q.shape[0]):
+        row = []
+        if joint_pos[i]:
+            row.append(Violation.JOINT_POSITION)
+        if joint_vel[i]:
+            row.append(Violation.JOINT_VELOCITY)
+        if not ee_ok[i]:
+            row.append(Violation.END_EFFECTOR)
+        if links_low[i]:
+            row.append(Violation.LINK_HEIGHT)
+        found.append(row)
     return found
 
 

@@ -5,6 +5,7 @@ Pure Python on the world-frame puck state after each 20 ms control step; no MuJo
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from enum import IntEnum
 
@@ -92,8 +93,9 @@ class Rules:
     def update(self, position: np.ndarray, velocity: np.ndarray, dt: float) -> RuleEvent:
         """Apply the rules to the puck state (world x, y and vx, vy) after one control step."""
         x, y = float(position[0]), float(position[1])
+        vx, vy = float(velocity[0]), float(velocity[1])
         cfg = self.config
-        finite = bool(np.all(np.isfinite(position)) and np.all(np.isfinite(velocity)))
+        finite = math.isfinite(x + y + vx + vy)
         if finite and abs(x) > TABLE.half_length and abs(y) <= TABLE.goal_half_width:
             scorer = Side.LEFT if x > 0 else Side.RIGHT
             self.score[scorer] += 1
@@ -105,7 +107,7 @@ class Rules:
             not finite
             or abs(x) > TABLE.half_length
             or abs(y) > TABLE.half_width
-            or float(np.hypot(velocity[0], velocity[1])) > cfg.max_speed
+            or math.hypot(vx, vy) > cfg.max_speed
         ):
             return RuleEvent(reset_reason=ResetReason.OUT_OF_BOUNDS)
         half = half_of(x)
@@ -126,7 +128,7 @@ class Rules:
             return RuleEvent(
                 foul_by=fouler, reset_reason=FOUL_REASON[fouler], next_start=fouler.other
             )
-        if abs(x) < cfg.centre_zone and abs(float(velocity[0])) < cfg.stuck_speed:
+        if abs(x) < cfg.centre_zone and abs(vx) < cfg.stuck_speed:
             return RuleEvent(reset_reason=ResetReason.STUCK)
         return RuleEvent()
 

@@ -10,9 +10,11 @@ here on a copy of its spec, so the shared file stays a plain kinematic/dynamic d
   and the substeps run inside one mj_step call (see control.py, match.py).
 - The passive mallet joints get the challenge's small PD (Kp 4, Kd 0.31) as integrator
   actuators whose target keeps the mallet axis vertical (targets ramped over the cycle).
-- Only the mallet collides (with the puck and the rims; the rims keep a mallet that is pushed
-  outwards on the table, like the real one). Its contacts are frictionless (priority 2), so it
-  uses condim 1: the same physics with fewer constraint rows.
+- Only the mallet collides, and only with the puck. Not with the rims: the constraint monitor's
+  end-effector box is exactly the region where the mallet clears the rims (|y| < 0.519 - r and
+  x > 1.51 - 0.974 + r in the robot frame), so rim contact could only happen to an arm already
+  out of bounds, and leaving it out makes the contact-gating bound in match.py tight. Mallet
+  contacts are frictionless (priority 2), so they use condim 1: the same physics, fewer rows.
 - Visual-only geoms (contype = conaffinity = 0, massless) are dropped from the physics model
   (they cost kinematics time at every substep); render.py builds the model with them.
 """
@@ -35,8 +37,8 @@ MALLET_KP = 4.0
 MALLET_KD = 0.31
 MALLET_JOINTS = ("mallet_joint_x", "mallet_joint_y")
 
-MALLET_CONTYPE = 4  # collides with the puck (conaffinity 5) ...
-MALLET_CONAFFINITY = 1  # ... and the rims (contype 1)
+MALLET_CONTYPE = 4  # collides with the puck (conaffinity 5) only
+MALLET_CONAFFINITY = 0
 
 SUBSTEPS = 20
 PHYSICS_DT = 0.001
@@ -48,6 +50,7 @@ assert N_JOINTS == len(KP) == len(KD)
 @dataclass(frozen=True)
 class SceneOptions:
     integrator: str = "euler"  # the challenge's (MuJoCo's default) integrator
+    implicit_joint_damping: bool = False  # MuJoCo's eulerdamp; joint damping is tiny here
     joint_friction: bool = True  # datasheet frictionloss (costs constraint rows)
     visual: bool = False  # keep visual-only geoms (rendering)
 
@@ -80,12 +83,9 @@ def _add_pd_actuator(
 def _prepare_arm(arm: mujoco.MjSpec, options: SceneOptions) -> None:
     for actuator in list(arm.actuators):
         arm.delete(actuator)
-    for i, name in enumerate(JOINT_NAMES):
-        _add_pd_actuator(arm, name, KP[i], KD[i], float(IIWA14.torque[i]))
-        if not options.joint_friction:
+    if not options.joint_friction:
+        for name in JOINT_NAMES:
             arm.joint(name).frictionloss = 0.0
-    for name in MALLET_JOINTS:
-        _add_pd_actuator(arm, name, MALLET_KP, MALLET_KD, None)
     mallet = arm.geom("mallet")
     mallet.contype = MALLET_CONTYPE
     mallet.conaffinity = MALLET_CONAFFINITY
@@ -102,12 +102,22 @@ def build_spec(options: SceneOptions | None = None) -> mujoco.MjSpec:
     options = options or SceneOptions()
     spec = mujoco.MjSpec.from_file(str(TABLE_MJCF))
     spec.option.integrator = getattr(mujoco.mjtIntegrator, f"mjINT_{options.integrator.upper()}")
+    if not options.implicit_joint_damping:
+        spec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_EULERDAMP
     for side in Side:
         arm = mujoco.MjSpec.from_file(str(ARM_MJCF))
         _prepare_arm(arm, options)
         frame = BASE_FRAMES[side]
         attach = spec.worldbody.add_frame(pos=frame.translation, quat=frame.quat_wxyz)
         attach.attach_body(arm.body("base"), prefix(side), "")
+    # Actuator order: both arms' joints (0..13), then the mallet joints (14..17), so that the
+    # simulation writes them as two contiguous blocks.
+    for side in Side:
+        for i, name in enumerate(JOINT_NAMES):
+            _add_pd_actuator(spec, prefix(side) + name, KP[i], KD[i], float(IIWA14.torque[i]))
+    for side in Side:
+        for name in MALLET_JOINTS:
+            _add_pd_actuator(spec, prefix(side) + name, MALLET_KP, MALLET_KD, None)
     if not options.visual:
         _drop_visual_geoms(spec)
     return spec
