@@ -133,6 +133,8 @@ def test_when_inputs_are_malformed_expect_reasons_logged_and_no_target_from_them
     inputs = Inputs(ros_probe)
     inputs.send(1)
     inputs.target_for(1)
+    inputs.joints.publish(inputs.joint_state(1))  # the same step again: must not step twice
+    _wait_log(ros_probe, node, "joint_states stamp 0.020 already stepped")
     inputs.puck.publish(inputs.puck_state(2))
     inputs.opponent.publish(inputs.opponent_point(2))
     inputs.joints.publish(inputs.joint_state(2, names=JOINT_NAMES[:6]))

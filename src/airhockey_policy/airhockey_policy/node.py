@@ -6,7 +6,9 @@ hands it to the inference thread (queue of depth one: the newest observation win
 publishes the mallet target stamped with that observation's stamp, so latency can be measured
 end to end. Malformed or non-finite inputs are rejected with a logged reason and produce no
 target. A policy that cannot be loaded (e.g. a missing, corrupt or mismatched checkpoint)
-stops the node at start with one clear line and exit code 2.
+stops the node at start with one clear line and exit code 2. A joint state with the stamp of
+the step already answered is ignored (a repeated state must not advance the policy); a stamp
+earlier than the last one means a new match: the policy is reset.
 
 Parameters (read-only, logged at start): ``policy`` (ensemble | balanced | aggressive |
 defensive | <checkpoint path> | baseline | hold), ``arm`` (left | right; default: from the
@@ -25,6 +27,7 @@ from dataclasses import dataclass
 from typing import Any, Protocol
 
 from airhockey_description.types import ArmObservation, MalletTargetCommand
+from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PointStamped
 from rcl_interfaces.msg import ParameterDescriptor, ParameterType
 from rclpy.clock import Clock, ClockType
@@ -66,7 +69,7 @@ class Step:
     """One observation handed to the inference thread, with the stamp to answer with."""
 
     obs: ArmObservation
-    stamp: Any  # builtin_interfaces/Time of the joint state
+    stamp: Time  # of the joint state
 
 
 def load_policy(spec: str, match_steps: int, seed: int) -> Policy:
@@ -124,6 +127,7 @@ class PolicyNode(Node):
         self._joints: Joints | None = None  # newest joint state not yet stepped
         self._puck: Puck | None = None
         self._opponent: Opponent | None = None
+        self._last_stamp: Time | None = None  # of the last joint state handed to the worker
         self._last_time: float | None = None  # worker thread only
         self.rejected = 0
         self._logged: dict[str, float] = {}  # kind of rejection -> monotonic time last logged
@@ -159,9 +163,9 @@ class PolicyNode(Node):
         return self.declare_parameter(name, default, _descriptor(kind, text)).value
 
     def _reject(self, reason: str) -> None:
-        """Count every rejection; log each kind (its first word) at most once a second."""
+        """Count every rejection; log each kind (its first two words) at most once a second."""
         self.rejected += 1
-        kind = reason.split(" ", 1)[0]
+        kind = " ".join(reason.split(" ", 2)[:2])
         now = time.monotonic()
         if now - self._logged.get(kind, -math.inf) >= REJECT_LOG_PERIOD:
             self._logged[kind] = now
@@ -193,6 +197,9 @@ class PolicyNode(Node):
             joints = joints_from_msg(msg)
         except Rejected as exc:
             self._reject(str(exc))
+            return
+        if joints.stamp == self._last_stamp:
+            self._reject(f"joint_states stamp {stamp_seconds(joints.stamp):.3f} already stepped")
             return
         if self._joints is not None:  # its puck/opponent never came: use recent ones or drop it
             self._step_with_latest(self._joints)
@@ -234,6 +241,7 @@ class PolicyNode(Node):
 
     def _submit(self, joints: Joints, puck: Puck, opponent: Opponent) -> None:
         self._joints = None
+        self._last_stamp = joints.stamp
         self._worker.submit(Step(build_observation(joints, puck, opponent), joints.stamp))
 
     # -- inference thread -----------------------------------------------------------------------
