@@ -54,14 +54,16 @@ def test_when_target_is_nan_or_inf_expect_decelerated_hold(kin, bad) -> None:
     guard, last = _moving_guard(kin)
     q, qd = last.position, last.velocity
     dv = IIWA14.acceleration * DT
-    for _ in range(15):
+    for _ in range(40):
         r = guard.step(np.array(bad), q, qd)
         assert r.status == SafetyStatus.NONFINITE_INPUT and not r.latched
         assert np.all(np.isfinite(r.command.position))
-        assert np.all(np.abs(r.command.velocity) <= np.abs(qd) + 1e-12)  # braking, never faster
-        assert np.all(np.abs(r.command.velocity - qd) <= dv + 1e-12)
+        assert np.all(np.abs(r.command.velocity - qd) <= dv + 1e-12)  # braking, not a jolt
         q, qd = r.command.position, r.command.velocity
-    np.testing.assert_array_equal(qd, np.zeros(7))  # came to rest: a hold
+    assert np.max(np.abs(qd)) < 1e-3  # came to rest: a hold
+    assert kin.fk(q)[2] == pytest.approx(MALLET_Z, abs=1e-3)
+    still = guard.step(np.array(bad), q, qd).command.position
+    np.testing.assert_allclose(still, q, atol=1e-4)
 
 
 def test_when_measured_state_is_nan_expect_hold_with_nonfinite_status(kin) -> None:
@@ -71,8 +73,8 @@ def test_when_measured_state_is_nan_expect_hold_with_nonfinite_status(kin) -> No
     q[3] = np.nan
     r = guard.step(np.array([0.9, 0.0]), q, np.zeros(7))
     assert r.status == SafetyStatus.NONFINITE_INPUT
-    np.testing.assert_array_equal(r.command.position, Q0)
-    np.testing.assert_array_equal(r.command.velocity, np.zeros(7))
+    np.testing.assert_allclose(r.command.position, Q0, atol=1e-4)
+    assert np.max(np.abs(r.command.velocity)) < 0.01
 
 
 @pytest.mark.parametrize(
@@ -91,7 +93,7 @@ def test_when_input_is_malformed_expect_hold_with_malformed_status(kin, target, 
     r = guard.step(target, q, qd)
     assert r.status == SafetyStatus.MALFORMED_COMMAND and not r.latched
     assert "expected shape" in r.message
-    np.testing.assert_array_equal(r.command.position, Q0)
+    np.testing.assert_allclose(r.command.position, Q0, atol=1e-4)
 
 
 def test_when_reset_with_invalid_position_expect_clear_value_error(kin) -> None:
@@ -212,6 +214,25 @@ def test_when_target_jumps_expect_velocity_change_within_acceleration_limit(kin,
         assert r.status == SafetyStatus.OK
         assert np.all(np.abs(r.command.velocity - qd) <= IIWA14.acceleration * DT + 1e-9)
         q, qd = r.command.position, r.command.velocity
+
+
+def test_when_acceleration_limit_would_carry_mallet_out_of_box_expect_override_not_latch(kin):
+    slow = GuardConfig(strategy=Strategy.AGGRESSIVE, acceleration=0.3 * IIWA14.acceleration)
+    guard = CommandGuard(kin, slow)
+    guard.reset(Q0)
+    q = _track(guard, [0.9, 0.0], Q0, 100)[-1].command.position
+    moving = _track(guard, [1.3, -0.4], q, 8)[-1].command
+    qd = moving.velocity
+    q = moving.position
+    results = []
+    for _ in range(100):  # rush back to the x_min border; braking that slowly would overshoot
+        r = guard.step(np.array([0.0, 0.0]), q, qd)
+        results.append(r)
+        q, qd = r.command.position, r.command.velocity
+    assert not any(r.latched for r in results)
+    assert any("acceleration limit overridden" in r.message for r in results)
+    assert all(check_command(kin, r.command) is None for r in results)
+    assert kin.fk(q)[0] == pytest.approx(CARTESIAN.ee_x_min + guard.config.box_margin, abs=1e-3)
 
 
 # 7. Final hard check -------------------------------------------------------------------------

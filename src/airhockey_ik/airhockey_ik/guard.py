@@ -56,6 +56,11 @@ class SafetyStatus(IntEnum):
     NO_JOINT_STATE = 9
 
 
+_CARTESIAN = frozenset(
+    {SafetyStatus.END_EFFECTOR_BOX, SafetyStatus.ELBOW_HEIGHT, SafetyStatus.WRIST_HEIGHT}
+)
+
+
 @dataclass
 class GuardConfig:
     """Tunables of one arm's guard; the hard-check bounds are NOT tunable (limits table only)."""
@@ -163,6 +168,7 @@ class CommandGuard:
         self._last: ArmCommand | None = None  # last command that passed the hard check
         self._fault: Violation | None = None
         self._resync = False
+        self._hold_xy: list[float] | None = None  # where a decelerated hold stops
 
     @property
     def config(self) -> GuardConfig:
@@ -194,6 +200,7 @@ class CommandGuard:
         self._last = ArmCommand(position=position, velocity=np.zeros(N_JOINTS))
         self._fault = None
         self._resync = False
+        self._hold_xy = None
 
     def clear_fault(self) -> None:
         """Unlatch; the next `step` restarts from a hold at the measured position."""
@@ -204,21 +211,19 @@ class CommandGuard:
     def decelerate(
         self, status: SafetyStatus = SafetyStatus.STALE_TARGET, message: str = "decelerating"
     ) -> GuardResult:
-        """Brake the last command to rest within the acceleration limits (no target, stale
-        target or bad input); a latched guard keeps holding."""
+        """Brake to a hold (no target, stale target or bad input); a latched guard keeps holding.
+
+        The hold point is where the commanded mallet was when braking began; the normal
+        pipeline runs towards it from the last command, so the arm slows within the
+        acceleration limit and the mallet stays on the table.
+        """
         prev = self._require_last()
         if self._fault is not None:
             return self._latched_result()
-        k = self.config.soft_limit_gain
-        qd = []
-        for p, v, dv, bound_p, bound_v in zip(
-            prev.position.tolist(), prev.velocity.tolist(), self._dv, _P, _V, strict=True
-        ):
-            braked = min(max(0.0, v - dv), v + dv)
-            qd.append(min(max(braked, -bound_v, k * (-bound_p - p)), bound_v, k * (bound_p - p)))
-        qd_arr = np.array(qd)
-        command = ArmCommand(prev.position + self.config.dt * qd_arr, qd_arr)
-        return self._finish(command, status, message)
+        if self._hold_xy is None:
+            ee = self.kin.fk(prev.position)
+            self._hold_xy = self.config.target_box.clamp(ee[:2]).tolist()
+        return self._plan(self._hold_xy, prev.position, status, message)
 
     def step(
         self, target_xy_or_xyz: np.ndarray, q_measured: np.ndarray, qd_measured: np.ndarray
@@ -238,22 +243,28 @@ class CommandGuard:
         target, q = parsed
         if self._resync:
             self.reset(q)
+        self._hold_xy = None
+        # 2. Clamp the target to the workspace (within the box margin); z at the mallet height.
+        return self._plan(self.config.target_box.clamp(target).tolist(), q, SafetyStatus.OK, "")
+
+    def _plan(
+        self, xy: list[float], q: np.ndarray, status: SafetyStatus, message: str
+    ) -> GuardResult:
+        """Stages 3-7 towards the (already clamped) target xy from configuration q."""
         cfg = self.config
         prev = self._last
         dt = cfg.dt
         k = cfg.soft_limit_gain
-        # 2. Clamp the target to the workspace (within the box margin); z at the mallet height.
-        x, y = cfg.target_box.clamp(target).tolist()
-        # 3. IK from the measured state (the paper's step); one common factor keeps every joint
-        #    under min(strategy scale x limit, 95 % constraint) without changing the direction.
-        jac, xdot = task_velocity(self.kin, q, np.array([x, y, MALLET_Z]), dt, cfg.weights)
+        # 3. IK from q (the measured state: the paper's step); one common factor keeps every
+        #    joint under min(strategy scale x limit, 95 % constraint), direction unchanged.
+        jac, xdot = task_velocity(self.kin, q, np.array([*xy, MALLET_Z]), dt, cfg.weights)
         qd_arr = pinv_apply(jac, xdot)
         ratio = float((np.abs(qd_arr) * self._inv_vmax).max())
         if ratio > 1.0:
             qd_arr, xdot = qd_arr / ratio, xdot / ratio
-        # 4. Soft velocity limits near the position limits (from the measured position clipped
-        #    into the bounds). Joints that would pass them are held at their bound and the task
-        #    is re-solved with the others, which keeps the mallet height steady.
+        # 4. Soft velocity limits near the position limits (from q clipped into the bounds).
+        #    Joints that would pass them are held at their bound and the task is re-solved
+        #    with the others, which keeps the mallet height steady.
         q_ref = [min(max(qi, -p), p) for qi, p in zip(q.tolist(), _P, strict=True)]
         lo = [max(-v, k * (-p - qi)) for qi, p, v in zip(q_ref, _P, _V, strict=True)]
         hi = [min(v, k * (p - qi)) for qi, p, v in zip(q_ref, _P, _V, strict=True)]
@@ -272,22 +283,39 @@ class CommandGuard:
         #    bend the Cartesian path); the position-safety bounds win a conflict.
         prev_v = prev.velocity.tolist()
         ratio = max(abs(v - pv) / dv for v, pv, dv in zip(qd, prev_v, self._dv, strict=True))
+        q_ref_arr = np.array(q_ref)
+        free = None
         if ratio > 1.0:
+            free = np.array(qd)
             qd = [
                 min(max(pv + (v - pv) / ratio, lo_i), hi_i)
                 for v, pv, lo_i, hi_i in zip(qd, prev_v, lo, hi, strict=True)
             ]
-        # 7. Final hard check: refuses (holds) and latches.
+        # 7. Final hard check: refuses (holds) and latches. The acceleration limit is a comfort
+        #    limit, the box a constraint: when only the acceleration limit carries the mallet
+        #    out (a fast approach to the border), the unlimited command is checked instead.
         qd_arr = np.array(qd)
-        return self._finish(ArmCommand(np.array(q_ref) + dt * qd_arr, qd_arr), SafetyStatus.OK)
+        command = ArmCommand(q_ref_arr + dt * qd_arr, qd_arr)
+        violation = check_command(self.kin, command)
+        if violation is not None and free is not None and violation.status in _CARTESIAN:
+            braking = ArmCommand(q_ref_arr + dt * free, free)
+            if check_command(self.kin, braking) is None:
+                command, violation = braking, None
+                message = message or "acceleration limit overridden to stay in the box"
+        return self._finish(command, violation, status, message)
 
     def _require_last(self) -> ArmCommand:
         if self._last is None:
             raise RuntimeError("CommandGuard.reset(q_measured) must be called first")
         return self._last
 
-    def _finish(self, command: ArmCommand, status: SafetyStatus, message: str = "") -> GuardResult:
-        violation = check_command(self.kin, command)
+    def _finish(
+        self,
+        command: ArmCommand,
+        violation: Violation | None,
+        status: SafetyStatus,
+        message: str = "",
+    ) -> GuardResult:
         if violation is not None:
             self._fault = violation
             return self._latched_result()
