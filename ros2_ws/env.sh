@@ -10,6 +10,8 @@ if [ -f "$_AH_WS/install/local_setup.bash" ]; then
 fi
 export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 export RMW_IMPLEMENTATION=rmw_fastrtps_cpp
+# Quicker discovery of late-started nodes (see the file); a user's own profile file wins.
+export FASTRTPS_DEFAULT_PROFILES_FILE="${FASTRTPS_DEFAULT_PROFILES_FILE:-$_AH_WS/fastdds_profile.xml}"
 export AIRHOCKEY_ROOT="$_AH_ROOT"
 # training/ holds the offline-training package (airhockey_training) and its scripts.
 export PYTHONPATH="$_AH_ROOT/training${PYTHONPATH:+:$PYTHONPATH}"
