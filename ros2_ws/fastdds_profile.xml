@@ -1,7 +1,8 @@
 <?xml version="1.0" encoding="UTF-8" ?>
 <!-- Faster discovery on loopback (set as FASTRTPS_DEFAULT_PROFILES_FILE by env.sh): more and
-     quicker initial announcements and a 0.5 s announcement period instead of 3 s. Measured with
-     15 late-started nodes: first message after start 1.30 s on average instead of 2.18 s. -->
+     quicker initial announcements and a 0.5 s announcement period instead of 3 s. Measured by
+     `make bench BENCH=discovery` (5 late-started nodes, 2 busy cores): first message after start
+     0.75 s mean / 0.88 s max with this profile, 1.75 s mean / 2.84 s max without. -->
 <dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <profiles>
     <participant profile_name="airhockey_participant" is_default_profile="true">
