@@ -57,6 +57,7 @@ class TrainConfig:
     torch_threads: int = 1  # intra-op threads of the learner process
     prefill_steps: int = 2_000  # env steps collected before the first update
     match_steps: int = 45_000  # a match restarts after this many control steps
+    max_episode_steps: int = 3_000  # an episode without a puck reset is truncated here
     dreamer_size: str = "size1m"
     dreamer: dict[str, Any] = field(default_factory=dict)  # DreamerConfig overrides
     noise: NoiseConfig = field(default_factory=NoiseConfig)

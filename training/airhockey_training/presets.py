@@ -67,6 +67,7 @@ def smoke() -> TrainConfig:
     config.total_steps = 400
     config.prefill_steps = 100
     config.match_steps = 300
+    config.max_episode_steps = 50
     config.dreamer = {
         "deter": 64,
         "hidden": 16,

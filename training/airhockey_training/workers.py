@@ -91,6 +91,7 @@ class EnvWorker:
         env_config = EnvConfig(
             strategy=Strategy[config.strategy.upper()],
             match_steps=config.match_steps,
+            max_episode_steps=config.max_episode_steps,
             noise=config.noise,
         )
         self.env = TrainingEnv(env_config, self._draw_opponent, seed=seed)

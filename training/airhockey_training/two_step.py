@@ -1,0 +1,101 @@
+"""The two-step multi-strategy procedure (shared/SPEC.md section 7) as one resumable command.
+
+Step 1 trains balanced, aggressive and defensive agents, each against a pool seeded with the
+baseline. Step 2 trains a new balanced agent from scratch with the pool pre-filled with the
+baseline plus up to 8 history checkpoints of each step-1 strategy. The final ensemble members
+(step-2 balanced, step-1 aggressive and defensive) are copied to <root>/ensemble/<strategy>/,
+so `evaluate.py --left ensemble:<root>/ensemble` plays them.
+
+Every sub-run lives in its own run directory and resumes on its own; finished ones are skipped.
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+
+from airhockey_training.config import STRATEGIES, TrainConfig, apply_overrides, atomic_write_text
+
+CHECKPOINTS_PER_STRATEGY = 8
+
+
+def pick_checkpoints(history: Path, n: int = CHECKPOINTS_PER_STRATEGY) -> list[Path]:
+    """n history snapshots spread evenly over the run, the latest always included."""
+    snaps = sorted(p for p in Path(history).glob("ep*") if (p / "agent.pt").is_file())
+    if len(snaps) <= n:
+        return snaps
+    idx = np.unique(np.round(np.linspace(0, len(snaps) - 1, n)).astype(int))
+    return [snaps[i] for i in idx]
+
+
+def _finished(run_dir: Path, total_steps: int) -> bool:
+    progress = run_dir / "progress.json"
+    if not progress.exists():
+        return False
+    return json.loads(progress.read_text())["env_steps"] >= total_steps
+
+
+def _copy_policy(src: Path, dest: Path) -> None:
+    tmp = dest.parent / f".{dest.name}.tmp"
+    shutil.rmtree(tmp, ignore_errors=True)
+    shutil.copytree(src, tmp)
+    shutil.rmtree(dest, ignore_errors=True)
+    tmp.rename(dest)
+
+
+def run_two_step(
+    base: TrainConfig,
+    root: Path,
+    step1_steps: int,
+    step2_steps: int,
+    overrides: list[str] | None = None,
+    train: Callable[[TrainConfig, Path], None] | None = None,
+) -> dict:
+    """Run (or resume) both steps; `train(config, run_dir)` runs one sub-run to completion."""
+    root = Path(root)
+    train = train or _train
+    status: dict = {"step1": {}, "step2": {}}
+    for i, strategy in enumerate(STRATEGIES):
+        cfg = apply_overrides(base, [*(overrides or []), f"strategy={strategy}"])
+        cfg.total_steps = step1_steps
+        cfg.seed = base.seed + i
+        run_dir = root / "step1" / strategy
+        if not _finished(run_dir, step1_steps):
+            train(cfg, run_dir)
+        status["step1"][strategy] = str(run_dir)
+    prefill, kinds = [], []
+    for strategy in STRATEGIES:
+        picked = pick_checkpoints(root / "step1" / strategy / "history")
+        if not picked:
+            picked = [root / "step1" / strategy / "policy"]
+        prefill += [str(p) for p in picked]
+        kinds += [strategy] * len(picked)
+    cfg = apply_overrides(base, [*(overrides or []), "strategy=balanced"])
+    cfg.total_steps = step2_steps
+    cfg.seed = base.seed + len(STRATEGIES)
+    cfg.selfplay.prefill, cfg.selfplay.prefill_strategies = prefill, kinds
+    cfg.selfplay.capacity = max(cfg.selfplay.capacity, len(prefill) + 2)
+    run_dir = root / "step2" / "balanced"
+    if not _finished(run_dir, step2_steps):
+        train(cfg, run_dir)
+    status["step2"] = {"balanced": str(run_dir), "pool_prefill": len(prefill)}
+    members = {
+        "balanced": run_dir / "policy",
+        "aggressive": root / "step1" / "aggressive" / "policy",
+        "defensive": root / "step1" / "defensive" / "policy",
+    }
+    for strategy, src in members.items():
+        _copy_policy(src, root / "ensemble" / strategy)
+    status["ensemble"] = str(root / "ensemble")
+    atomic_write_text(root / "two_step.json", json.dumps(status, indent=1))
+    return status
+
+
+def _train(config: TrainConfig, run_dir: Path) -> None:
+    from airhockey_training.trainer import Trainer
+
+    Trainer(config, run_dir).run()
