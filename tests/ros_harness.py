@@ -147,19 +147,25 @@ class DomainLease:
         os.close(self._fd)
 
 
+def try_claim(domain: int) -> DomainLease | None:
+    """The lease of `domain`, or None while another holder has it."""
+    LOCK_DIR.mkdir(exist_ok=True)
+    fd = os.open(LOCK_DIR / f"{domain}.lock", os.O_CREAT | os.O_RDWR, 0o666)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        os.close(fd)
+        return None
+    return DomainLease(domain, fd)
+
+
 def claim_domain() -> DomainLease:
     """Claim a free domain id, starting at one derived from pid and a counter to spread tries."""
-    LOCK_DIR.mkdir(exist_ok=True)
     start = (os.getpid() * 7 + next(_counter)) % len(DOMAIN_IDS)
     for offset in range(len(DOMAIN_IDS)):
-        domain = DOMAIN_IDS[(start + offset) % len(DOMAIN_IDS)]
-        fd = os.open(LOCK_DIR / f"{domain}.lock", os.O_CREAT | os.O_RDWR, 0o666)
-        try:
-            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
-            os.close(fd)
-            continue
-        return DomainLease(domain, fd)
+        lease = try_claim(DOMAIN_IDS[(start + offset) % len(DOMAIN_IDS)])
+        if lease is not None:
+            return lease
     raise RuntimeError("all ROS domain ids are in use by other tests")
 
 

@@ -1,0 +1,73 @@
+"""The test harness itself: unique domains, non-trivial random messages, test-only ament prefix."""
+
+import importlib
+import random
+import subprocess
+from pathlib import Path
+
+import ros_harness
+from ament_index_python.packages import get_package_share_directory
+
+
+def test_when_domains_claimed_together_expect_distinct_ids_in_allowed_ranges():
+    leases = [ros_harness.claim_domain() for _ in range(5)]
+    try:
+        ids = [lease.domain_id for lease in leases]
+        assert len(set(ids)) == 5
+        assert all(0 <= i <= 101 or 215 <= i <= 232 for i in ids)
+    finally:
+        for lease in leases:
+            lease.release()
+
+
+def test_when_domain_held_by_other_process_expect_claim_refused_until_released():
+    lease = ros_harness.claim_domain()
+    domain = lease.domain_id
+    lease.release()
+    holder = subprocess.Popen(
+        ["flock", "-x", str(ros_harness.LOCK_DIR / f"{domain}.lock"), "-c", "echo held; cat"],
+        stdin=subprocess.PIPE,
+        stdout=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        assert holder.stdout.readline() == "held\n"
+        assert ros_harness.try_claim(domain) is None
+    finally:
+        holder.stdin.close()
+        holder.wait(timeout=10)
+    again = ros_harness.try_claim(domain)
+    assert again is not None and again.domain_id == domain
+    again.release()
+
+
+def test_when_every_message_type_filled_expect_no_field_left_default():
+    share = Path(get_package_share_directory("airhockey_msgs")) / "msg"
+    module = importlib.import_module("airhockey_msgs.msg")
+    for path in share.glob("*.msg"):
+        msg_type = getattr(module, path.stem)
+        msg = ros_harness.fill_random(msg_type(), random.Random(0))
+        default = msg_type()
+        for name in msg.get_fields_and_field_types():
+            assert getattr(msg, name) != getattr(default, name), f"{path.stem}.{name}"
+
+
+def test_when_fill_seeded_expect_same_message():
+    from airhockey_msgs.msg import GameState
+
+    a = ros_harness.fill_random(GameState(), random.Random(5))
+    b = ros_harness.fill_random(GameState(), random.Random(5))
+    assert a == b
+
+
+def test_when_ament_prefix_made_expect_executable_resolved_like_a_built_node(tmp_path, monkeypatch):
+    from airhockey_bringup.resolve import find_executable
+
+    script = tmp_path / "node.py"
+    script.write_text("import sys\nprint('ran', sys.argv[1:])\n")
+    prefix = ros_harness.make_ament_prefix(tmp_path / "prefix", "t_pkg", {"t_exe": script})
+    monkeypatch.setenv("AMENT_PREFIX_PATH", str(prefix))
+    exe = find_executable("t_pkg", "t_exe")
+    assert exe == prefix / "lib" / "t_pkg" / "t_exe"
+    out = subprocess.run([str(exe), "--x"], capture_output=True, text=True, check=True)
+    assert out.stdout == "ran ['--x']\n"
