@@ -1,0 +1,57 @@
+"""Policy registry and the policy directory layout: names, paths and clear errors."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+from airhockey_policy.agent.policy_files import read_policy_dir, write_policy_dir
+from airhockey_policy.agent.registry import make_policy, shipped_checkpoint
+
+
+def test_when_spec_is_baseline_or_hold_expect_those_policies():
+    from airhockey_policy.baseline.agent import BaselinePolicy
+    from airhockey_policy.hold import HoldPolicy
+
+    assert isinstance(make_policy("baseline"), BaselinePolicy)
+    assert isinstance(make_policy("hold"), HoldPolicy)
+
+
+def test_when_spec_is_unknown_expect_clear_error():
+    with pytest.raises(ValueError, match="unknown policy 'nope'"):
+        make_policy("nope")
+
+
+def test_when_shipped_checkpoint_is_missing_expect_message_naming_the_layout(tmp_path):
+    with pytest.raises(FileNotFoundError, match=r"no shipped 'aggressive' checkpoint.*agent\.json"):
+        shipped_checkpoint("aggressive", tmp_path)
+    with pytest.raises(FileNotFoundError, match="no shipped 'balanced'"):
+        make_policy("ensemble", checkpoints=tmp_path)
+
+
+def test_when_policy_dir_is_written_expect_it_reads_back(tmp_path):
+    d = write_policy_dir(tmp_path / "p", "defensive", lambda p: p.write_bytes(b"w"), {"k": 1})
+    files = read_policy_dir(d / "agent.pt")
+    assert files.directory == d and files.strategy.name == "DEFENSIVE"
+    assert files.meta["k"] == 1 and files.weights.read_bytes() == b"w"
+    write_policy_dir(d, "balanced", lambda p: p.write_bytes(b"v"))  # atomic replace
+    assert read_policy_dir(d).strategy.name == "BALANCED"
+    assert [p.name for p in tmp_path.iterdir()] == ["p"]  # no temporary left behind
+
+
+def test_when_policy_dir_is_broken_expect_clear_errors(tmp_path):
+    with pytest.raises(FileNotFoundError, match="does not exist"):
+        read_policy_dir(tmp_path / "missing")
+    d = tmp_path / "d"
+    d.mkdir()
+    (d / "agent.pt").write_bytes(b"w")
+    with pytest.raises(FileNotFoundError, match=r"lacks agent\.json"):
+        read_policy_dir(d)
+    (d / "agent.json").write_text("{not json")
+    with pytest.raises(ValueError, match="not valid JSON"):
+        read_policy_dir(d)
+    (d / "agent.json").write_text(json.dumps({"format": "airhockey-policy/1", "strategy": "x"}))
+    with pytest.raises(ValueError, match="strategy 'x'"):
+        read_policy_dir(d)
+    with pytest.raises(ValueError, match="strategy"):
+        write_policy_dir(tmp_path / "q", "baseline", lambda p: None)
