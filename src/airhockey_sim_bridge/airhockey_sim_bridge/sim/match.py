@@ -7,14 +7,13 @@ simulated; then the rules, the constraint monitor and each arm's observation are
 Speed: for the affine interpolations ("linear", "q_linear") without limiter clipping the 20
 substeps are a single `mj_step(nstep=20)` call (the integrator actuators ramp their set points
 in C). Cubic interpolation or a clipped cycle steps substep by substep from Python with exact
-per-substep set points. Collision detection is skipped for a cycle only when no contact can
-occur within it (a conservative distance bound, see `_contact_possible`).
+per-substep set points. `MatchConfig(control="exact")` recomputes the challenge's torque from
+the state at every substep: the reference the fast path is tested against.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import mujoco
@@ -51,10 +50,6 @@ Q0 = np.array([0.0, -0.1961, 0.0, -1.8436, 0.0, 0.9704, 0.0])
 EE_HOME = np.array([0.65, 0.0, 0.1645])  # robot frame
 VELOCITY_FILTER = 0.274  # qd_f = a qd + (1 - a) qd_f_prev per control step
 PUCK_HEIGHT = TABLE.puck_half_height  # world z of the puck centre
-MAX_MALLET_ACCEL = 400.0  # m/s^2, bound used only to decide whether a contact is possible
-CONTACT_SLACK = 0.005  # m
-_HALF_LENGTH, _HALF_WIDTH = TABLE.half_length, TABLE.half_width
-_PUCK_R, _MALLET_R = TABLE.puck_radius, TABLE.mallet_radius
 
 SIDES = (Side.LEFT, Side.RIGHT)  # order of the stacked 14-joint vectors
 _KP14 = np.tile(KP, 2)
@@ -62,7 +57,6 @@ _KD14 = np.tile(KD, 2)
 _TORQUE14 = np.tile(IIWA14.torque, 2)
 _ZERO7 = np.zeros(N_JOINTS)
 _ZERO7.setflags(write=False)
-_NO_CONTACT = int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
 
 
 @dataclass
@@ -79,7 +73,6 @@ class MatchConfig:
     scene: SceneOptions = field(default_factory=SceneOptions)
     rules_enabled: bool = True
     monitor_enabled: bool = True
-    contact_gating: bool = True  # skip collision detection in cycles where no contact can occur
     record: bool = False  # keep every step's qpos (for render.py)
     control: str = "fast"  # "fast" (cycle-level feed-forward) or "exact" (per-substep reference)
 
@@ -175,12 +168,7 @@ class MatchEnv:
         self._set_qd = np.zeros(2 * N_JOINTS)
         self._q_cmd = np.zeros(2 * N_JOINTS)
         self._qd_cmd = np.zeros(2 * N_JOINTS)
-        self._puck_x, self._puck_y = int(self.puck.qpos[0]), int(self.puck.qpos[1])
         self._ee_sites = [a.ee_site for a in order]
-        self._site_vel = np.zeros(6)
-        self._saved_state = np.zeros(
-            mujoco.mj_stateSize(self.model, mujoco.mjtState.mjSTATE_INTEGRATION)
-        )
         self._puck_q, self._puck_v = self.puck.qpos, self.puck.dof
         self._wrists = np.array([a.wrist_body for a in order])
         self._links = np.array([b for a in order for b in (a.elbow_body, a.wrist_body)])
@@ -192,7 +180,6 @@ class MatchEnv:
         self._base_t = np.array([f.translation for f in frames])
         self._flip = np.array([np.diag(f.rotation) for f in frames])
         self._base_yaw = np.array([f.yaw for f in frames])
-        self.gating_misses = 0  # gated cycles re-run because a contact appeared (diagnostic)
         self.rules = Rules(self.config.rules)
         self.initial_q = self._refine_home(Q0)
         self.trajectory: list[np.ndarray] = []
@@ -372,23 +359,14 @@ class MatchEnv:
         if ramp is not None:
             d.act[self._act14] = ramp[0]
             d.ctrl[self._act14] = ramp[1]
-            substeps = self._substeps_ramp
+            mujoco.mj_step(m, d, SUBSTEPS)
         elif self._exact:
-            qdd = np.broadcast_to(qdd, q.shape)
-            substeps = lambda: self._substeps_exact(q, qd, qdd)  # noqa: E731
+            self._substeps_exact(q, qd, np.broadcast_to(qdd, q.shape))
         else:
-            act = activations(q, qd, qdd, mass, bias, _KP14, _KD14)
-            substeps = lambda: self._substeps_table(act)  # noqa: E731
-        if self.config.contact_gating and not self._contact_possible():
-            self._run_gated(substeps)
-        else:
-            substeps()
-            mujoco.mj_kinematics(m, d)
+            self._substeps_table(activations(q, qd, qdd, mass, bias, _KP14, _KD14))
+        mujoco.mj_kinematics(m, d)
         self.step_count += 1
         return self._after_physics(events, times)
-
-    def _substeps_ramp(self) -> None:
-        mujoco.mj_step(self.model, self.data, SUBSTEPS)
 
     def _substeps_table(self, act: np.ndarray) -> None:
         d = self.data
@@ -396,26 +374,6 @@ class MatchEnv:
         for i in range(SUBSTEPS):
             d.act[self._act14] = act[i]
             mujoco.mj_step(self.model, d)
-
-    def _run_gated(self, substeps: Callable[[], None]) -> None:
-        """Run the cycle without collision detection; if it ends in contact, redo it with."""
-        m, d = self.model, self.data
-        state = self._saved_state
-        mujoco.mj_getState(m, d, state, mujoco.mjtState.mjSTATE_INTEGRATION)
-        ctrl = d.ctrl.copy()
-        m.opt.disableflags |= _NO_CONTACT
-        try:
-            substeps()
-        finally:
-            m.opt.disableflags &= ~_NO_CONTACT
-        mujoco.mj_kinematics(m, d)
-        mujoco.mj_collision(m, d)
-        if d.ncon:
-            self.gating_misses += 1
-            mujoco.mj_setState(m, d, state, mujoco.mjtState.mjSTATE_INTEGRATION)
-            d.ctrl[:] = ctrl
-            substeps()
-            mujoco.mj_kinematics(m, d)
 
     def _substeps_exact(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> None:
         """Reference controller: the challenge's torque recomputed from the state every substep."""
@@ -447,33 +405,6 @@ class MatchEnv:
         d.act[self._mallet_acts] = target
         d.ctrl[self._mallet_acts] = (target - self._mallet_target) / CONTROL_DT
         self._mallet_target = target
-
-    def _contact_possible(self) -> bool:
-        """Can a puck-rim or puck-mallet contact exist at any substep of the next cycle?
-
-        Conservative distance bound: the puck's speed only drops without contact; a mallet moves
-        at most (v + a 1 ms) T + a T^2 / 2 with its measured speed v (1 ms old) and a bound a on
-        its acceleration (MAX_MALLET_ACCEL, well above what the torque limits allow). A contact
-        still found at the end of a gated cycle undoes and re-runs it with contacts (see step).
-        """
-        d = self.data
-        px, py = d.qpos[self._puck_x], d.qpos[self._puck_y]
-        pv = math.hypot(d.qvel[self._puck_x], d.qvel[self._puck_y])
-        reach_puck = pv * CONTROL_DT + CONTACT_SLACK
-        if (
-            _HALF_LENGTH - abs(px) - _PUCK_R < reach_puck
-            or _HALF_WIDTH - abs(py) - _PUCK_R < reach_puck
-        ):
-            return True
-        vel = self._site_vel
-        for site in self._ee_sites:
-            mujoco.mj_objectVelocity(self.model, d, mujoco.mjtObj.mjOBJ_SITE, site, vel, 0)
-            vm = math.hypot(vel[3], vel[4]) + MAX_MALLET_ACCEL * PHYSICS_DT
-            reach = reach_puck + vm * CONTROL_DT + 0.5 * MAX_MALLET_ACCEL * CONTROL_DT**2
-            mx, my = d.site_xpos[site, 0], d.site_xpos[site, 1]
-            if math.hypot(mx - px, my - py) - _PUCK_R - _MALLET_R < reach:
-                return True
-        return False
 
     def _disturb(self) -> None:
         dist = self.config.disturbance

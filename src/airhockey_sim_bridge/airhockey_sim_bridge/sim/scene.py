@@ -53,6 +53,7 @@ class SceneOptions:
     implicit_joint_damping: bool = False  # MuJoCo's eulerdamp; joint damping is tiny here
     joint_friction: bool = True  # datasheet frictionloss (costs constraint rows)
     visual: bool = False  # keep visual-only geoms (rendering)
+    explicit_pairs: bool = True  # puck-rim / puck-mallet <pair>s instead of the broadphase
 
 
 def prefix(side: Side) -> str:
@@ -120,7 +121,41 @@ def build_spec(options: SceneOptions | None = None) -> mujoco.MjSpec:
             _add_pd_actuator(spec, prefix(side) + name, MALLET_KP, MALLET_KD, None)
     if not options.visual:
         _drop_visual_geoms(spec)
+    if options.explicit_pairs:
+        _use_explicit_pairs(spec)
     return spec
+
+
+def _use_explicit_pairs(spec: mujoco.MjSpec) -> None:
+    """Replace bit-mask collision filtering by the only pairs that can touch.
+
+    With contype/conaffinity MuJoCo runs a broadphase over all colliding geoms at every
+    substep; the table has exactly 12 possible pairs (puck with each rim/post and each
+    mallet), so listing them skips the broadphase. Each pair carries the parameters MuJoCo's
+    priority mixing would give it (those of the higher-priority geom), so the contacts match.
+    """
+    geoms = {g.name: g for g in spec.geoms if g.name}
+    puck = geoms["puck"]
+    partners = [
+        g
+        for g in spec.geoms
+        if g is not puck and (g.contype & puck.conaffinity or puck.contype & g.conaffinity)
+    ]
+    for g in partners:
+        high = g if g.priority > puck.priority else puck
+        pair = spec.add_pair()
+        pair.geomname1 = "puck"
+        pair.geomname2 = g.name
+        pair.condim = high.condim
+        f = np.maximum(high.friction, mujoco.mjMINMU)
+        pair.friction = [f[0], f[0], f[1], f[2], f[2]]
+        pair.solref = high.solref
+        pair.solimp = high.solimp
+        pair.margin = max(g.margin, puck.margin)
+        pair.gap = max(g.gap, puck.gap)
+    for g in [puck, *partners]:
+        g.contype = 0
+        g.conaffinity = 0
 
 
 def build_model(options: SceneOptions | None = None) -> mujoco.MjModel:
