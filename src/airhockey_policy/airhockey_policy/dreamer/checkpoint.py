@@ -1,0 +1,115 @@
+"""Atomic checkpoints of the whole learner, loaded back only after validation."""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+from typing import Any
+
+import torch
+
+from .agent import DreamerAgent
+from .config import DreamerConfig
+
+FORMAT = "airhockey-dreamerv3/1"
+
+
+class CheckpointError(ValueError):
+    """A checkpoint that is unreadable or does not match what the caller expects."""
+
+
+def save_checkpoint(path: str | Path, agent: DreamerAgent) -> None:
+    """Weights, optimiser and normaliser state, counters, `agent.extra` (the caller's own
+    counters, e.g. environment steps) and config in one file. Written to a
+    temporary file in the same folder, fsynced, then os.replace()d: a kill at any moment leaves
+    either the previous checkpoint or the new one, never a torn file."""
+    path = Path(path)
+    payload = {
+        "format": FORMAT,
+        "config": agent.config.to_dict(),
+        "obs_dim": agent.obs_dim,
+        "act_dim": agent.act_dim,
+        "seed": agent.seed,
+        "updates": agent.updates,
+        "modules": {k: m.state_dict() for k, m in agent.modules().items()},
+        "optimizer": agent.opt.state_dict(),
+        "generator": agent.generator.get_state(),
+        "extra": dict(agent.extra),
+    }
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as f:
+            torch.save(payload, f)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def _read(path: Path) -> dict[str, Any]:
+    if not path.is_file():
+        raise CheckpointError(f"no checkpoint at {path}")
+    try:
+        payload = torch.load(path, map_location="cpu", weights_only=True)
+    except Exception as exc:
+        raise CheckpointError(f"checkpoint {path} is unreadable: {exc}") from exc
+    if not isinstance(payload, dict) or payload.get("format") != FORMAT:
+        raise CheckpointError(f"{path} is not a {FORMAT} checkpoint")
+    return payload
+
+
+def _load_into(agent: DreamerAgent, payload: dict[str, Any], path: Path) -> None:
+    for name, module in agent.modules().items():
+        state = payload["modules"].get(name)
+        if state is None:
+            raise CheckpointError(f"checkpoint {path} lacks module {name!r}")
+        own = module.state_dict()
+        if set(state) != set(own):
+            missing, unexpected = sorted(set(own) - set(state)), sorted(set(state) - set(own))
+            raise CheckpointError(
+                f"checkpoint {path} module {name!r}: missing {missing}, unexpected {unexpected}"
+            )
+        for key, value in state.items():
+            if value.shape != own[key].shape:
+                raise CheckpointError(
+                    f"checkpoint {path} {name}.{key} has shape {tuple(value.shape)}, "
+                    f"expected {tuple(own[key].shape)}"
+                )
+        module.load_state_dict(state)
+    agent.opt.load_state_dict(payload["optimizer"])
+    agent.generator.set_state(payload["generator"])
+    agent.updates = int(payload["updates"])
+    agent.extra = dict(payload["extra"])
+
+
+def load_checkpoint(
+    path: str | Path,
+    device: str | torch.device | None = "cpu",
+    expect_config: DreamerConfig | None = None,
+    expect_dims: tuple[int, int] | None = None,
+) -> DreamerAgent:
+    """Rebuild the learner from a checkpoint. Raises CheckpointError with the reason when the
+    file is torn or foreign, when its config or (obs_dim, act_dim) differ from the expected
+    ones, or when any tensor shape disagrees with the rebuilt networks."""
+    path = Path(path)
+    payload = _read(path)
+    try:
+        config = DreamerConfig.from_dict(payload["config"])
+    except (TypeError, ValueError) as exc:
+        raise CheckpointError(f"checkpoint {path} has an invalid config: {exc}") from exc
+    if expect_config is not None and config != expect_config:
+        want, got = expect_config.to_dict(), config.to_dict()
+        diff = {k: (got[k], want[k]) for k in want if got[k] != want[k]}
+        raise CheckpointError(f"checkpoint {path} config differs (saved, expected): {diff}")
+    dims = (int(payload["obs_dim"]), int(payload["act_dim"]))
+    if expect_dims is not None and dims != tuple(expect_dims):
+        raise CheckpointError(
+            f"checkpoint {path} is for (obs_dim, act_dim) = {dims}, expected {tuple(expect_dims)}"
+        )
+    agent = DreamerAgent(config, *dims, device=device, seed=int(payload["seed"]))
+    _load_into(agent, payload, path)
+    return agent

@@ -1,0 +1,134 @@
+"""DreamerV3 hyper-parameters (SPEC section 9) as one frozen dataclass plus named size presets."""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from typing import Any
+
+
+@dataclass(frozen=True)
+class DreamerConfig:
+    """Every knob of the 2024 recipe; defaults are the reference values (size1m network)."""
+
+    # Network sizes.
+    deter: int = 512
+    hidden: int = 64
+    classes: int = 4
+    stoch: int = 32
+    blocks: int = 8
+    units: int = 64
+    enc_layers: int = 3
+    dec_layers: int = 3
+    rew_layers: int = 1
+    con_layers: int = 1
+    actor_layers: int = 3
+    critic_layers: int = 3
+    img_layers: int = 2
+    obs_layers: int = 1
+    dyn_layers: int = 1
+    norm_eps: float = 1e-4
+    unimix: float = 0.01
+    bins: int = 255
+    bin_range: float = 20.0
+    # World-model losses.
+    free_nats: float = 1.0
+    dyn_scale: float = 1.0
+    rep_scale: float = 0.1
+    rec_scale: float = 1.0
+    rew_scale: float = 1.0
+    con_scale: float = 1.0
+    # Actor-critic.
+    discount_horizon: float = 333.0
+    imag_horizon: int = 15
+    lam: float = 0.95
+    actent: float = 3e-4
+    minstd: float = 0.1
+    maxstd: float = 1.0
+    slowreg: float = 1.0
+    slow_decay: float = 0.98
+    retnorm_decay: float = 0.99
+    retnorm_limit: float = 1.0
+    retnorm_lo: float = 5.0
+    retnorm_hi: float = 95.0
+    policy_scale: float = 1.0
+    value_scale: float = 1.0
+    repval_scale: float = 0.3
+    # Optimiser (one LaProp for all parameters).
+    lr: float = 4e-5
+    eps: float = 1e-20
+    beta1: float = 0.9
+    beta2: float = 0.999
+    agc: float = 0.3
+    agc_pmin: float = 1e-3
+    warmup: int = 1000
+    # Replay and schedule.
+    batch_size: int = 16
+    batch_length: int = 64
+    replay_context: int = 1
+    train_ratio: float = 512.0
+    replay_capacity: int = 5_000_000
+    replay_mem_gb: float = 8.0
+    # Speed options.
+    bf16: bool = False
+
+    def __post_init__(self) -> None:
+        positive = ("deter", "hidden", "classes", "stoch", "blocks", "units", "batch_size")
+        for name in positive:
+            if getattr(self, name) <= 0:
+                value = getattr(self, name)
+                raise ValueError(f"DreamerConfig.{name} must be positive, got {value}")
+        if self.deter % self.blocks:
+            raise ValueError(f"deter ({self.deter}) must be divisible by blocks ({self.blocks})")
+        if self.bins % 2 == 0:
+            raise ValueError(f"bins must be odd so that zero is a bin, got {self.bins}")
+        if self.classes > 255:
+            raise ValueError("classes must fit in uint8 (the replay stores latent indices)")
+        if self.imag_horizon < 1 or self.batch_length < 2:
+            raise ValueError("imag_horizon must be >= 1 and batch_length >= 2")
+        if self.replay_context not in (0, 1):
+            raise ValueError("replay_context must be 0 or 1")
+
+    @property
+    def stoch_flat(self) -> int:
+        return self.stoch * self.classes
+
+    @property
+    def feat_dim(self) -> int:
+        return self.deter + self.stoch_flat
+
+    @property
+    def updates_per_env_step(self) -> float:
+        """The train ratio's reference meaning: replayed steps per environment step."""
+        return self.train_ratio / (self.batch_size * self.batch_length)
+
+    def to_dict(self) -> dict[str, Any]:
+        return dataclasses.asdict(self)
+
+    @classmethod
+    def from_dict(cls, values: dict[str, Any]) -> DreamerConfig:
+        known = {f.name for f in dataclasses.fields(cls)}
+        unknown = sorted(set(values) - known)
+        if unknown:
+            raise ValueError(f"unknown DreamerConfig fields: {unknown}")
+        return cls(**values)
+
+
+_SIZES: dict[str, dict[str, int]] = {
+    "size1m": {"deter": 512, "hidden": 64, "classes": 4, "units": 64},
+    "size12m": {"deter": 2048, "hidden": 256, "classes": 16, "units": 256},
+    "size25m": {"deter": 3072, "hidden": 384, "classes": 24, "units": 384},
+}
+PRESETS: tuple[str, ...] = tuple(_SIZES)
+
+
+def preset(name: str, **overrides: Any) -> DreamerConfig:
+    """A size preset with optional field overrides, e.g. preset("size12m", imag_horizon=50)."""
+    if name not in _SIZES:
+        raise ValueError(f"unknown preset {name!r}; choose one of {PRESETS}")
+    values = {**_SIZES[name], **overrides}
+    known = {f.name for f in dataclasses.fields(DreamerConfig)}
+    unknown = sorted(set(values) - known)
+    if unknown:
+        raise ValueError(f"unknown DreamerConfig fields: {unknown}")
+    return DreamerConfig(**values)
