@@ -1,0 +1,125 @@
+"""What the IK node does per message, without ROS: joint matching, the stale-target watchdog
+and the guard. The node only converts messages and supplies steady-clock times.
+
+Work is driven by joint states: each valid one gives exactly one command (a guarded step towards
+a fresh target, or a decelerated hold when the target is missing or older than the timeout).
+No joint state, no command: silence downstream means the bridge holds.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+from airhockey_description.limits import JOINT_NAMES, N_JOINTS
+from airhockey_description.types import Strategy
+
+from airhockey_ik.guard import CommandGuard, GuardConfig, GuardResult, SafetyStatus
+from airhockey_ik.kinematics import ArmKinematics
+
+# The guard's box and speed follow the strategy the target was made for; a hold policy's
+# target (its own mallet position) is tracked like a balanced one.
+GUARD_STRATEGY = {
+    Strategy.BALANCED: Strategy.BALANCED,
+    Strategy.AGGRESSIVE: Strategy.AGGRESSIVE,
+    Strategy.DEFENSIVE: Strategy.DEFENSIVE,
+    Strategy.BASELINE: Strategy.BASELINE,
+    Strategy.HOLD: Strategy.BALANCED,
+}
+
+
+class RejectedInput(ValueError):
+    """An input message that cannot be used; the text says why."""
+
+
+def match_joints(
+    names: Sequence[str], position: Sequence[float], velocity: Sequence[float]
+) -> tuple[np.ndarray, np.ndarray]:
+    """(q, qd) of the arm's 7 joints matched by name (extra joints ignored; an empty velocity
+    list means zeros)."""
+    names = list(names)
+    if len(position) != len(names):
+        raise RejectedInput(f"joint state has {len(names)} names but {len(position)} positions")
+    if len(velocity) not in (0, len(names)):
+        raise RejectedInput(f"joint state has {len(names)} names but {len(velocity)} velocities")
+    if len(set(names)) != len(names):
+        raise RejectedInput(f"joint state has duplicate joint names {names}")
+    missing = [n for n in JOINT_NAMES if n not in names]
+    if missing:
+        raise RejectedInput(f"joint state lacks joints {missing}")
+    index = [names.index(n) for n in JOINT_NAMES]
+    q = np.asarray(position, dtype=float)[index]
+    qd = np.asarray(velocity, dtype=float)[index] if len(velocity) else np.zeros(N_JOINTS)
+    if not (np.isfinite(q).all() and np.isfinite(qd).all()):
+        raise RejectedInput(f"joint state is not finite: q={q.tolist()} qd={qd.tolist()}")
+    return q, qd
+
+
+@dataclass
+class IkCycleConfig:
+    target_timeout: float = 0.1  # s of steady time after which a target is stale
+    guard: dict[Strategy, GuardConfig] = field(
+        default_factory=lambda: {s: GuardConfig(strategy=s) for s in set(GUARD_STRATEGY.values())}
+    )
+
+    def __post_init__(self) -> None:
+        if not 0.0 < self.target_timeout <= 1.0:
+            raise ValueError(f"target_timeout must be in (0, 1] s, got {self.target_timeout}")
+
+
+@dataclass
+class _Target:
+    xy: np.ndarray
+    strategy: Strategy
+    received: float  # steady time [s]
+
+
+class IkCycle:
+    """One arm's command path: feed targets and joint states, get guarded commands."""
+
+    def __init__(self, kin: ArmKinematics | None = None, config: IkCycleConfig | None = None):
+        self.config = config or IkCycleConfig()
+        self.guard = CommandGuard(kin or ArmKinematics(), self.config.guard[Strategy.BALANCED])
+        self._target: _Target | None = None
+        self._started = False
+
+    @property
+    def started(self) -> bool:
+        """True once a joint state has been held (the guard holds the measured position)."""
+        return self._started
+
+    def on_target(self, xy: Sequence[float], strategy: int, now: float) -> None:
+        """Store the newest target; raises RejectedInput for an unknown strategy.
+
+        Non-finite positions are stored as they are: the guard answers them with a hold and a
+        NONFINITE_INPUT status, which the node then publishes.
+        """
+        try:
+            kind = Strategy(int(strategy))
+        except ValueError as exc:
+            raise RejectedInput(f"unknown strategy {strategy}") from exc
+        self._target = _Target(np.asarray(xy, dtype=float), kind, now)
+
+    def on_joint_state(self, q: np.ndarray, qd: np.ndarray, now: float) -> GuardResult:
+        """One command for one (already matched and validated) joint state."""
+        if not self._started:
+            self.guard.reset(q)
+            self._started = True
+        target = self._target
+        if target is None:
+            return self.guard.decelerate(SafetyStatus.STALE_TARGET, "no target yet: holding")
+        age = now - target.received
+        if not age <= self.config.target_timeout:
+            msg = f"target {age:.3f} s old (> {self.config.target_timeout} s): decelerating"
+            return self.guard.decelerate(SafetyStatus.STALE_TARGET, msg)
+        config = self.config.guard[GUARD_STRATEGY[target.strategy]]
+        if self.guard.config is not config:
+            self.guard.config = config
+        return self.guard.step(target.xy, q, qd)
+
+    def reset_fault(self) -> bool:
+        """Clear a latched fault; True if one was latched."""
+        latched = self.guard.latched
+        self.guard.clear_fault()
+        return latched

@@ -1,0 +1,252 @@
+"""ik_node: one arm's IK and command guard as a ROS 2 node (thin shell around `IkCycle`).
+
+Subscribes ``/<arm>/mallet_target`` and ``/<arm>/joint_states``; for every valid joint state it
+publishes one ``/<arm>/joint_command`` stamped with that joint state's stamp (so latency can be
+measured end to end) and, when it changes (and once a second), ``/<arm>/safety_status``.
+It starts by holding the measured position and never sends a default or zero command; without
+joint states it publishes nothing (a dead bridge means silence, not blind commands). A target
+older than ``target_timeout`` on the steady clock gives a decelerated hold. A latched guard
+fault holds until ``/<arm>/ik/reset_fault`` (std_srvs/Trigger).
+
+Parameters (read-only, logged at start): ``arm`` (left | right; default: the namespace),
+``target_timeout`` (s), ``soft_limit_gain`` (1/s), ``box_margin`` (m), ``weights``
+(paper | singular_values), and the limits actually enforced (``limits.*``, informational).
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from typing import Any
+
+from airhockey_description.limits import CARTESIAN, IIWA14, JOINT_NAMES
+from rcl_interfaces.msg import (
+    FloatingPointRange,
+    ParameterDescriptor,
+    ParameterType,
+)
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
+from std_srvs.srv import Trigger
+
+from airhockey_bringup import interfaces
+from airhockey_ik.guard import GuardConfig, GuardResult, SafetyStatus
+from airhockey_ik.ik import PAPER_WEIGHTS
+from airhockey_ik.ik_cycle import (
+    GUARD_STRATEGY,
+    IkCycle,
+    IkCycleConfig,
+    RejectedInput,
+    match_joints,
+)
+from airhockey_msgs.msg import JointCommand, MalletTarget
+from airhockey_msgs.msg import SafetyStatus as SafetyStatusMsg
+
+EXIT_BAD_CONFIG = 2
+STATUS_REPEAT = 1.0  # s of steady time between repeats of an unchanged safety status
+REJECT_LOG_PERIOD = 1.0
+
+
+class ConfigError(RuntimeError):
+    """The node cannot start with these parameters."""
+
+
+def _range(lo: float, hi: float) -> list[FloatingPointRange]:
+    return [FloatingPointRange(from_value=lo, to_value=hi, step=0.0)]
+
+
+class IkNode(Node):
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__("ik_node", **kwargs)
+        arm = self._param("arm", "", ParameterType.PARAMETER_STRING, "left | right (empty: ns)")
+        timeout = self._param(
+            "target_timeout", 0.1, ParameterType.PARAMETER_DOUBLE,
+            "s (steady clock) after which a target is stale: decelerate to hold", _range(0.02, 1.0),
+        )  # fmt: skip
+        gain = self._param(
+            "soft_limit_gain", 20.0, ParameterType.PARAMETER_DOUBLE,
+            "1/s; joint velocity bound k x distance to the 95 % position bound", _range(1.0, 45.0),
+        )  # fmt: skip
+        margin = self._param(
+            "box_margin", 0.003, ParameterType.PARAMETER_DOUBLE,
+            "m; targets kept this far inside the end-effector constraint box", _range(0.0, 0.02),
+        )  # fmt: skip
+        weights = self._param(
+            "weights", "paper", ParameterType.PARAMETER_STRING,
+            "IK weights: paper (0.25, 0.25, 0.5) | singular_values",
+        )  # fmt: skip
+        self._declare_limits()
+
+        self.arm = arm or self.get_namespace().strip("/")
+        if self.arm not in interfaces.ARMS:
+            raise ConfigError(
+                f"cannot tell the arm: set parameter arm or use namespace /left or /right "
+                f"(got arm={arm!r}, namespace={self.get_namespace()!r})"
+            )
+        if weights not in ("paper", "singular_values"):
+            raise ConfigError(f"weights must be paper or singular_values, got {weights!r}")
+        w = PAPER_WEIGHTS if weights == "paper" else None
+        guards = {
+            s: GuardConfig(strategy=s, weights=w, soft_limit_gain=gain, box_margin=margin)
+            for s in set(GUARD_STRATEGY.values())
+        }
+        try:
+            self.cycle = IkCycle(config=IkCycleConfig(target_timeout=timeout, guard=guards))
+        except ValueError as exc:
+            raise ConfigError(str(exc)) from exc
+        self.get_logger().info(
+            f"arm={self.arm} target_timeout={timeout} soft_limit_gain={gain} "
+            f"box_margin={margin} weights={weights}; limits: position 95 % "
+            f"{[round(v, 4) for v in IIWA14.position_constraint.tolist()]} rad, velocity 95 % "
+            f"{[round(v, 4) for v in IIWA14.velocity_constraint.tolist()]} rad/s, ee x > "
+            f"{CARTESIAN.ee_x_min}, |y| < {CARTESIAN.ee_y_abs_max}, {CARTESIAN.ee_z_min} < z < "
+            f"{CARTESIAN.ee_z_max}, elbow/wrist z > {CARTESIAN.link_z_min} m"
+        )
+        self._last_status: tuple[int, bool] | None = None
+        self._status_time = -float("inf")
+        self._logged: dict[str, float] = {}
+        self.rejected = 0
+        qos = interfaces.STATE_QOS
+        self._cmd_pub = self.create_publisher(JointCommand, interfaces.joint_command(self.arm), qos)
+        self._status_pub = self.create_publisher(
+            SafetyStatusMsg, interfaces.safety_status(self.arm), interfaces.LATCHED_QOS
+        )
+        self.create_subscription(
+            MalletTarget, interfaces.mallet_target(self.arm), self._on_target, qos
+        )
+        self.create_subscription(
+            JointState, interfaces.joint_states(self.arm), self._on_joint_state, qos
+        )
+        self.create_service(Trigger, interfaces.ik_reset_fault(self.arm), self._on_reset_fault)
+
+    # -- parameters -----------------------------------------------------------------------------
+
+    def _param(
+        self, name: str, default: Any, kind: int, text: str, ranges: list | None = None
+    ) -> Any:
+        descriptor = ParameterDescriptor(type=kind, description=text, read_only=True)
+        if ranges:
+            descriptor.floating_point_range = ranges
+        return self.declare_parameter(name, default, descriptor).value
+
+    def _declare_limits(self) -> None:
+        """The enforced limits as read-only parameters, so `ros2 param get` shows them."""
+        array = ParameterType.PARAMETER_DOUBLE_ARRAY
+        for name, values, text in (
+            ("limits.joint_names", list(JOINT_NAMES), "joint order of the arrays below"),
+            ("limits.position", IIWA14.position_constraint.tolist(), "rad, 95 % bound"),
+            ("limits.velocity", IIWA14.velocity_constraint.tolist(), "rad/s, 95 % bound"),
+            ("limits.acceleration", IIWA14.acceleration.tolist(), "rad/s^2"),
+        ):
+            kind = ParameterType.PARAMETER_STRING_ARRAY if name.endswith("names") else array
+            self._param(name, values, kind, text)
+
+    # -- callbacks ------------------------------------------------------------------------------
+
+    def _on_target(self, msg: MalletTarget) -> None:
+        try:
+            self.cycle.on_target((msg.position.x, msg.position.y), msg.strategy, time.monotonic())
+        except RejectedInput as exc:
+            self._reject(str(exc))
+
+    def _on_joint_state(self, msg: JointState) -> None:
+        try:
+            q, qd = match_joints(msg.name, msg.position, msg.velocity)
+        except RejectedInput as exc:
+            self._reject(str(exc))
+            status = (
+                SafetyStatus.NONFINITE_INPUT
+                if "not finite" in str(exc)
+                else SafetyStatus.MALFORMED_COMMAND
+            )
+            latched = self.cycle.guard.latched
+            self._publish_status(msg.header.stamp, status, str(exc), latched)
+            return  # no command: the bridge keeps holding the last one
+        result = self.cycle.on_joint_state(q, qd, time.monotonic())
+        out = JointCommand()
+        out.header.stamp = msg.header.stamp
+        out.header.frame_id = interfaces.base_frame(self.arm)
+        out.name = list(JOINT_NAMES)
+        out.position = result.command.position.tolist()
+        out.velocity = result.command.velocity.tolist()
+        self._cmd_pub.publish(out)
+        self._publish_result(msg.header.stamp, result)
+
+    def _on_reset_fault(self, _request: Trigger.Request, response: Trigger.Response):
+        was_latched = self.cycle.reset_fault()
+        response.success = True
+        response.message = "fault cleared" if was_latched else "no fault was latched"
+        self.get_logger().info(f"reset_fault: {response.message}")
+        return response
+
+    # -- status and logging ---------------------------------------------------------------------
+
+    def _publish_result(self, stamp: Any, result: GuardResult) -> None:
+        self._publish_status(
+            stamp, result.status, result.message, result.latched, result.joint, result.value,
+            result.bound,
+        )  # fmt: skip
+        if result.latched and self._last_status != (int(result.status), True):
+            self.get_logger().error(result.message)
+
+    def _publish_status(
+        self,
+        stamp: Any,
+        status: SafetyStatus,
+        message: str,
+        latched: bool,
+        joint: str = "",
+        value: float = 0.0,
+        bound: float = 0.0,
+    ) -> None:
+        """Publish when the status changes, and at least once a second while it does not."""
+        key = (int(status), bool(latched))
+        now = time.monotonic()
+        if key == self._last_status and now - self._status_time < STATUS_REPEAT:
+            return
+        if key != self._last_status and status != SafetyStatus.OK:
+            self.get_logger().warning(f"safety status {status.name}: {message}")
+        self._last_status, self._status_time = key, now
+        msg = SafetyStatusMsg()
+        msg.header.stamp = stamp
+        msg.status = int(status)
+        msg.joint = joint
+        msg.value = float(value)
+        msg.bound = float(bound)
+        msg.latched = bool(latched)
+        msg.message = message
+        self._status_pub.publish(msg)
+
+    def _reject(self, reason: str) -> None:
+        """Count every rejection; log each kind at most once a second."""
+        self.rejected += 1
+        kind = " ".join(reason.split(" ", 3)[:3])
+        now = time.monotonic()
+        if now - self._logged.get(kind, -float("inf")) >= REJECT_LOG_PERIOD:
+            self._logged[kind] = now
+            self.get_logger().warning(f"rejected input: {reason} ({self.rejected} so far)")
+
+
+def main(args: list[str] | None = None) -> None:
+    import rclpy
+    from rclpy.exceptions import ParameterException
+    from rclpy.executors import ExternalShutdownException
+
+    rclpy.init(args=args)
+    try:
+        node = IkNode()
+    except (ConfigError, ParameterException) as exc:  # one clear line, not a traceback
+        print(f"ik_node: {exc}", file=sys.stderr, flush=True)
+        rclpy.try_shutdown()
+        sys.exit(EXIT_BAD_CONFIG)
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == "__main__":
+    main()
