@@ -60,6 +60,12 @@ def test_when_package_missing_expect_one_line_naming_package(tmp_path):
     assert "package 'no_such_pkg' not found" in line
 
 
+def test_when_package_name_invalid_expect_one_line(tmp_path):
+    config = _profile(tmp_path, NODE.format(package="'bad name'", executable="x"))
+    line = _one_error_line(_launch("test", "--config-dir", str(config)))
+    assert "'bad name' is not a valid ROS package name" in line
+
+
 def test_when_executable_missing_expect_one_line_naming_executable(tmp_path):
     prefix = make_ament_prefix(
         tmp_path / "prefix", "fake_nodes", {"dummy": NODES / "dummy_node.py"}

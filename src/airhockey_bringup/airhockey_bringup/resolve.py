@@ -28,6 +28,8 @@ def find_executable(package: str, executable: str) -> Path:
         raise ResolveError(
             f"package {package!r} not found in the ament index (is ros2_ws/env.sh sourced?)"
         ) from None
+    except ValueError:
+        raise ResolveError(f"{package!r} is not a valid ROS package name") from None
     path = prefix / "lib" / package / executable
     if not (path.is_file() and os.access(path, os.X_OK)):
         raise ResolveError(f"package {package!r} has no executable {executable!r} (no {path})")
