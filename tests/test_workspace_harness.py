@@ -1,10 +1,12 @@
 """The test harness itself: unique domains, non-trivial random messages, test-only ament prefix."""
 
 import importlib
+import os
 import random
 import subprocess
 from pathlib import Path
 
+import pytest
 import ros_harness
 from ament_index_python.packages import get_package_share_directory
 
@@ -71,3 +73,29 @@ def test_when_ament_prefix_made_expect_executable_resolved_like_a_built_node(tmp
     assert exe == prefix / "lib" / "t_pkg" / "t_exe"
     out = subprocess.run([str(exe), "--x"], capture_output=True, text=True, check=True)
     assert out.stdout == "ran ['--x']\n"
+
+
+@pytest.mark.ros
+def test_when_node_started_by_package_expect_name_namespace_params_applied(
+    tmp_path, monkeypatch, ros_processes, ros_probe
+):
+    from std_msgs.msg import String
+
+    dummy = {"dummy": ros_harness.NODES / "dummy_node.py"}
+    prefix = ros_harness.make_ament_prefix(tmp_path / "prefix", "fake_nodes", dummy)
+    monkeypatch.setenv("AMENT_PREFIX_PATH", f"{prefix}:{os.environ['AMENT_PREFIX_PATH']}")
+    out = ros_probe.subscribe("/ns/chatter", String)
+    child = ros_processes.start_node("fake_nodes", "dummy", "named", "/ns", {"text": "via index"})
+    assert out.wait(1)[0].data == "via index"
+    ros_probe.spin_until(
+        lambda: "/ns/named" in {f"{ns.rstrip('/')}/{n}" for n, ns in _node_names(ros_probe)},
+        15,
+        "node /ns/named on the graph",
+    )
+    assert ros_processes.stop(child) == 0
+    assert child.stopped_by == "SIGINT"
+    assert "publishing 'via index' on /ns/chatter" in child.log_path.read_text()
+
+
+def _node_names(probe: ros_harness.RosProbe) -> list[tuple[str, str]]:
+    return probe.node.get_node_names_and_namespaces()
