@@ -1,0 +1,186 @@
+"""ik_node over ROS: start-up hold, stale-target watchdog, silence without joint states, faults.
+
+The probe plays both the bridge (joint states, fed back from the commands: a perfect tracker)
+and the policy (mallet targets), paced at the 20 ms control cycle.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import pytest
+from airhockey_description.limits import JOINT_NAMES
+from builtin_interfaces.msg import Time
+from sensor_msgs.msg import JointState
+from std_srvs.srv import Trigger
+
+from airhockey_bringup import interfaces
+from airhockey_msgs.msg import JointCommand, MalletTarget, SafetyStatus
+
+pytestmark = pytest.mark.ros
+
+ARM = "left"
+Q0 = np.array([0.0, -0.1961, 0.0, -1.8436, 0.0, 0.9704, 0.0])
+CYCLE = 0.02
+# Slack for message delivery on a loaded 2-core test machine; the watchdog rule itself is
+# tested exactly (injected clock) in test_ik_cycle.py.
+DELIVERY_SLACK = 0.1
+
+
+class Bridge:
+    """Probe-side joint states and targets; collects the node's commands and statuses."""
+
+    def __init__(self, probe) -> None:
+        self.probe = probe
+        self.joints = probe.publisher(interfaces.joint_states(ARM), JointState)
+        self.targets = probe.publisher(interfaces.mallet_target(ARM), MalletTarget)
+        self.commands = probe.subscribe(interfaces.joint_command(ARM), JointCommand)
+        self.status = probe.subscribe(
+            interfaces.safety_status(ARM), SafetyStatus, interfaces.LATCHED_QOS
+        )
+        for pub in (self.joints, self.targets):
+            probe.wait_for_subscribers(pub, timeout=30.0)
+        probe.wait_for_publishers(interfaces.joint_command(ARM), timeout=30.0)
+        self.q = Q0.copy()
+        self.sent: dict[int, float] = {}  # step -> monotonic send time of its joint state
+
+    @staticmethod
+    def stamp(step: int) -> Time:
+        ns = step * 20_000_000
+        return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+
+    def send_target(self, x: float, y: float, strategy: int = MalletTarget.STRATEGY_BALANCED):
+        msg = MalletTarget(strategy=strategy)
+        msg.header.frame_id = interfaces.base_frame(ARM)
+        msg.position.x, msg.position.y, msg.position.z = x, y, 0.1645
+        self.targets.publish(msg)
+        return time.monotonic()
+
+    def send_joints(self, step: int, q: np.ndarray | None = None, names=JOINT_NAMES) -> None:
+        msg = JointState()
+        msg.header.stamp = self.stamp(step)
+        msg.name = list(names)
+        msg.position = [float(v) for v in (self.q if q is None else q)][: len(names)]
+        msg.velocity = [0.0] * len(msg.position)
+        self.sent[step] = time.monotonic()
+        self.joints.publish(msg)
+
+    def command_for(self, step: int, timeout: float = 10.0) -> JointCommand:
+        stamp = self.stamp(step)
+        self.probe.spin_until(
+            lambda: any(m.header.stamp == stamp for m in self.commands.messages),
+            timeout,
+            f"a joint command stamped {stamp}",
+        )
+        cmd = next(m for m in self.commands.messages if m.header.stamp == stamp)
+        assert list(cmd.name) == list(JOINT_NAMES)
+        self.q = np.asarray(cmd.position)  # perfect tracking
+        return cmd
+
+    def pace(self, start: float, step: int) -> None:
+        """Spin until the wall-clock slot of `step` (a 20 ms control cycle) begins."""
+        due = start + step * CYCLE
+        self.probe.spin_until(lambda: time.monotonic() >= due, 5.0, f"slot of step {step}")
+
+    def status_for(self, code: int, timeout: float = 10.0) -> SafetyStatus:
+        self.probe.spin_until(
+            lambda: any(m.status == code for m in self.status.messages),
+            timeout,
+            f"safety status {code} (got {[m.status for m in self.status.messages]})",
+        )
+        return next(m for m in self.status.messages if m.status == code)
+
+
+def _step(stamp: Time) -> int:
+    return (stamp.sec * 10**9 + stamp.nanosec) // 20_000_000
+
+
+def _start(ros_processes, **params):
+    return ros_processes.start_node(
+        "airhockey_ik", "ik_node", name="ik_node", namespace=f"/{ARM}", params=params or None
+    )
+
+
+def test_when_first_joint_state_arrives_expect_hold_at_measured_position_with_its_stamp(
+    ros_processes, ros_probe
+):
+    node = _start(ros_processes)
+    bridge = Bridge(ros_probe)
+    assert bridge.commands.messages == []  # nothing before a joint state
+    bridge.send_joints(1)
+    cmd = bridge.command_for(1)
+    np.testing.assert_allclose(cmd.position, Q0, atol=1e-4)  # the measured position, not zeros
+    assert np.max(np.abs(cmd.velocity)) < 0.01
+    assert bridge.status_for(SafetyStatus.STALE_TARGET).header.stamp == bridge.stamp(1)
+    # a joint state with joints missing: rejected, no command for it, a status says why
+    bridge.send_joints(2, names=JOINT_NAMES[:6])
+    assert "lacks joints" in bridge.status_for(SafetyStatus.MALFORMED_COMMAND).message
+    bridge.send_joints(3)
+    bridge.command_for(3)
+    assert not any(m.header.stamp == bridge.stamp(2) for m in bridge.commands.messages)
+    ros_processes.assert_alive()
+    assert ros_processes.stop(node) == 0  # SIGINT: a clean shutdown
+
+
+def test_when_target_stream_stops_expect_decelerated_hold_within_timeout_plus_one_cycle(
+    ros_processes, ros_probe
+):
+    _start(ros_processes, target_timeout=0.1)
+    bridge = Bridge(ros_probe)
+    start = time.monotonic()
+    last_target = None
+    for step in range(1, 26):  # 0.5 s of a moving target stream ...
+        bridge.pace(start, step)
+        last_target = bridge.send_target(1.2, 0.3 if step % 2 else -0.3)
+        bridge.send_joints(step)
+        bridge.command_for(step)
+    moving = np.max(np.abs(bridge.command_for(25).velocity))
+    assert moving > 0.2
+    for step in range(26, 66):  # ... then joint states only
+        bridge.pace(start, step)
+        bridge.send_joints(step)
+        bridge.command_for(step)
+    stale_steps = [
+        _step(m.header.stamp)
+        for m in bridge.status.messages
+        if m.status == SafetyStatus.STALE_TARGET and _step(m.header.stamp) > 25
+    ]
+    assert stale_steps, [m.status for m in bridge.status.messages]
+    stale_step = stale_steps[0]
+    assert bridge.sent[stale_step] - last_target <= 0.1 + CYCLE + DELIVERY_SLACK
+    assert bridge.sent[stale_step] - last_target > 0.1 - DELIVERY_SLACK
+    speeds = [np.max(np.abs(bridge.command_for(s).velocity)) for s in range(stale_step, 66)]
+    assert speeds[-1] < 1e-3 < moving  # decelerated to a hold
+    ros_processes.assert_alive()
+
+
+def test_when_bridge_dies_expect_ik_node_silent_and_fault_reset_service_works(
+    ros_processes, ros_probe
+):
+    _start(ros_processes)
+    bridge = Bridge(ros_probe)
+    for step in range(1, 6):
+        bridge.send_target(0.9, 0.1)
+        bridge.send_joints(step)
+        bridge.command_for(step)
+    count = len(bridge.commands.messages)
+    quiet_until = time.monotonic() + 0.5  # the bridge is gone; the policy keeps sending
+    while time.monotonic() < quiet_until:
+        bridge.send_target(1.3, -0.4)
+        ros_probe.executor.spin_once(timeout_sec=CYCLE)
+    assert len(bridge.commands.messages) == count  # silence, not blind commands
+    # A mallet lifted far off the table: the first command is refused and the fault latches.
+    lifted = Q0.copy()
+    lifted[3] += 0.3
+    bridge.send_target(0.8, 0.0)
+    bridge.send_joints(10, q=lifted)
+    bridge.command_for(10)
+    fault = bridge.status_for(SafetyStatus.END_EFFECTOR_BOX)
+    assert fault.latched and "refused" in fault.message
+    reply = ros_probe.call(interfaces.ik_reset_fault(ARM), Trigger, Trigger.Request())
+    assert reply.success and reply.message == "fault cleared"
+    bridge.send_target(0.8, 0.0)
+    bridge.send_joints(11, q=Q0)
+    np.testing.assert_allclose(bridge.command_for(11).position, Q0, atol=0.05)
+    ros_processes.assert_alive()
