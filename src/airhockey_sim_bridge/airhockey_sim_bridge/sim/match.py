@@ -38,6 +38,8 @@ from .scene import (
     CONTROL_DT,
     KD,
     KP,
+    MALLET_KD,
+    MALLET_KP,
     PHYSICS_DT,
     SUBSTEPS,
     SceneOptions,
@@ -399,11 +401,13 @@ class MatchEnv:
             mujoco.mj_step2(m, d)
 
     def _ramp_mallets(self) -> None:
-        """Mallet PD targets: flat at the cycle start, ramped at the rate of the last cycle."""
+        """Mallet PD set points: the flat angles now, ramped (and fed forward as a velocity
+        reference) at the rate of the last cycle, so the mallet stays flat while the arm moves."""
         d = self.data
         target = mallet_flat_angles(d.xmat[self._wrists])
-        d.act[self._mallet_acts] = target
-        d.ctrl[self._mallet_acts] = (target - self._mallet_target) / CONTROL_DT
+        rate = (target - self._mallet_target) / CONTROL_DT
+        d.act[self._mallet_acts] = target + (MALLET_KD / MALLET_KP) * rate
+        d.ctrl[self._mallet_acts] = rate
         self._mallet_target = target
 
     def _disturb(self) -> None:

@@ -1,0 +1,145 @@
+"""Low-level control of the simulation (SPEC 3): interpolation, limiter, PD, holds, filter."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from airhockey_description.frames import Side
+from airhockey_description.limits import IIWA14
+from airhockey_description.types import ArmCommand
+from airhockey_sim_bridge.sim.control import Interpolation, JointLimiter, interpolate
+from airhockey_sim_bridge.sim.match import VELOCITY_FILTER, MatchConfig, MatchEnv
+
+RNG_SEED = 7
+
+
+@pytest.mark.parametrize("mode", list(Interpolation))
+def test_when_interpolating_expect_the_cycle_to_end_at_the_command(mode):
+    rng = np.random.default_rng(RNG_SEED)
+    q0, qd0, q1 = rng.normal(size=(3, 7)) * 0.1
+    qd1 = (q1 - q0) / 0.02 if mode is Interpolation.Q_LINEAR else rng.normal(size=7) * 0.1
+    q, qd, _ = interpolate(mode, q0, qd0, q1, qd1)
+    assert q.shape == (20, 7)
+    np.testing.assert_allclose(q[-1], q1, atol=1e-12)
+    np.testing.assert_allclose(qd[-1], qd1, atol=1e-9)
+
+
+def test_when_interpolating_cubic_expect_one_cubic_through_both_endpoints():
+    rng = np.random.default_rng(RNG_SEED)
+    q0, qd0, q1, qd1 = rng.normal(size=(4, 7))
+    q, qd, qdd = interpolate(Interpolation.CUBIC, q0, qd0, q1, qd1)
+    t = np.arange(21) * 0.001
+    for j in range(7):
+        poly = np.polynomial.Polynomial.fit(t, np.r_[q0[j], q[:, j]], 3).convert()
+        assert np.abs(poly(t) - np.r_[q0[j], q[:, j]]).max() < 1e-9  # really one cubic
+        np.testing.assert_allclose(poly.deriv()(t), np.r_[qd0[j], qd[:, j]], atol=1e-6)
+        np.testing.assert_allclose(poly.deriv(2)(t[1:]), qdd[:, j], rtol=1e-6, atol=1e-3)
+
+
+def test_when_target_is_beyond_the_position_limit_expect_limiter_to_stop_short():
+    limiter = JointLimiter(IIWA14.position, IIWA14.velocity)
+    start = IIWA14.position - 0.01
+    q, qd, qdd = interpolate(Interpolation.LINEAR, start, np.zeros(7), start + 0.5, np.ones(7) * 5)
+    q, qd, _, clipped = limiter.apply(q, qd, qdd, start, np.zeros(7))
+    assert clipped
+    assert np.all(q <= IIWA14.position + 1e-12)
+    assert np.all(qd <= IIWA14.velocity + 1e-12)
+    assert np.all(np.diff(np.vstack((start, q)), axis=0) <= IIWA14.velocity * 0.001 + 1e-12)
+
+
+def test_when_checking_affine_cycles_from_their_ends_expect_same_answer_as_full_check():
+    limiter = JointLimiter(IIWA14.position, IIWA14.velocity)
+    rng = np.random.default_rng(RNG_SEED)
+    verdicts = set()
+    for _ in range(400):
+        start = rng.uniform(-1, 1, 7) * IIWA14.position
+        q1 = start + rng.normal(size=7) * 0.03
+        qd0, qd1 = rng.normal(size=(2, 7)) * 1.2
+        q, qd, _ = interpolate(Interpolation.LINEAR, start, qd0, q1, qd1)
+        ends, ends_d, _ = interpolate(Interpolation.LINEAR, start, qd0, q1, qd1, ends_only=True)
+        full = limiter.passes(q, qd, np.vstack((start, q[:-1])))
+        assert limiter.passes_affine(ends, ends_d, start) == full
+        verdicts.add(full)
+    assert verdicts == {True, False}  # both outcomes were exercised
+
+
+def _track(config: MatchConfig) -> tuple[np.ndarray, np.ndarray]:
+    """Both arms follow a joint-space sine at 70 % of the velocity limits for 2 s."""
+    env = MatchEnv(config, seed=0)
+    amp = 0.7 * IIWA14.velocity / (2 * np.pi)
+    ee, err = [], []
+    for k in range(1, 101):
+        t = 0.02 * k
+        q = env.initial_q + amp * np.sin(2 * np.pi * t)
+        qd = amp * 2 * np.pi * np.cos(2 * np.pi * t)
+        result = env.step({s: ArmCommand(q, qd) for s in Side})
+        ee.append(env.ee_position(Side.LEFT))
+        err.append(np.abs(result.observations[Side.LEFT].joint_positions - q).max())
+    return np.array(ee), np.array(err)
+
+
+@pytest.mark.parametrize("interpolation", ["linear", "cubic"])
+def test_when_tracking_a_moving_target_expect_fast_control_to_match_the_exact_reference(
+    interpolation,
+):
+    fast, fast_err = _track(MatchConfig(rules_enabled=False, interpolation=interpolation))
+    exact, _ = _track(
+        MatchConfig(rules_enabled=False, interpolation=interpolation, control="exact")
+    )
+    assert np.abs(fast - exact).max() < 1e-3  # m: per-cycle M and bias vs per-substep
+    assert fast_err[10:].max() < 0.03  # rad: it does follow the target
+
+
+def test_when_no_command_arrives_expect_the_arm_to_hold_its_position():
+    env = MatchEnv(MatchConfig(rules_enabled=False), seed=0)
+    start = {s: env.ee_position(s) for s in Side}
+    for _ in range(100):
+        result = env.step({})
+    for side in Side:
+        assert result.events.held[side]
+        assert np.linalg.norm(env.ee_position(side) - start[side]) < 1e-3
+
+
+def test_when_command_is_late_expect_previous_position_with_zero_velocity():
+    env = MatchEnv(MatchConfig(rules_enabled=False), seed=0)
+    moved = env.initial_q + 0.05
+    env.step({s: ArmCommand(moved, np.zeros(7)) for s in Side})
+    far = env.initial_q - 0.3
+    result = env.step(
+        {s: ArmCommand(far, np.zeros(7)) for s in Side}, compute_time={Side.LEFT: 0.025}
+    )
+    assert result.events.held == {Side.LEFT: True, Side.RIGHT: False}
+    for _ in range(30):
+        env.step({Side.LEFT: ArmCommand(far, np.zeros(7)), Side.RIGHT: None})
+    # the late cycle held the previous set point, later cycles track again
+    assert env.report()["arms"]["left"]["held_commands"] == 1
+
+
+@pytest.mark.parametrize(
+    "bad",
+    [
+        ArmCommand(np.full(7, np.nan), np.zeros(7)),
+        ArmCommand(np.zeros(6), np.zeros(6)),
+        ArmCommand(np.zeros(7), np.array([0, 0, 0, np.inf, 0, 0, 0])),
+    ],
+)
+def test_when_command_is_malformed_expect_hold_and_count(bad):
+    env = MatchEnv(MatchConfig(rules_enabled=False), seed=0)
+    q_before = env.data.qpos.copy()
+    result = env.step({Side.LEFT: bad, Side.RIGHT: None})
+    assert result.events.held[Side.LEFT]
+    assert env.report()["arms"]["left"]["invalid_commands"] == 1
+    assert np.abs(env.data.qpos - q_before).max() < 1e-3
+    assert np.all(np.isfinite(env.data.qpos))
+
+
+def test_when_joints_move_expect_reported_velocity_to_be_the_filtered_velocity():
+    env = MatchEnv(MatchConfig(rules_enabled=False), seed=0)
+    dofs = env.arm[Side.RIGHT].dof
+    filtered = np.zeros(7)
+    for k in range(20):
+        q = env.initial_q + 0.2 * np.sin(0.2 * k)
+        result = env.step({s: ArmCommand(q, np.zeros(7)) for s in Side})
+        filtered = VELOCITY_FILTER * env.data.qvel[dofs] + (1 - VELOCITY_FILTER) * filtered
+        np.testing.assert_allclose(result.observations[Side.RIGHT].joint_velocities, filtered)
+    assert np.abs(filtered).max() > 0.1

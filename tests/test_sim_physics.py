@@ -1,0 +1,122 @@
+"""Puck, rim and mallet physics of the tournament simulation (SPEC 1), seeded and deterministic."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import pytest
+from airhockey_description.frames import Side
+from airhockey_description.geometry import TABLE
+from airhockey_description.limits import IIWA14
+from airhockey_description.types import ArmCommand
+from airhockey_sim_bridge.sim.match import MatchConfig, MatchEnv
+from airhockey_sim_bridge.sim.scene import SceneOptions, build_model
+
+HOLD = dict.fromkeys(Side)
+
+
+@pytest.fixture(scope="module")
+def free_env() -> MatchEnv:
+    """Rules off, so a puck can be watched without resets."""
+    return MatchEnv(MatchConfig(rules_enabled=False), seed=0)
+
+
+def test_when_puck_slides_freely_expect_speed_to_decay_as_the_damping_says(free_env):
+    free_env.reset(puck_position=[-0.3, -0.2], puck_velocity=[0.25, 0.2])
+    v0 = np.linalg.norm(free_env.puck_state().velocity[:2])
+    for _ in range(50):  # 1 s
+        result = free_env.step(HOLD)
+    v1 = np.linalg.norm(result.puck_world.velocity[:2])
+    # slide damping 0.005 N s/m on 0.01 kg: v(t) = v0 exp(-0.5 t)
+    assert v1 / v0 == pytest.approx(np.exp(-0.5), rel=5e-3)
+
+
+def _rebound_ratio(env: MatchEnv, y0: float, speed: float) -> float:
+    env.reset(puck_position=[0.0, y0], puck_velocity=[0.0, speed])
+    m, d = env.model, env.data
+    vy = []
+    for _ in range(int(0.6 / speed * 1000) + 100):
+        mujoco.mj_step(m, d)
+        vy.append(d.qvel[1])
+    vy = np.array(vy)
+    return -vy.min() / vy.max()
+
+
+def test_when_puck_hits_a_side_rim_expect_restitution_between_0_6_and_0_9(free_env):
+    # The rim contact (direct solref -2e6/-250 at 1 ms) makes single bounces depend on where in
+    # a physics step the contact starts, so sweep speeds and start offsets and use the mean.
+    ratios = [
+        _rebound_ratio(free_env, y0, speed)
+        for speed in (0.75, 1.5, 2.5, 3.5)
+        for y0 in np.linspace(0.2, 0.21, 4)
+    ]
+    assert all(r > 0.3 for r in ratios)  # every shot comes back off the rim
+    assert 0.6 <= float(np.mean(ratios)) <= 0.9
+
+
+def test_when_explicit_pairs_replace_collision_masks_expect_identical_trajectory():
+    trajectories = []
+    for explicit in (True, False):
+        env = MatchEnv(
+            MatchConfig(rules_enabled=False, scene=SceneOptions(explicit_pairs=explicit)), seed=0
+        )
+        env.reset(puck_position=[-0.3, 0.05], puck_velocity=[-2.0, 0.8, 3.0])
+        trajectories.append(np.array([env.step(HOLD) and env.data.qpos.copy() for _ in range(100)]))
+    assert np.array_equal(trajectories[0], trajectories[1])
+
+
+def test_when_puck_is_shot_at_a_holding_mallet_expect_it_to_bounce_off(free_env):
+    free_env.reset(puck_position=[-0.4, 0.0], puck_velocity=[-1.5, 0.0])
+    xs = [free_env.step(HOLD).puck_world.position[0] for _ in range(40)]
+    mallet_x = free_env.data.site_xpos[free_env.arm[Side.LEFT].ee_site][0]
+    assert min(xs) > mallet_x  # never passes through the mallet
+    assert xs[-1] > min(xs) + 0.1  # and comes back
+
+
+def test_when_scene_is_built_expect_only_puck_pairs_to_collide():
+    model = build_model()
+    colliding = [
+        g for g in range(model.ngeom) if model.geom_contype[g] or model.geom_conaffinity[g]
+    ]
+    assert colliding == []  # everything goes through the explicit pairs
+    puck = model.geom("puck").id
+    partners = {
+        model.geom(int(a if b == puck else b)).name
+        for a, b in zip(model.pair_geom1, model.pair_geom2, strict=True)
+    }
+    assert {"left/mallet", "right/mallet"} <= partners
+    assert all(
+        n in {"left/mallet", "right/mallet"} or n.startswith(("rim_", "post_")) for n in partners
+    )
+    assert all(puck in (a, b) for a, b in zip(model.pair_geom1, model.pair_geom2, strict=True))
+
+
+def test_when_arm_moves_expect_mallet_axis_to_stay_vertical():
+    env = MatchEnv(MatchConfig(rules_enabled=False), seed=0)
+    q = env.initial_q.copy()
+    worst = 0.0
+    for k in range(100):
+        q = env.initial_q + np.array([0.3, 0.15, 0.0, -0.2, 0.0, 0.2, 0.0]) * np.sin(0.05 * k)
+        env.step({s: ArmCommand(q, np.zeros(7)) for s in Side})
+        for side in Side:
+            mallet = env.model.body(f"{side.value}/mallet").id
+            axis = env.data.xmat[mallet].reshape(3, 3)[:, 2]
+            worst = max(worst, np.degrees(np.arccos(min(1.0, -axis[2]))))
+    assert worst < 1.0
+
+
+def test_when_command_is_far_away_expect_torques_within_limits():
+    env = MatchEnv(MatchConfig(rules_enabled=False, interpolation="cubic"), seed=0)
+    far = env.initial_q + np.array([1.0, 0.6, -1.0, 0.8, 1.0, -0.8, 1.5])
+    for _ in range(30):
+        env.step({s: ArmCommand(far, IIWA14.velocity.copy()) for s in Side})
+        force = env.data.actuator_force[:14].reshape(2, 7)
+        assert np.all(np.abs(force) <= IIWA14.torque + 1e-9)
+
+
+def test_when_the_table_is_built_expect_goal_mouth_open_between_the_posts():
+    model = build_model()
+    post = model.geom("post_right_pos")
+    assert post.pos[1] - post.size[0] == pytest.approx(TABLE.goal_half_width)
+    rim = model.geom("rim_right_pos")
+    assert rim.pos[1] - rim.size[1] == pytest.approx(0.13)
