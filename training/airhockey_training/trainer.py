@@ -125,7 +125,12 @@ class Trainer:
 
         self.progress = load_progress(self.paths.progress)
         if self.paths.learner.exists():
-            load_checkpoint(self.paths.learner, self.agent)
+            self.agent = load_checkpoint(
+                self.paths.learner,
+                device=self.config.device,
+                expect_config=self.dreamer_config,
+                expect_dims=(OBS_DIM, ACT_DIM),
+            )
         if self.paths.replay.exists():
             self.replay.load(self.paths.replay)
         if self.paths.episodes.exists():
@@ -167,7 +172,7 @@ class Trainer:
         write_policy_dir(
             self.paths.policy,
             self.config.strategy,
-            lambda p: save_checkpoint(p, self.agent, optimizer=False),
+            lambda p: save_checkpoint(p, self.agent),
             meta,
         )
         self.progress.policy_version += 1

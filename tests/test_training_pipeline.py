@@ -1,0 +1,74 @@
+"""End-to-end training: a 2-worker smoke run, and resume after an interruption."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from airhockey_training.config import apply_overrides
+from airhockey_training.curves import read_csv
+from airhockey_training.presets import make_preset
+from airhockey_training.selfplay import OpponentPool
+from airhockey_training.trainer import Trainer
+
+
+def smoke(steps: int, *extra: str):
+    return apply_overrides(make_preset("smoke"), [f"total_steps={steps}", *extra])
+
+
+def observation():
+    from airhockey_description.types import ArmObservation
+
+    return ArmObservation(
+        puck_position=np.array([1.0, 0.1]),
+        puck_yaw=0.0,
+        puck_velocity=np.zeros(3),
+        puck_tracked=True,
+        joint_positions=np.array([0.0, -0.1961, 0.0, -1.8436, 0.0, 0.9704, 0.0]),
+        joint_velocities=np.zeros(7),
+        opponent_mallet=np.array([2.4, 0.0, 0.1645]),
+        time=0.0,
+        step=0,
+    )
+
+
+@pytest.mark.slow
+def test_when_two_workers_train_a_few_hundred_steps_expect_checkpoint_curve_and_pool(tmp_path):
+    from airhockey_policy.agent.dreamer_policy import DreamerPolicy
+
+    run = tmp_path / "run"
+    progress = Trainer(smoke(400, "workers=2", "backend=mp"), run, progress_bar=False).run()
+    assert progress.env_steps >= 400 and progress.updates > 0 and progress.episodes >= 4
+    assert (run / "learner.pt").stat().st_size > 0
+    assert (run / "curve.png").stat().st_size > 1000
+    assert len(read_csv(run / "episodes.csv")) == progress.episodes
+    saved = json.loads((run / "progress.json").read_text())
+    assert saved["env_steps"] == progress.env_steps
+    pool = OpponentPool.open(run / "pool", capacity=25)
+    assert len(pool) >= 2 and pool.entries[0].is_baseline
+    for entry in pool.entries[1:]:
+        policy = DreamerPolicy(pool.policy_path(entry))
+        obs = observation()
+        policy.reset(obs)
+        target = policy.act(obs)
+        assert np.all(np.isfinite(target.position))
+
+
+@pytest.mark.slow
+def test_when_run_is_resumed_expect_step_counters_and_pool_restored(tmp_path):
+    run = tmp_path / "run"
+    first = Trainer(smoke(200, "backend=inline", "workers=0"), run, progress_bar=False)
+    done = first.run()
+    pool_before = OpponentPool.open(run / "pool").names()
+    again = Trainer(smoke(400, "backend=inline", "workers=0"), run, progress_bar=False)
+    assert again.resumed
+    assert (again.progress.env_steps, again.progress.updates) == (done.env_steps, done.updates)
+    assert again.progress.episodes == done.episodes
+    assert again.pool.names() == pool_before
+    assert again.agent.updates == done.updates
+    assert len(again.replay) == len(first.replay)
+    final = again.run()
+    assert final.env_steps >= 400 and final.updates > done.updates
+    episodes = [r.episode for r in read_csv(run / "episodes.csv")]
+    assert episodes == list(range(1, final.episodes + 1))  # no duplicates across the resume
