@@ -140,3 +140,12 @@ def test_when_match_dry_run_expect_installed_executables_in_order_and_namespaced
         exe = Path(line.split()[1])
         assert exe.is_file() and os.access(exe, os.X_OK), line
     assert "-r __ns:=/right" in lines[2]
+
+
+def test_when_installed_launcher_run_like_ros2_run_expect_same_cli():
+    from airhockey_bringup.resolve import find_executable
+
+    exe = find_executable("airhockey_bringup", "airhockey_launch")
+    result = subprocess.run([str(exe), "nope"], capture_output=True, text=True, timeout=60)
+    assert result.returncode == 2
+    assert result.stderr.startswith("airhockey_launch: error: unknown profile 'nope'")

@@ -19,5 +19,5 @@ setup(
     maintainer_email="maintainers@airhockey.dev",
     description="Shared topic names and QoS profiles, launch profiles and the launcher.",
     license="MIT",
-    entry_points={"console_scripts": []},
+    entry_points={"console_scripts": ["airhockey_launch = airhockey_bringup.launcher:main"]},
 )
