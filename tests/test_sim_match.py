@@ -1,0 +1,172 @@
+"""The two-agent MatchEnv API (issue 3, item 6) and its stochasticity (SPEC 6)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from airhockey_description.frames import Side
+from airhockey_description.types import ArmCommand
+from airhockey_sim_bridge.sim.match import MatchConfig, MatchEnv
+from airhockey_sim_bridge.sim.noise import DisturbanceConfig, NoiseConfig
+
+HOLD = dict.fromkeys(Side)
+
+
+def _noisy_config(steps: int = 45000) -> MatchConfig:
+    return MatchConfig(
+        steps=steps,
+        noise={Side.LEFT: NoiseConfig.paper(), Side.RIGHT: NoiseConfig(latency_steps=(1, 3))},
+        disturbance=DisturbanceConfig(
+            impulse_probability=0.05,
+            impulse_std=0.3,
+            damping_scale=(0.5, 2.0),
+            rim_damping_scale=(0.8, 1.2),
+        ),
+    )
+
+
+def _run(seed: int, steps: int = 300) -> tuple[np.ndarray, list]:
+    env = MatchEnv(_noisy_config(), seed=seed)
+    rng = np.random.default_rng(0)  # the same commands for every run
+    states, observed = [], []
+    for k in range(steps):
+        wiggle = 0.1 * np.sin(0.1 * k + rng.uniform(0, 0.01))
+        result = env.step({s: ArmCommand(env.initial_q + wiggle, np.zeros(7)) for s in Side})
+        states.append(env.data.qpos.copy())
+        observed.append(result.observations[Side.LEFT].puck_position.copy())
+    return np.array(states), observed
+
+
+def test_when_the_seed_is_the_same_expect_a_bit_identical_match():
+    a_states, a_obs = _run(seed=5)
+    b_states, b_obs = _run(seed=5)
+    assert np.array_equal(a_states, b_states)
+    assert np.array_equal(np.array(a_obs), np.array(b_obs))
+    c_states, _ = _run(seed=6)
+    assert not np.array_equal(a_states, c_states)
+
+
+def test_when_reset_with_a_puck_state_expect_it_placed_in_world_frame():
+    env = MatchEnv(seed=0)
+    obs = env.reset(puck_position=[0.3, 0.1], puck_velocity=[-0.5, 0.2, 1.0])
+    state = env.puck_state()
+    np.testing.assert_allclose(state.position[:2], [0.3, 0.1])
+    np.testing.assert_allclose(state.velocity, [-0.5, 0.2, 1.0])
+    # each arm sees it in its own robot frame (right arm yawed 180 deg)
+    np.testing.assert_allclose(obs[Side.LEFT].puck_position, [1.81, 0.1])
+    np.testing.assert_allclose(obs[Side.RIGHT].puck_position, [1.21, -0.1])
+    np.testing.assert_allclose(obs[Side.LEFT].puck_velocity, [-0.5, 0.2, 1.0])
+    np.testing.assert_allclose(obs[Side.RIGHT].puck_velocity, [0.5, -0.2, 1.0])
+
+
+def test_when_reset_expect_initial_posture_with_the_mallet_at_home():
+    env = MatchEnv(seed=0)
+    obs = env.reset(seed=1)
+    for side in Side:
+        np.testing.assert_allclose(env.ee_position(side), [0.65, 0.0, 0.1645], atol=1e-9)
+        np.testing.assert_allclose(obs[side].opponent_mallet, [2.37, 0.0, 0.1645], atol=1e-9)
+        np.testing.assert_array_equal(obs[side].joint_positions, env.initial_q)
+
+
+@pytest.mark.parametrize("side", list(Side))
+def test_when_reset_with_a_start_side_expect_the_puck_on_that_half(side):
+    env = MatchEnv(seed=0)
+    for seed in range(10):
+        env.reset(seed=seed, start_side=side)
+        assert np.sign(env.puck_state().position[0]) == side.sign
+
+
+def test_when_reset_with_arm_configurations_expect_them_used():
+    env = MatchEnv(seed=0)
+    q = env.initial_q + 0.05
+    obs = env.reset(arm_q={Side.RIGHT: q})
+    np.testing.assert_array_equal(obs[Side.RIGHT].joint_positions, q)
+    np.testing.assert_array_equal(obs[Side.LEFT].joint_positions, env.initial_q)
+    with pytest.raises(ValueError, match="7 finite"):
+        env.reset(arm_q={Side.LEFT: np.full(7, np.nan)})
+
+
+def test_when_tracking_is_lost_expect_held_readings_flagged_untracked():
+    config = MatchConfig(
+        rules_enabled=False, noise={Side.LEFT: NoiseConfig(tracking_loss_hazard=1e-3)}
+    )
+    config.noise[Side.RIGHT] = NoiseConfig()
+    env = MatchEnv(config, seed=3)
+    env.reset(puck_position=[-0.5, 0.0], puck_velocity=[0.0, 0.3])
+    lost, readings = [], []
+    for _ in range(400):
+        obs = env.step(HOLD).observations[Side.LEFT]
+        lost.append(not obs.puck_tracked)
+        readings.append(obs.puck_position.copy())
+    lost = np.array(lost)
+    assert 0 < lost.sum() < 100
+    for k in np.flatnonzero(lost):
+        np.testing.assert_array_equal(readings[k], readings[k - 1])  # the last reading, held
+    runs = np.diff(np.flatnonzero(np.diff(np.r_[0, lost.astype(int), 0])))[::2]
+    assert set(runs) <= {2, 3, 4}
+
+
+def test_when_latency_is_set_expect_the_puck_reading_delayed_by_that_many_steps():
+    config = MatchConfig(rules_enabled=False)
+    config.noise[Side.RIGHT] = NoiseConfig(latency_steps=(3, 3))
+    env = MatchEnv(config, seed=0)
+    env.reset(puck_position=[0.0, -0.3], puck_velocity=[0.0, 0.5])
+    left, right = [], []
+    for _ in range(30):
+        obs = env.step(HOLD).observations
+        left.append(obs[Side.LEFT].puck_position[1])
+        right.append(-obs[Side.RIGHT].puck_position[1])  # right frame has y flipped
+    np.testing.assert_allclose(right[3:], left[:-3])
+
+
+def test_when_observation_noise_is_on_expect_its_standard_deviation():
+    config = MatchConfig(rules_enabled=False)
+    config.noise[Side.LEFT] = NoiseConfig(puck_position_std=0.002, opponent_mallet_std=0.01)
+    env = MatchEnv(config, seed=0)
+    env.reset(puck_position=[-0.5, 0.0])
+    noisy, clean, opp = [], [], []
+    for _ in range(400):
+        obs = env.step(HOLD).observations
+        noisy.append(obs[Side.LEFT].puck_position)
+        clean.append(obs[Side.RIGHT].puck_position * [-1, -1] + [3.02, 0.0])
+        opp.append(obs[Side.LEFT].opponent_mallet)
+    error = np.array(noisy) - np.array(clean)
+    assert np.std(error) == pytest.approx(0.002, rel=0.15)
+    assert np.std(np.array(opp)[:, 0]) == pytest.approx(0.01, rel=0.15)
+
+
+def test_when_impulses_are_enabled_expect_the_puck_to_be_kicked():
+    quiet = MatchEnv(MatchConfig(rules_enabled=False), seed=0)
+    kicked = MatchEnv(
+        MatchConfig(
+            rules_enabled=False,
+            disturbance=DisturbanceConfig(impulse_probability=0.2, impulse_std=0.2),
+        ),
+        seed=0,
+    )
+    for env in (quiet, kicked):
+        env.reset(puck_position=[-0.5, 0.0])
+        for _ in range(50):
+            env.step(HOLD)
+    assert np.all(quiet.puck_state().velocity == 0)
+    assert np.linalg.norm(kicked.puck_state().velocity[:2]) > 0.01
+
+
+def test_when_damping_is_perturbed_expect_a_different_decay():
+    env = MatchEnv(
+        MatchConfig(rules_enabled=False, disturbance=DisturbanceConfig(damping_scale=(2.0, 2.0))),
+        seed=0,
+    )
+    env.reset(puck_position=[-0.5, -0.2], puck_velocity=[0.0, 0.2])
+    for _ in range(50):
+        result = env.step(HOLD)
+    assert result.puck_world.velocity[1] / 0.2 == pytest.approx(np.exp(-1.0), rel=1e-2)
+
+
+def test_when_commands_reach_the_sim_expect_time_and_step_to_advance():
+    env = MatchEnv(seed=0)
+    for k in range(1, 4):
+        result = env.step(HOLD)
+        assert result.game.step == k
+        assert result.observations[Side.LEFT].step == k
+        assert result.observations[Side.LEFT].time == pytest.approx(0.02 * k)
