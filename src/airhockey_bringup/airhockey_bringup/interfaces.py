@@ -109,6 +109,10 @@ def safety_status(arm: object) -> str:
     return f"/{_arm(arm)}/safety_status"
 
 
+def bridge_status(arm: object) -> str:
+    return f"/{_arm(arm)}/bridge_status"  # SafetyStatus of the sim bridge's command check
+
+
 def ik_reset_fault(arm: object) -> str:
     return f"/{_arm(arm)}/ik/reset_fault"
 

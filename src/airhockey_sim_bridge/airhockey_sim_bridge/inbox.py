@@ -1,0 +1,154 @@
+"""Which command each arm's next control step uses, in both timing modes.
+
+Every command is used for at most one step; a step without one holds the arm (previous
+position, zero velocity: MatchEnv's hold), so an arm never moves before its first command and
+stops when commands stop. A rejected command counts as an answer that holds.
+
+- realtime: a step uses the newest command that arrived since the previous step.
+- lockstep: a step uses only a command stamped with the stamp of the observation it answers;
+  older ones are stale and ignored. The step is due once every controlled arm has answered, or
+  `timeout` wall seconds after the observation was published (the missing arms count as late and
+  hold). Before every controlled arm has sent its first command the bridge waits without a
+  timeout, so a match does not start (or drift) while nodes are still coming up.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import OrderedDict
+from collections.abc import Iterable
+from dataclasses import dataclass, field
+
+from airhockey_description.frames import Side
+from airhockey_description.types import ArmCommand
+
+_KEEP_STAMPS = 16  # publish times remembered, to measure response times of slightly old stamps
+
+
+@dataclass
+class ResponseStats:
+    """Wall time from publishing an observation to the arrival of the command answering it."""
+
+    count: int = 0
+    total: float = 0.0
+    worst: float = 0.0
+
+    def add(self, seconds: float) -> None:
+        self.count += 1
+        self.total += seconds
+        self.worst = max(self.worst, seconds)
+
+    def summary(self) -> dict:
+        mean = self.total / self.count if self.count else 0.0
+        return {"count": self.count, "mean_s": mean, "max_s": self.worst}
+
+
+@dataclass
+class _Slot:
+    command: ArmCommand | None = None  # None: the newest one was rejected
+    stamp_ns: int = -1
+    response: float | None = None  # wall seconds, if its stamp was one we published
+    fresh: bool = False  # not used by a step yet
+    ever: bool = False  # this arm has sent a command (valid or not) since start
+
+
+@dataclass
+class ArmCounters:
+    stale: int = 0  # lockstep: stamped for an observation that was already answered
+    late: int = 0  # lockstep: no answer within the timeout
+    missing: int = 0  # realtime: no new command for a step
+    response: ResponseStats = field(default_factory=ResponseStats)
+
+    def summary(self) -> dict:
+        return {
+            "stale_commands": self.stale,
+            "late_commands": self.late,
+            "missing_commands": self.missing,
+            "response_time": self.response.summary(),
+        }
+
+
+@dataclass(frozen=True)
+class Taken:
+    """The commands of one step (None = hold) and each arm's response time, if known."""
+
+    commands: dict[Side, ArmCommand | None]
+    response: dict[Side, float | None]
+
+
+class CommandInbox:
+    def __init__(self, lockstep: bool, controlled: Iterable[Side], timeout: float) -> None:
+        if lockstep and not timeout > 0:
+            raise ValueError(f"lockstep timeout must be > 0 s, got {timeout}")
+        self.lockstep = lockstep
+        self.controlled = tuple(controlled)
+        self.timeout = timeout
+        self.counters = {side: ArmCounters() for side in Side}
+        self._slots = {side: _Slot() for side in Side}
+        self._published: OrderedDict[int, float] = OrderedDict()
+        self._stamp_ns = -1
+        self._deadline = math.inf
+
+    def published(self, stamp_ns: int, now: float) -> None:
+        """An observation with this stamp went out at wall time `now`; steps now answer it."""
+        self._stamp_ns = stamp_ns
+        self._deadline = now + self.timeout
+        self._published[stamp_ns] = now
+        self._published.move_to_end(stamp_ns)
+        while len(self._published) > _KEEP_STAMPS:
+            self._published.popitem(last=False)
+
+    def put(self, side: Side, command: ArmCommand | None, stamp_ns: int, now: float) -> bool:
+        """Store an arrived command (None if rejected); False if lockstep ignores it as stale."""
+        slot = self._slots[side]
+        slot.ever = True
+        if self.lockstep and stamp_ns != self._stamp_ns:
+            self.counters[side].stale += 1
+            return False
+        sent = self._published.get(stamp_ns)
+        slot.command, slot.stamp_ns, slot.fresh = command, stamp_ns, True
+        slot.response = None if sent is None else now - sent
+        return True
+
+    def started(self) -> bool:
+        """Every controlled arm has sent at least one command."""
+        return all(self._slots[s].ever for s in self.controlled)
+
+    def _answered(self, side: Side) -> bool:
+        slot = self._slots[side]
+        return slot.fresh and (not self.lockstep or slot.stamp_ns == self._stamp_ns)
+
+    def ready(self, now: float) -> bool:
+        """Lockstep: may the step answering the current observation run now?"""
+        if all(self._answered(s) for s in self.controlled):
+            return True
+        return self.started() and now >= self._deadline
+
+    def seconds_to_deadline(self, now: float) -> float:
+        return self._deadline - now
+
+    def take(self) -> Taken:
+        """The commands for the step about to run; each command is used once."""
+        commands: dict[Side, ArmCommand | None] = {}
+        response: dict[Side, float | None] = {}
+        for side, slot in self._slots.items():
+            counters = self.counters[side]
+            if self._answered(side):
+                commands[side], response[side] = slot.command, slot.response
+                if slot.response is not None:
+                    counters.response.add(slot.response)
+            else:
+                commands[side], response[side] = None, None
+                if not self.lockstep:
+                    counters.missing += 1
+                elif side in self.controlled:
+                    counters.late += 1
+            slot.fresh = False
+        return Taken(commands, response)
+
+    def forget(self) -> None:
+        """Drop pending commands (after a reset: they answer observations of the old match)."""
+        for slot in self._slots.values():
+            slot.fresh = False
+        self._published.clear()
+        self._deadline = math.inf

@@ -1,0 +1,366 @@
+"""sim_bridge: the tournament simulation (MatchEnv) served over ROS 2; a thin shell.
+
+Per control step it publishes, per arm, the joint states (filtered velocities), the puck in the
+arm's robot frame and the opponent's mallet, then /game_state and /clock, all stamped with the
+sim time of the measurement; it applies each arm's JointCommand for one step (checked by
+command_check: a bad one is refused with a logged reason and a SafetyStatus on
+/<arm>/bridge_status, and the arm holds). Which command a step uses and when the step runs is
+decided by the inbox (lockstep) or the pacer (realtime); see inbox.py and pacing.py. When a match
+ends the report goes to /match_report and the log (and `report_path`); SIGINT or SIGTERM ends the
+node cleanly: the report of the match so far is logged/written and the MCAP recording finished.
+
+Parameters: see config.PARAMETERS (all read-only, logged at start) and config/sim_bridge.yaml.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import signal
+import sys
+import tempfile
+import time
+from functools import partial
+from pathlib import Path
+from typing import Any
+
+from airhockey_description.frames import Side
+from airhockey_description.types import ArmObservation
+from geometry_msgs.msg import PointStamped
+from rcl_interfaces.msg import ParameterDescriptor, ParameterType
+from rclpy.node import Node
+from rclpy.publisher import Publisher
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+from std_srvs.srv import SetBool
+
+from airhockey_bringup import interfaces
+from airhockey_msgs.msg import GameState, JointCommand, MatchReport, PuckState, SafetyStatus
+from airhockey_msgs.srv import ResetMatch, StepSim
+
+from . import conversions as conv
+from .command_check import Rejection
+from .config import PARAMETERS, BridgeConfig, ConfigError, Parameter, bridge_config
+from .inbox import CommandInbox
+from .pacing import RealTimePacer
+from .recording import McapRecorder
+from .sim.match import MatchEnv
+from .sim.rules import ResetReason
+from .sim.scene import CONTROL_DT
+
+EXIT_BAD_CONFIG = 2
+IDLE_WAIT = 0.1  # s: longest spin between checks of the stop flag, pause and deadlines
+REJECT_LOG_PERIOD = 1.0  # s between log lines for one arm and kind of rejected command
+_STEP_NS = round(CONTROL_DT * 1e9)
+
+
+def _descriptor(parameter: Parameter) -> ParameterDescriptor:
+    value = parameter.default
+    if isinstance(value, bool):
+        kind = ParameterType.PARAMETER_BOOL
+    elif isinstance(value, int):
+        kind = ParameterType.PARAMETER_INTEGER
+    elif isinstance(value, float):
+        kind = ParameterType.PARAMETER_DOUBLE
+    elif isinstance(value, str):
+        kind = ParameterType.PARAMETER_STRING
+    else:
+        kind = {
+            str: ParameterType.PARAMETER_STRING_ARRAY,
+            int: ParameterType.PARAMETER_INTEGER_ARRAY,
+            float: ParameterType.PARAMETER_DOUBLE_ARRAY,
+        }[type(value[0])]
+    return ParameterDescriptor(type=kind, description=parameter.description, read_only=True)
+
+
+def write_json_atomic(path: Path, data: dict) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    with os.fdopen(fd, "w") as f:
+        json.dump(data, f, indent=2, sort_keys=True)
+        f.write("\n")
+    os.replace(tmp, path)
+
+
+class SimBridgeNode(Node):
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__("sim_bridge", **kwargs)
+        values = {}
+        for parameter in PARAMETERS:
+            try:
+                values[parameter.name] = self.declare_parameter(
+                    parameter.name, parameter.default, _descriptor(parameter)
+                ).value
+            except Exception as exc:  # wrong type in a parameter file: say which one
+                raise ConfigError(f"parameter {parameter.name}: {exc}") from exc
+        self.config: BridgeConfig = bridge_config(values)
+        self.get_logger().info(
+            "parameters: " + ", ".join(f"{name}={value!r}" for name, value in values.items())
+        )
+        cfg = self.config
+        self.env = MatchEnv(cfg.match, seed=cfg.seed)
+        self.inbox = CommandInbox(cfg.lockstep, cfg.controlled_arms, cfg.lockstep_timeout)
+        self.pacer = RealTimePacer(CONTROL_DT / cfg.real_time_factor, cfg.max_lag)
+        self.paused = cfg.start_paused
+        self.done = False  # exit_on_match_end fired
+        self.rejected = dict.fromkeys(Side, 0)
+        self._faulted = dict.fromkeys(Side, False)  # last status sent was a rejection
+        self._logged: dict[tuple[Side, int], float] = {}
+        self._reported = False
+        self._record_offset_ns = 0  # keeps recording log times increasing across resets
+        self._last_ns = 0
+        self._republish_at = 0.0
+
+        state, latched = interfaces.STATE_QOS, interfaces.LATCHED_QOS
+        self._topics: dict[str, type] = {}
+        self._clock = self._publisher(interfaces.CLOCK, Clock, state)
+        self._game = self._publisher(interfaces.GAME_STATE, GameState, latched)
+        self._report_pub = self._publisher(interfaces.MATCH_REPORT, MatchReport, latched)
+        self._arm_pubs: dict[Side, tuple[Publisher, ...]] = {}
+        self._status_pubs: dict[Side, Publisher] = {}
+        for side in Side:
+            self._arm_pubs[side] = (
+                self._publisher(interfaces.joint_states(side), JointState, state),
+                self._publisher(interfaces.puck(side), PuckState, state),
+                self._publisher(interfaces.opponent_mallet(side), PointStamped, state),
+            )
+            self._status_pubs[side] = self._publisher(
+                interfaces.bridge_status(side), SafetyStatus, latched
+            )
+            self.create_subscription(
+                JointCommand, interfaces.joint_command(side), partial(self._on_command, side), state
+            )
+        self.create_service(ResetMatch, interfaces.SIM_RESET, self._on_reset)
+        self.create_service(SetBool, interfaces.SIM_PAUSE, self._on_pause)
+        self.create_service(StepSim, interfaces.SIM_STEP, self._on_step)
+        self.recorder = None
+        if cfg.record_mcap:
+            try:
+                self.recorder = McapRecorder(cfg.record_mcap, self._topics)
+            except OSError as exc:
+                raise ConfigError(f"record_mcap: cannot write {cfg.record_mcap!r}: {exc}") from exc
+        for side in Side:
+            self._emit(self._status_pubs[side], conv.status_msg(None, conv.to_time(0)), 0)
+        self._last = (self.env.reset(), self.env.status())
+        self._publish(*self._last)
+        self.pacer.restart(time.monotonic())
+
+    # -- publishing ----------------------------------------------------------------------------
+
+    def _publisher(self, topic: str, msg_type: type, qos: Any) -> Publisher:
+        self._topics[topic] = msg_type
+        return self.create_publisher(msg_type, topic, qos)
+
+    def _emit(self, pub: Publisher, msg: Any, ns: int, record: bool = True) -> None:
+        pub.publish(msg)
+        if record and self.recorder is not None:
+            self.recorder.write(pub.topic_name, msg, self._record_offset_ns + ns, ns)
+
+    def _publish(self, observations: dict[Side, ArmObservation], game: Any, record: bool = True):
+        ns = conv.stamp_ns(observations[Side.LEFT].time)
+        stamp = conv.to_time(ns)
+        self._last_ns = ns
+        self._emit(self._clock, conv.clock_msg(ns), ns, record)
+        for side, (joints, puck, opponent) in self._arm_pubs.items():
+            obs = observations[side]
+            self._emit(joints, conv.joint_state_msg(obs, stamp), ns, record)
+            self._emit(puck, conv.puck_msg(obs, side, stamp), ns, record)
+            self._emit(opponent, conv.opponent_msg(obs, side, stamp), ns, record)
+        self._emit(self._game, conv.game_state_msg(game, stamp), ns, record)
+        now = time.monotonic()
+        self.inbox.published(ns, now)
+        self._republish_at = now + self.config.lockstep_timeout
+
+    # -- commands ------------------------------------------------------------------------------
+
+    def _on_command(self, side: Side, msg: JointCommand) -> None:
+        now = time.monotonic()
+        checked = conv.command_from_msg(msg)
+        ns = conv.from_time(msg.header.stamp)
+        if isinstance(checked, Rejection):
+            self._reject(side, checked, msg)
+            self.inbox.put(side, None, ns, now)
+            return
+        if self._faulted[side]:
+            self._faulted[side] = False
+            self._emit(self._status_pubs[side], conv.status_msg(None, msg.header.stamp), ns)
+        self.inbox.put(side, checked, ns, now)
+
+    def _reject(self, side: Side, rejection: Rejection, msg: JointCommand) -> None:
+        """Count and report every rejection; log each arm and kind at most once a second."""
+        self.rejected[side] += 1
+        self._faulted[side] = True
+        ns = conv.from_time(msg.header.stamp)
+        self._emit(self._status_pubs[side], conv.status_msg(rejection, msg.header.stamp), ns)
+        key = (side, int(rejection.fault))
+        now = time.monotonic()
+        if now - self._logged.get(key, -math.inf) >= REJECT_LOG_PERIOD:
+            self._logged[key] = now
+            self.get_logger().warning(
+                f"rejected {side.value} command (stamp {ns / 1e9:.3f}): {rejection.reason}; "
+                f"holding ({self.rejected[side]} rejected so far)"
+            )
+
+    # -- stepping ------------------------------------------------------------------------------
+
+    def _step(self) -> None:
+        taken = self.inbox.take()
+        times = None
+        if not self.config.lockstep:  # realtime: a late answer is late in sim time too
+            rtf = self.config.real_time_factor
+            times = {s: r * rtf for s, r in taken.response.items() if r is not None}
+        result = self.env.step(taken.commands, times)
+        self._last = (result.observations, result.game)
+        self._publish(*self._last)
+        events = result.events
+        if events.reset_reason is not None and events.reset_reason is not ResetReason.NONE:
+            game = result.game
+            self.get_logger().info(
+                f"step {game.step}: {events.reset_reason.name.lower()}, score "
+                f"{game.score[Side.LEFT]}:{game.score[Side.RIGHT]}"
+            )
+        if events.match_over:
+            self._finish_match()
+
+    def advance(self) -> float:
+        """Run a step if one is due; seconds until something needs doing again."""
+        if self.paused or self.env.match_over:
+            return IDLE_WAIT
+        now = time.monotonic()
+        if self.config.lockstep:
+            if self.inbox.ready(now):
+                self._step()
+                return 0.0
+            if not self.inbox.started():  # nodes still coming up: re-offer the observation
+                if now >= self._republish_at:
+                    self._publish(*self._last, record=False)
+                return IDLE_WAIT
+            return self.inbox.seconds_to_deadline(now)
+        remaining = self.pacer.remaining(now)
+        if remaining > 0:
+            return remaining
+        self._step()
+        self.pacer.stepped(now)
+        return self.pacer.remaining(time.monotonic())
+
+    # -- match report --------------------------------------------------------------------------
+
+    def report(self) -> dict:
+        report = self.env.report()
+        report["bridge"] = {
+            "mode": self.config.mode,
+            "seed": self.config.seed,
+            "pacing_resyncs": self.pacer.resyncs,
+            "arms": {
+                side.value: {"rejected_commands": self.rejected[side], **counters.summary()}
+                for side, counters in self.inbox.counters.items()
+            },
+        }
+        return report
+
+    def _write_report(self, report: dict) -> None:
+        self.get_logger().info("match report: " + json.dumps(report, sort_keys=True))
+        if self.config.report_path:
+            write_json_atomic(Path(self.config.report_path), report)
+
+    def _finish_match(self) -> None:
+        report = self.report()
+        self._reported = True
+        stamp = conv.to_time(self._last_ns)
+        self._emit(self._report_pub, conv.match_report_msg(report, stamp), self._last_ns)
+        self._write_report(report)
+        arms = report["arms"]
+        self.get_logger().info(
+            f"match over after {report['steps']} steps: winner {report['winner']}, score "
+            f"{arms['left']['score']}:{arms['right']['score']}"
+        )
+        if self.config.exit_on_match_end:
+            self.done = True
+
+    def close(self) -> None:
+        """End of the process: the report of an unfinished match, then finish the recording."""
+        if not self._reported:
+            self._write_report(self.report())
+        if self.recorder is not None:
+            path = self.recorder.close()
+            self.get_logger().info(f"recording closed: {path} ({self.recorder.messages} messages)")
+
+    # -- services ------------------------------------------------------------------------------
+
+    def _on_reset(self, request: ResetMatch.Request, response: ResetMatch.Response):
+        try:
+            kwargs = conv.reset_arguments(request)
+        except ValueError as exc:
+            response.success, response.message = False, f"reset refused: {exc}"
+            self.get_logger().warning(response.message)
+            return response
+        self._record_offset_ns += self._last_ns + _STEP_NS
+        observations = self.env.reset(**kwargs)
+        self.env.last_reset_reason = ResetReason.REQUESTED
+        self.inbox.forget()
+        self._reported = False
+        self._last = (observations, self.env.status())
+        self._publish(*self._last)
+        self.pacer.restart(time.monotonic())
+        puck = self.env.puck_state().position
+        response.success = True
+        response.message = f"match reset (seed {self.config.seed}), puck at ({puck[0]:.3f}, "
+        response.message += f"{puck[1]:.3f})"
+        self.get_logger().info(response.message)
+        return response
+
+    def _on_pause(self, request: SetBool.Request, response: SetBool.Response):
+        self.paused = bool(request.data)
+        if not self.paused:
+            self.pacer.restart(time.monotonic())
+        response.success = True
+        response.message = "paused" if self.paused else "running"
+        self.get_logger().info(f"simulation {response.message} at step {self.env.step_count}")
+        return response
+
+    def _on_step(self, request: StepSim.Request, response: StepSim.Response):
+        if not self.paused:
+            response.success, response.message = False, "not paused: pause first (/sim/pause)"
+        elif self.env.match_over:
+            response.success, response.message = False, "the match is over: reset first"
+        else:
+            steps = 0
+            while steps < request.steps and not self.env.match_over:
+                self._step()
+                steps += 1
+            response.success = True
+            response.message = f"stepped {steps}" + (" (match over)" if self.env.match_over else "")
+        response.step = self.env.step_count
+        return response
+
+
+def main(args: list[str] | None = None) -> None:
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.signals import SignalHandlerOptions
+
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    stop: list[int] = []
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda number, _frame: stop.append(number))
+    try:
+        node = SimBridgeNode()
+    except ConfigError as exc:
+        print(f"sim_bridge: {exc}", file=sys.stderr, flush=True)
+        rclpy.try_shutdown()
+        sys.exit(EXIT_BAD_CONFIG)
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    try:
+        while not stop and not node.done:
+            executor.spin_once(timeout_sec=min(max(node.advance(), 0.0), IDLE_WAIT))
+    finally:
+        node.close()
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == "__main__":
+    main()
