@@ -26,6 +26,9 @@ class BaselineConfig:
     tactics: TacticConfig = field(default_factory=TacticConfig)
     planner: PlannerConfig = field(default_factory=PlannerConfig)
     replan_every: int = 5  # control steps
+    # Measured in the simulation: the mallet hangs tilted ~3 deg outward, so its contact
+    # cylinder sits this far from the ee point, radially away from the base (robot frame).
+    mallet_radial_offset: float = 0.0026  # m
 
 
 class _Phase(Enum):
@@ -56,6 +59,8 @@ class BaselinePolicy:
         self._phase = _Phase.FREE
         self._shot: ShotPlan | None = None
         self._slow_steps = 0
+        self._last_mallet: np.ndarray | None = None
+        self._mallet_speed = 0.0
 
     @property
     def tactic(self) -> Tactic:
@@ -73,11 +78,16 @@ class BaselinePolicy:
         self._since_plan = self.config.replan_every  # plan at the first act()
         self._phase = _Phase.FREE
         self._shot = None
+        self._last_mallet = None
+        self._mallet_speed = 0.0
 
     def act(self, obs: ArmObservation) -> MalletTargetCommand:
         mallet = self._mallet(obs)
         if mallet is None:  # unusable joint reading: keep the last target (the guard holds)
             return MalletTargetCommand(self._target.copy(), self.strategy)
+        if self._last_mallet is not None:
+            self._mallet_speed = float(np.hypot(*(mallet - self._last_mallet))) / CONTROL_DT
+        self._last_mallet = mallet
         puck = self.tracker.update(obs.puck_position, obs.puck_tracked)
         if not self.tracker.initialised:
             return MalletTargetCommand(self._target.copy(), self.strategy)
@@ -93,7 +103,8 @@ class BaselinePolicy:
         if self._phase is not _Phase.STRIKE and self._since_plan >= self.config.replan_every:
             self._replan(tactic, mallet, situation, opponent)
         self._path_time += CONTROL_DT
-        target = self.planner.clip(self._path.sample(self._path_time))
+        target = self._path.sample(self._path_time)
+        target = self.planner.clip(self._ee_for(target))
         if np.all(np.isfinite(target)):
             self._target = target
         return MalletTargetCommand(self._target.copy(), self.strategy)
@@ -102,15 +113,26 @@ class BaselinePolicy:
         q = np.asarray(obs.joint_positions, dtype=float)
         if q.shape != (7,) or not np.all(np.isfinite(q)):
             return None
-        return self.kinematics.fk(q)[:2]
+        return self._contact_centre(self.kinematics.fk(q)[:2])
+
+    def _contact_centre(self, ee_xy: np.ndarray) -> np.ndarray:
+        """Where the mallet cylinder is, given the ee point."""
+        r = float(np.hypot(*ee_xy))
+        return ee_xy + self.config.mallet_radial_offset * ee_xy / max(r, 1e-6)
+
+    def _ee_for(self, centre_xy: np.ndarray) -> np.ndarray:
+        """The ee point that puts the mallet cylinder at `centre_xy` (inverse of the above)."""
+        r = float(np.hypot(*centre_xy))
+        return centre_xy - self.config.mallet_radial_offset * centre_xy / max(r, 1e-6)
 
     def _advance_phase(self, mallet: np.ndarray) -> None:
         """LINE_UP -> STRIKE once the mallet sits at the run-up point; STRIKE -> FREE at its end."""
         if self._phase is _Phase.LINE_UP and self._shot is not None:
-            tol = self.config.planner.line_up_tolerance
-            if np.hypot(*(mallet - self._shot.run_up)) < tol:
+            c = self.config.planner
+            near = np.hypot(*(mallet - self._shot.run_up)) < c.line_up_tolerance
+            if near and self._mallet_speed < c.line_up_speed:
                 self._phase = _Phase.STRIKE
-                self._path = self._shot.strike
+                self._path = self.planner.strike(self._shot, mallet)
                 self._path_time = 0.0
         elif self._phase is _Phase.STRIKE and self._path_time >= self._path.duration:
             self._phase = _Phase.FREE

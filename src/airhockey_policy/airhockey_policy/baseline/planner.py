@@ -20,6 +20,12 @@ from airhockey_ik.ik import WORKSPACES
 from .predictor import PuckModel, PuckPredictor, PuckState
 
 CONTACT_DISTANCE = TABLE.mallet_radius + TABLE.puck_radius
+GOAL_X = BASE_OFFSET_X + TABLE.half_length  # opponent goal line, robot frame
+POST_RADIUS = 0.005  # goal-post cylinders at x = +-0.979, y = +-0.13 (SPEC 1)
+POSTS = tuple(
+    np.array([GOAL_X + POST_RADIUS, side * (TABLE.goal_half_width + POST_RADIUS)])
+    for side in (1.0, -1.0)
+)
 
 
 @dataclass(frozen=True)
@@ -35,15 +41,17 @@ class PlannerConfig:
     hit_speed: float = 1.2
     push_speed: float = 0.2
     run_up: float = 0.12  # m behind the contact point where a hit starts
-    follow_through: float = 0.12  # m past the puck centre
+    follow_through: float = 0.2  # m past the puck centre
     push_distance: float = 0.15
     clearance: float = 0.02  # m kept between mallet and puck while going around it
-    line_up_tolerance: float = 0.02  # m from the run-up point before a hit is committed
+    line_up_tolerance: float = 0.005  # m from the run-up point before a hit is committed
+    line_up_speed: float = 0.1  # m/s, mallet speed below which it counts as lined up
     defend_push: float = 0.06  # m the mallet steps towards the puck when it arrives
     defend_push_time: float = 0.12  # s before the predicted arrival the step starts
     prepare_goal: tuple[float, float] = (1.05, 0.0)  # where PREPARE pushes the puck to
-    goal_aim_y: tuple[float, ...] = (-0.07, 0.0, 0.07)
+    goal_aim_y: tuple[float, ...] = tuple(np.linspace(-0.09, 0.09, 19))
     bank_shots: bool = True
+    bank_penalty: float = 0.01  # rad of margin a bank shot gives up (rim restitution scatters)
 
 
 @dataclass(frozen=True)
@@ -86,12 +94,14 @@ class Path:
 
 @dataclass(frozen=True)
 class ShotPlan:
-    """A hit: run-up point, contact direction and the path through the puck."""
+    """A hit or push: where to line up, where to touch the puck and how fast to go through."""
 
-    run_up: np.ndarray  # (2,)
-    direction: np.ndarray  # (2,) unit
-    strike: Path  # from the run-up point through the puck
-    aim: np.ndarray  # (2,) the point aimed at (goal or rim point of a bank shot)
+    run_up: np.ndarray  # (2,) where the mallet waits before the strike
+    contact: np.ndarray  # (2,) mallet centre at the moment it touches the puck
+    direction: np.ndarray  # (2,) unit, the direction the puck should leave in
+    speed: float  # m/s along the strike
+    follow: float  # m the strike continues past the contact point
+    aim: np.ndarray  # (2,) the point aimed at (goal, rim point of a bank shot, push target)
 
 
 class Planner:
@@ -132,22 +142,20 @@ class Planner:
 
     # SMASH / PREPARE -----------------------------------------------------------------------
     def aim_points(self, puck: np.ndarray) -> list[np.ndarray]:
-        """Direct shots at the goal mouth plus bank shots off either side rim."""
+        """Direct shots across the goal mouth plus bank shots off either side rim."""
         m = self.model
-        goal_x = BASE_OFFSET_X + TABLE.half_length
-        aims = [np.array([goal_x, gy]) for gy in self.config.goal_aim_y]
+        aims = [np.array([GOAL_X, gy]) for gy in self.config.goal_aim_y]
         if self.config.bank_shots:
             ratio = m.restitution_normal / m.restitution_tangent
             for wall in (m.half_width, -m.half_width):
                 a = wall - puck[1]
-                b = wall - 0.0
-                x_wall = (ratio * a * goal_x + b * puck[0]) / (b + ratio * a)
-                if puck[0] < x_wall < goal_x:
+                x_wall = (ratio * a * GOAL_X + wall * puck[0]) / (wall + ratio * a)
+                if puck[0] < x_wall < GOAL_X:
                     aims.append(np.array([x_wall, wall]))
         return aims
 
     def shot(
-        self, puck: np.ndarray, aim: np.ndarray, speed: float, push: float | None = None
+        self, puck: np.ndarray, aim: np.ndarray, speed: float, follow: float | None = None
     ) -> ShotPlan | None:
         """Line up behind `puck` on the line to `aim`; None if the contact point is unreachable."""
         c = self.config
@@ -163,21 +171,31 @@ class Planner:
         run_up_ws = self.clip(run_up)
         if np.hypot(*(run_up_ws - run_up)) > 0.5 * c.run_up:
             return None
-        end = puck + u * (c.follow_through if push is None else push)
-        end = self._last_inside(contact, end)
-        strike = Path.through(run_up_ws, [(contact, speed), (end, speed)])
-        return ShotPlan(run_up_ws, u, strike, aim)
+        follow = CONTACT_DISTANCE + c.follow_through if follow is None else follow
+        return ShotPlan(run_up_ws, contact, u, speed, follow, aim)
+
+    def strike(self, plan: ShotPlan, mallet: np.ndarray) -> Path:
+        """From where the mallet actually is, through the contact point and on.
+
+        The puck leaves along the line from the mallet centre to the puck centre at contact, so
+        passing exactly through the contact point matters, not the direction of arrival.
+        """
+        line = plan.contact - mallet
+        length = float(np.hypot(*line))
+        u = line / length if length > 1e-3 else plan.direction
+        end = self._last_inside(plan.contact, plan.contact + u * plan.follow)
+        return Path.through(mallet, [(plan.contact, plan.speed), (end, plan.speed)])
 
     def best_shot(self, puck: np.ndarray, opponent: np.ndarray) -> ShotPlan | None:
-        """The feasible shot whose path to the goal passes the opponent mallet widest."""
+        """The feasible shot with the widest angular margin past the opponent mallet and posts."""
         best, best_score = None, -math.inf
         for aim in self.aim_points(puck):
             plan = self.shot(puck, aim, self.config.hit_speed)
             if plan is None:
                 continue
-            score = self._clearance(puck, aim, opponent)
-            if aim[1] in (self.model.half_width, -self.model.half_width):
-                score -= 0.02  # a bank shot scatters more (rim restitution varies)
+            score = self._margin(puck, aim, opponent)
+            if aim[0] < GOAL_X:
+                score -= self.config.bank_penalty
             if score > best_score:
                 best, best_score = plan, score
         return best
@@ -186,19 +204,19 @@ class Planner:
         """A slow push towards the middle of the SMASH area; the run-up is clipped to reach."""
         c = self.config
         target = np.array(c.prepare_goal)
-        plan = self.shot(puck, target, c.push_speed, push=c.push_distance)
+        plan = self.shot(puck, target, c.push_speed, follow=c.push_distance)
         if plan is not None:
             return plan
         # Against a rim the mallet cannot get behind the puck: push from the reachable side.
-        run_up = self.clip(puck - (target - puck) / max(np.hypot(*(target - puck)), 1e-6) * 0.2)
+        away = (target - puck) / max(float(np.hypot(*(target - puck))), 1e-6)
+        run_up = self.clip(puck - away * (CONTACT_DISTANCE + c.run_up))
         direction = puck - run_up
         norm = float(np.hypot(*direction))
         if norm < 1e-6:
             return None
         u = direction / norm
-        end = self._last_inside(run_up, puck + u * c.push_distance)
-        strike = Path.through(run_up, [(end, c.push_speed)])
-        return ShotPlan(run_up, u, strike, target)
+        contact = puck - u * CONTACT_DISTANCE
+        return ShotPlan(run_up, contact, u, c.push_speed, c.push_distance, target)
 
     def approach(self, mallet: np.ndarray, plan: ShotPlan, puck: np.ndarray) -> Path:
         """To the run-up point without touching the puck on the way."""
@@ -240,15 +258,29 @@ class Planner:
                 hi = mid
         return start + lo * (end - start)
 
-    def _clearance(self, puck: np.ndarray, aim: np.ndarray, opponent: np.ndarray) -> float:
-        """Distance from the opponent mallet to the puck's path, minus the contact distance."""
-        goal_x = BASE_OFFSET_X + TABLE.half_length
+    def _margin(self, puck: np.ndarray, aim: np.ndarray, opponent: np.ndarray) -> float:
+        """Smallest angular margin (rad) by which the puck's path misses the opponent mallet
+        and the goal posts: the aim error the shot tolerates."""
         legs = [(puck, aim)]
-        if abs(aim[0] - goal_x) > 1e-9:  # bank shot: rim point, then on to the goal centre
-            legs = [(puck, aim), (aim, np.array([goal_x, 0.0]))]
-        gap = math.inf
+        if aim[0] < GOAL_X:  # bank shot: rim point, then on to the goal centre
+            legs.append((aim, np.array([GOAL_X, 0.0])))
+        margin = math.inf
+        travelled = 0.0
         for a, b in legs:
-            seg = b - a
-            s = float(np.clip(np.dot(opponent - a, seg) / max(np.dot(seg, seg), 1e-12), 0, 1))
-            gap = min(gap, float(np.hypot(*(opponent - (a + s * seg)))))
-        return gap - CONTACT_DISTANCE
+            for obstacle, reach in [(opponent, CONTACT_DISTANCE)] + [
+                (post, TABLE.puck_radius + POST_RADIUS) for post in POSTS
+            ]:
+                if not np.all(np.isfinite(obstacle)):
+                    continue
+                gap, along = _segment_distance(a, b, obstacle)
+                margin = min(margin, (gap - reach) / max(travelled + along, 0.05))
+            travelled += float(np.hypot(*(b - a)))
+        return margin
+
+
+def _segment_distance(a: np.ndarray, b: np.ndarray, p: np.ndarray) -> tuple[float, float]:
+    """Distance from p to the segment a-b and how far along the segment the closest point is."""
+    seg = b - a
+    s = float(np.clip(np.dot(p - a, seg) / max(float(np.dot(seg, seg)), 1e-12), 0.0, 1.0))
+    closest = a + s * seg
+    return float(np.hypot(*(p - closest))), s * float(np.hypot(*seg))
