@@ -184,3 +184,26 @@ def test_when_ready_topic_never_appears_expect_exit_1_and_next_node_not_started(
     assert "silent not ready: no publisher of /never after 2 s" in output
     assert [n["label"] for n in summary["nodes"]] == ["silent"]
     assert summary["nodes"][0]["ended_by"] == "SIGINT"
+
+
+EARLY_DEATH = """description: a node dies while the next one is still starting
+nodes:
+  - name: dies
+    command: ["{python}", "DUMMY", "--exit-after", "1.0", "--exit-code", "5"]
+  - name: waiting
+    package: fake_nodes
+    executable: dummy
+    ready_topic: /never
+    ready_timeout: 120
+""".replace("DUMMY", str(NODES / "dummy_node.py"))
+
+
+def test_when_node_dies_while_next_is_starting_expect_exit_1_naming_the_dead_node(
+    tmp_path, ros_env
+):
+    config, env = _setup(tmp_path, ros_env, EARLY_DEATH)
+    code, output, summary, _ = _finish(_popen(config, env, tmp_path), tmp_path)
+    assert code == 1, output
+    assert "dies exited unexpectedly with code 5" in output
+    assert "not ready" not in output
+    assert summary["nodes"][1]["ended_by"] == "SIGINT"

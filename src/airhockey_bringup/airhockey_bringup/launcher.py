@@ -172,12 +172,15 @@ class Launcher:
                     spec.ready_topic,
                     timeout,
                     from_node=fqn,
-                    abort=lambda c=child: not c.alive() or self._stop_requested,
+                    abort=lambda: (
+                        self._stop_requested or any(not c.alive() for _, c in self.children)
+                    ),
                 )
+                outcome = self._exit_outcome()
+                if outcome is not None:
+                    return outcome
                 if ready:
                     self.say(f"{spec.label} ready: publishes {spec.ready_topic}")
-                elif not child.alive():
-                    return EXIT_NODE_FAILED, self._died(spec, child)
                 elif not self._stop_requested:
                     return EXIT_NODE_FAILED, (
                         f"{spec.label} not ready: no publisher of {spec.ready_topic} "
@@ -188,9 +191,22 @@ class Launcher:
             rclpy.shutdown(context=context)
         return self._supervise()
 
-    def _died(self, spec: NodeSpec, child: ChildProcess) -> str:
-        child.stopped_by = "exited"
-        return f"{spec.label} exited unexpectedly with code {child.poll()} (log {child.log_path})"
+    def _exit_outcome(self) -> tuple[int, str] | None:
+        """What the first node that has exited means for the run; None while all run.
+
+        Any exit before a stop is unexpected, except a clean one of an ``on_exit: shutdown`` node.
+        """
+        for spec, child in self.children:
+            code = child.poll()
+            if code is None:
+                continue
+            child.stopped_by = "exited"
+            if spec.on_exit == "shutdown" and code == 0:
+                return EXIT_OK, f"{spec.label} finished"
+            return EXIT_NODE_FAILED, (
+                f"{spec.label} exited unexpectedly with code {code} (log {child.log_path})"
+            )
+        return None
 
     def _supervise(self) -> tuple[int, str]:
         if self._stop_requested:
@@ -198,14 +214,9 @@ class Launcher:
         self.say("all nodes started")
         end = None if self.options.duration is None else time.monotonic() + self.options.duration
         while not self._stop_requested:
-            for spec, child in self.children:
-                code = child.poll()
-                if code is None:
-                    continue
-                if spec.on_exit == "shutdown" and code == 0:
-                    child.stopped_by = "exited"
-                    return EXIT_OK, f"{spec.label} finished"
-                return EXIT_NODE_FAILED, self._died(spec, child)
+            outcome = self._exit_outcome()
+            if outcome is not None:
+                return outcome
             if end is not None and time.monotonic() >= end:
                 return EXIT_OK, f"duration of {self.options.duration:g} s over"
             time.sleep(0.1)
