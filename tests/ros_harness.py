@@ -24,6 +24,9 @@ Fixtures (registered by tests/conftest.py; all function-scoped):
     - ``start_node(package, executable, name, namespace="", params=None)``: like ``ros2 run``
       (resolved through the ament index, as the launcher does).
     - ``start(label, argv)``: any command line.
+    - ``start_launcher(profile, *args, config_dir=None)``: the launcher for a profile, its run
+      folder under ``<log dir>/runs`` (given more time to stop: it stops its own nodes); the nodes'
+      logs are part of the failure dump.
     - ``stop(child) -> int``: stop one now (same escalation); returns its exit code.
     - ``assert_alive()``: fail with the logs of any process that already exited.
 ``ros_probe -> RosProbe``
@@ -77,6 +80,7 @@ REPO = Path(__file__).resolve().parent.parent
 NODES = REPO / "tests" / "nodes"
 DOMAIN_IDS = (*range(1, 102), *range(215, 233))
 LOCK_DIR = Path("/tmp/airhockey-ros-domains")
+LAUNCHER_STOP = StopPolicy(sigint_timeout=15.0, sigterm_timeout=5.0)
 _counter = itertools.count()
 
 
@@ -204,6 +208,7 @@ class ProcessGroup:
     log_dir: Path
     stop_policy: StopPolicy = field(default_factory=StopPolicy)
     children: list[ChildProcess] = field(default_factory=list)
+    _launchers: list[ChildProcess] = field(default_factory=list)
 
     def start(self, label: str, argv: list[str]) -> ChildProcess:
         log = self.log_dir / f"{label.strip('/').replace('/', '.')}.log"
@@ -251,12 +256,30 @@ class ProcessGroup:
         exe = find_executable(package, executable)
         return self.start(label, [str(exe), *self._ros_args(label, name, namespace, params)])
 
+    def start_launcher(
+        self, profile: str, *args: str, config_dir: Path | None = None
+    ) -> ChildProcess:
+        """Run scripts/airhockey_launch.py for `profile`; its run folder is under log_dir/runs."""
+        argv = [sys.executable, str(REPO / "scripts" / "airhockey_launch.py"), profile]
+        if config_dir is not None:
+            argv += ["--config-dir", str(config_dir)]
+        argv += ["--log-dir", str(self.log_dir / "runs"), *args]
+        child = self.start(f"launcher.{profile}", argv)
+        self._launchers.append(child)
+        return child
+
+    def _policy(self, child: ChildProcess) -> StopPolicy:
+        # A launcher needs up to 10 s itself to stop stubborn nodes; never kill it before that.
+        return LAUNCHER_STOP if child in self._launchers else self.stop_policy
+
     def stop(self, child: ChildProcess) -> int:
-        processes.stop_all([child], self.stop_policy)
+        processes.stop_all([child], self._policy(child))
         return child.popen.returncode
 
     def stop_all(self) -> None:
-        processes.stop_all(list(reversed(self.children)), self.stop_policy)
+        ordered = list(reversed(self.children))
+        processes.stop_all([c for c in ordered if c in self._launchers], LAUNCHER_STOP)
+        processes.stop_all([c for c in ordered if c not in self._launchers], self.stop_policy)
 
     def logs(self) -> str:
         parts = []
@@ -265,6 +288,11 @@ class ProcessGroup:
                 f"----- {child.label} (pid {child.pid}, code {child.poll()}, "
                 f"ended by {child.stopped_by}) {child.log_path}\n{child.log_tail()}"
             )
+        for log in sorted((self.log_dir / "runs").glob("*/*.log")):
+            if log.name != "launcher.log":
+                parts.append(
+                    f"----- launched node {log}\n{log.read_text(errors='replace')[-4000:]}"
+                )
         return "\n".join(parts)
 
     def assert_alive(self) -> None:

@@ -99,3 +99,29 @@ def test_when_node_started_by_package_expect_name_namespace_params_applied(
 
 def _node_names(probe: ros_harness.RosProbe) -> list[tuple[str, str]]:
     return probe.node.get_node_names_and_namespaces()
+
+
+@pytest.mark.ros
+def test_when_launcher_started_by_harness_expect_nodes_up_and_stopped_with_it(
+    tmp_path, monkeypatch, ros_processes, ros_probe, ros_log_dir
+):
+    from std_msgs.msg import String
+
+    dummy = {"dummy": ros_harness.NODES / "dummy_node.py"}
+    prefix = ros_harness.make_ament_prefix(tmp_path / "prefix", "fake_nodes", dummy)
+    monkeypatch.setenv("AMENT_PREFIX_PATH", f"{prefix}:{os.environ['AMENT_PREFIX_PATH']}")
+    ros_processes.env["AMENT_PREFIX_PATH"] = os.environ["AMENT_PREFIX_PATH"]
+    config = tmp_path / "config"
+    config.mkdir()
+    (config / "one.yaml").write_text(
+        "nodes:\n  - {name: n, package: fake_nodes, executable: dummy, per_arm: true,"
+        ' params: {text: "{arm}"}, ready_topic: "/{arm}/chatter"}\n'
+    )
+    left = ros_probe.subscribe("/left/chatter", String)
+    right = ros_probe.subscribe("/right/chatter", String)
+    launcher = ros_processes.start_launcher("one", config_dir=config)
+    assert left.wait(1)[0].data == "left" and right.wait(1)[0].data == "right"
+    assert ros_processes.stop(launcher) == 0
+    (summary,) = (ros_log_dir / "runs").glob("*/run.json")
+    assert "ended by SIGINT" in launcher.log_path.read_text()
+    assert summary.read_text().count('"ended_by": "SIGINT"') == 2
