@@ -15,6 +15,7 @@ numpy's per-call overhead, and training calls this for both arms every 20 ms cyc
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from enum import IntEnum
 from typing import NamedTuple
@@ -129,8 +130,10 @@ def check_command(kin: ArmKinematics, command: ArmCommand) -> Violation | None:
         (SafetyStatus.JOINT_POSITION, q, _P, "rad"),
         (SafetyStatus.JOINT_VELOCITY, qd, _V, "rad/s"),
     ):
-        for name, value, bound in zip(JOINT_NAMES, values, bounds, strict=True):
-            if not abs(value) <= bound:
+        for i in range(N_JOINTS):
+            value, bound = values[i], bounds[i]
+            if not -bound <= value <= bound:  # NaN fails too
+                name = JOINT_NAMES[i]
                 what = status.name.lower().replace("_", " ")
                 msg = f"{what} of {name} {value:.4f} {unit} beyond +-{bound:.4f}"
                 return Violation(status, name, value, bound, msg)
@@ -262,27 +265,38 @@ class CommandGuard:
         ratio = float((np.abs(qd_arr) * self._inv_vmax).max())
         if ratio > 1.0:
             qd_arr, xdot = qd_arr / ratio, xdot / ratio
+        # Stages 4-6 work per joint on plain floats (7 elements: far cheaper than numpy calls).
         # 4. Soft velocity limits near the position limits (from q clipped into the bounds).
         #    Joints that would pass them are held at their bound and the task is re-solved
         #    with the others, which keeps the mallet height steady.
-        q_ref = [min(max(qi, -p), p) for qi, p in zip(q.tolist(), _P, strict=True)]
-        lo = [max(-v, k * (-p - qi)) for qi, p, v in zip(q_ref, _P, _V, strict=True)]
-        hi = [min(v, k * (p - qi)) for qi, p, v in zip(q_ref, _P, _V, strict=True)]
+        q_ref, lo, hi = [], [], []
         qd = qd_arr.tolist()
-        if any(not lo_i <= v <= hi_i for v, lo_i, hi_i in zip(qd, lo, hi, strict=True)):
+        saturated = False
+        for x, p, v, d in zip(q.tolist(), _P, _V, qd, strict=True):
+            x = p if x > p else (-p if x < -p else x)
+            low, high = k * (-p - x), k * (p - x)
+            low = -v if low < -v else low
+            high = v if high > v else high
+            saturated = saturated or d < low or d > high
+            q_ref.append(x)
+            lo.append(low)
+            hi.append(high)
+        if saturated:
             qd = _saturate(jac, xdot, qd_arr, np.array(lo), np.array(hi)).tolist()
         # 5. Step limited around the previous command (|q_cmd - q_prev| <= 95 % v_max * dt);
         #    where the arm lags that far behind, the safety bounds win.
-        qd = [
-            min(max(min(max(v, (pp - qr) / dt - vb), (pp - qr) / dt + vb), lo_i), hi_i)
-            for v, pp, qr, vb, lo_i, hi_i in zip(
-                qd, prev.position.tolist(), q_ref, _V, lo, hi, strict=True
-            )
-        ]
         # 6. Acceleration limited by one common factor on the change (a per-joint clip would
         #    bend the Cartesian path); the position-safety bounds win a conflict.
         prev_v = prev.velocity.tolist()
-        ratio = max(abs(v - pv) / dv for v, pv, dv in zip(qd, prev_v, self._dv, strict=True))
+        ratio = 0.0
+        for i, (pp, v) in enumerate(zip(prev.position.tolist(), _V, strict=True)):
+            offset = (pp - q_ref[i]) / dt
+            d = qd[i]
+            d = offset - v if d < offset - v else (offset + v if d > offset + v else d)
+            d = lo[i] if d < lo[i] else (hi[i] if d > hi[i] else d)
+            qd[i] = d
+            change = abs(d - prev_v[i]) / self._dv[i]
+            ratio = change if change > ratio else ratio
         q_ref_arr = np.array(q_ref)
         free = None
         if ratio > 1.0:
@@ -366,18 +380,25 @@ def _parse_inputs(
     target: object, q: object, qd: object
 ) -> tuple[np.ndarray, np.ndarray] | _InputProblem:
     """(target, q) as arrays, or why a cycle's input cannot be used (malformed first)."""
-    named = (("target", target, _TARGET_SHAPES), ("q_measured", q, ((N_JOINTS,),)))
-    named += (("qd_measured", qd, ((N_JOINTS,),)),)
-    arrays = []
-    for name, values, shapes in named:
-        arr = _as_array(values)
+    t, qa, qda = _as_array(target), _as_array(q), _as_array(qd)
+    if (
+        t is not None
+        and qa is not None
+        and qda is not None
+        and t.shape in _TARGET_SHAPES
+        and qa.shape == qda.shape == (N_JOINTS,)
+        and all(map(math.isfinite, t.tolist() + qa.tolist() + qda.tolist()))
+    ):
+        return t, qa  # the every-cycle path
+    named = (("target", t, _TARGET_SHAPES), ("q_measured", qa, ((N_JOINTS,),)))
+    named += (("qd_measured", qda, ((N_JOINTS,),)),)
+    for name, arr, shapes in named:
         if arr is None or arr.shape not in shapes:
             got = "not numeric" if arr is None else f"shape {arr.shape}"
             return _InputProblem(
                 SafetyStatus.MALFORMED_COMMAND, f"{name}: expected shape {shapes}, got {got}"
             )
-        arrays.append(arr)
-    for (name, _, _), arr in zip(named, arrays, strict=True):
+    for name, arr, _ in named:
         if not np.isfinite(arr).all():
             return _InputProblem(SafetyStatus.NONFINITE_INPUT, f"{name} not finite: {arr.tolist()}")
-    return arrays[0], arrays[1]
+    raise AssertionError("unreachable: inputs are well-formed and finite")
