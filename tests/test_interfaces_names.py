@@ -18,6 +18,7 @@ def test_when_arm_given_expect_topics_under_its_namespace():
     assert ifc.puck("right") == "/right/puck"
     assert ifc.opponent_mallet("left") == "/left/opponent_mallet"
     assert ifc.safety_status("right") == "/right/safety_status"
+    assert ifc.bridge_status("left") == "/left/bridge_status"
     assert ifc.ik_reset_fault("left") == "/left/ik/reset_fault"
     assert ifc.namespace("right") == "/right"
     assert ifc.base_frame("left") == "left/base"
@@ -57,9 +58,11 @@ def test_when_status_topics_expect_latched_and_state_topics_volatile():
         "/match_report",
         "/left/safety_status",
         "/right/safety_status",
+        "/left/bridge_status",
+        "/right/bridge_status",
     }
     assert topics["/left/joint_command"].qos is ifc.STATE_QOS
-    assert len(topics) == 2 * 6 + 3  # no name collisions between arms or with global topics
+    assert len(topics) == 2 * 7 + 3  # no name collisions between arms or with global topics
 
 
 def test_when_every_airhockey_message_type_expect_a_topic_that_carries_it():

@@ -11,6 +11,7 @@ name                           type                               direction
 /<arm>/puck                    airhockey_msgs/PuckState           bridge -> policy (robot frame)
 /<arm>/opponent_mallet         geometry_msgs/PointStamped         bridge -> policy (robot frame)
 /<arm>/safety_status           airhockey_msgs/SafetyStatus        IK node (latched)
+/<arm>/bridge_status           airhockey_msgs/SafetyStatus        bridge (latched)
 /<arm>/ik/reset_fault          std_srvs/Trigger                   service of the IK node
 =============================  =================================  ==================
 
@@ -141,6 +142,7 @@ def arm_topics(arm: object) -> tuple[Topic, ...]:
         Topic(puck(arm), PuckState, STATE_QOS),
         Topic(opponent_mallet(arm), PointStamped, STATE_QOS),
         Topic(safety_status(arm), SafetyStatus, LATCHED_QOS),
+        Topic(bridge_status(arm), SafetyStatus, LATCHED_QOS),
     )
 
 
