@@ -1,0 +1,100 @@
+"""Simulation speed: control steps (20 ms each, 20 physics substeps) per second on one core.
+
+Cases (each on a fresh MatchEnv, same seed):
+- hold_bare: both arms holding, rules and monitor off (physics + low-level control only)
+- hold: both arms holding, rules and monitor on (the issue's target case: >= 2000 steps/s)
+- track: both arms following a joint-space sine at 70 % of the velocity limits, rules and
+  monitor on (IK tracking is added to this benchmark once the IK exists)
+- hold_no_friction: as `hold` with the joints' frictionloss off (SceneOptions(joint_friction=False))
+- track_cubic: as `track` with cubic (order 3) interpolation (substeps stepped from Python)
+- hold_exact: as `hold` with the per-substep reference controller (control="exact")
+
+Rates are given per wall-clock second and per CPU second of this process (the machine's two
+cores are shared, so the CPU rate is the steadier figure).
+
+    make bench BENCH=sim [ARGS="--steps 3000"]
+
+Last stdout line: one JSON object.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import time
+
+import numpy as np
+from airhockey_description.frames import Side
+from airhockey_description.limits import IIWA14
+from airhockey_description.types import ArmCommand
+from airhockey_sim_bridge.sim.match import MatchConfig, MatchEnv
+from airhockey_sim_bridge.sim.scene import SceneOptions
+
+TARGET = 2000.0
+
+
+def _hold(env: MatchEnv, k: int) -> dict[Side, ArmCommand]:
+    del k
+    return {s: ArmCommand(env.initial_q, np.zeros(7)) for s in Side}
+
+
+def _track(env: MatchEnv, k: int) -> dict[Side, ArmCommand]:
+    amp = 0.7 * IIWA14.velocity / (2 * np.pi * 0.5)
+    phase = 2 * np.pi * 0.5 * 0.02 * k
+    q = env.initial_q + amp * np.sin(phase)
+    qd = amp * 2 * np.pi * 0.5 * np.cos(phase)
+    return {s: ArmCommand(q, qd) for s in Side}
+
+
+CASES = {
+    "hold_bare": (dict(rules_enabled=False, monitor_enabled=False), _hold),
+    "hold": ({}, _hold),
+    "track": ({}, _track),
+    "hold_no_friction": (dict(scene=SceneOptions(joint_friction=False)), _hold),
+    "track_cubic": (dict(interpolation="cubic"), _track),
+    "hold_exact": (dict(control="exact"), _hold),
+}
+
+
+def run_case(name: str, steps: int) -> dict:
+    overrides, policy = CASES[name]
+    env = MatchEnv(MatchConfig(**overrides), seed=0)
+    commands = [policy(env, k) for k in range(steps)]  # built outside the timed loop
+    for k in range(50):  # warm-up
+        env.step(commands[k])
+    wall, cpu = time.perf_counter(), time.process_time()
+    for command in commands:
+        env.step(command)
+    wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
+    return {"steps_per_s_wall": steps / wall, "steps_per_s_cpu": steps / cpu}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--steps", type=int, default=2000)
+    parser.add_argument("--cases", nargs="*", default=list(CASES), choices=list(CASES))
+    args = parser.parse_args()
+    results = {}
+    for name in args.cases:
+        results[name] = run_case(name, args.steps)
+        r = results[name]
+        print(
+            f"{name:18s} {r['steps_per_s_wall']:8.0f} steps/s wall  "
+            f"{r['steps_per_s_cpu']:8.0f} steps/s cpu  "
+            f"({r['steps_per_s_cpu'] * 0.02:.0f}x real time)"
+        )
+    summary = {
+        "bench": "sim",
+        "steps": args.steps,
+        "target_steps_per_s": TARGET,
+        "load_average_1min": os.getloadavg()[0],
+        "cases": {k: {m: round(v, 1) for m, v in r.items()} for k, r in results.items()},
+    }
+    if "hold" in results:
+        summary["hold_meets_target_cpu"] = results["hold"]["steps_per_s_cpu"] >= TARGET
+    print(json.dumps(summary))
+
+
+if __name__ == "__main__":
+    main()
