@@ -4,7 +4,8 @@
 Today it starts the `sim-only` profile (the sim bridge) if the `sim_bridge` node is installed and
 its code exists, otherwise a stand-in test node, lets it run for --steps control cycles of 20 ms
 of wall time, stops it through the launcher's normal shutdown and prints what ran. It does NOT
-play a match yet: --opponent and --record are accepted and reported as not used.
+play a match yet (no IK or policy nodes run): --opponent is accepted and reported as not used;
+--seed and --record go to the sim bridge (its `seed` and `record_mcap` parameters).
 """
 
 from __future__ import annotations
@@ -41,13 +42,15 @@ def node_available(package: str, executable: str) -> bool:
     return False
 
 
-def smoke_profile(seed: int, realtime: bool) -> tuple[Profile, str]:
+def smoke_profile(seed: int, record: Path | None) -> tuple[Profile, str]:
+    """The sim-only profile with the run's bridge parameters, or the stand-in profile."""
     if node_available("airhockey_sim_bridge", "sim_bridge"):
         profile = load_profile("sim-only", default_config_dir())
-        nodes = tuple(
-            dataclasses.replace(n, params={**n.params, "seed": seed, "realtime": realtime})
-            for n in profile.nodes
-        )
+        # No controllers run in this profile, so the bridge paces itself (realtime mode).
+        params = {"seed": seed, "mode": "realtime"}
+        if record is not None:
+            params["record_mcap"] = str(record.resolve())
+        nodes = tuple(dataclasses.replace(n, params={**n.params, **params}) for n in profile.nodes)
         return Profile(profile.name, profile.description, nodes, profile.path), "sim-only"
     stand_in = NodeSpec(
         name="sim_stand_in",
@@ -73,15 +76,21 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--opponent", default="baseline", help="opponent of the agent (not used yet)"
     )
-    parser.add_argument("--realtime", action="store_true", help="pace the sim at wall-clock speed")
-    parser.add_argument("--record", type=Path, default=None, help="MCAP file (not written yet)")
+    parser.add_argument(
+        "--realtime",
+        action="store_true",
+        help="pace the sim at wall-clock speed (the smoke run always does: no controllers run)",
+    )
+    parser.add_argument(
+        "--record", type=Path, default=None, help="MCAP file the sim bridge records to"
+    )
     parser.add_argument("--seed", type=int, default=0, help="seed passed to the sim bridge")
     parser.add_argument("--log-dir", type=Path, default=None, help="parent of the run folder")
     args = parser.parse_args(argv)
     if args.steps <= 0:
         parser.error(f"--steps must be positive, got {args.steps}")
 
-    profile, what = smoke_profile(args.seed, args.realtime)
+    profile, what = smoke_profile(args.seed, args.record)
     duration = args.steps * CYCLE_S
     print(f"[match] smoke run: profile {what}, {args.steps} cycles = {duration:g} s wall time")
     options = LaunchOptions(
@@ -100,7 +109,11 @@ def main(argv: list[str] | None = None) -> int:
         for node in summary["nodes"]:
             print(f"[match] ran {node['label']}: exit {node['returncode']} ({node['ended_by']})")
         print(f"[match] logs: {launcher.run_dir}")
-    unused = [f"--opponent {args.opponent}"] + ([f"--record {args.record}"] if args.record else [])
+    if args.record is not None and args.record.exists():
+        print(f"[match] recording: {args.record} ({args.record.stat().st_size} bytes)")
+    unused = [f"--opponent {args.opponent}"]
+    if args.record is not None and not args.record.exists():
+        unused.append(f"--record {args.record} (no recording was written)")
     print(
         "[match] NOTE: this was a smoke run of the launcher only; no match was played "
         f"({', '.join(unused)} not used yet). The full match arrives later."
