@@ -1,7 +1,9 @@
 """IK + command guard: per-cycle compute time and a fuzz run counting unsafe commands.
 
 Timing: `--cycles` guard steps (one arm) with targets that jump every 10 cycles and a measured
-state that lags the command (first-order tracker), p50 / p99 / max in ms. Target p99 <= 0.2 ms.
+state that lags the command (first-order tracker), p50 / p99 / max in ms of wall time (the
+target: p99 <= 0.2 ms) and of this thread's CPU time (the same without the time the OS gave to
+other processes: on a shared, loaded machine the wall p99 measures the load, not the code).
 
 Fuzz: `--fuzz` targets (random in the workspace, far outside, NaN, inf, 1e9, sudden jumps every
 cycle, malformed arrays, a NaN measured state now and then), the three strategies in turn.
@@ -82,24 +84,31 @@ def timing(cycles: int, seed: int) -> dict:
     w = WORKSPACES[Strategy.BALANCED]
     q, qd = Q0.copy(), np.zeros(7)
     times = np.empty(cycles)
+    cpu = np.empty(cycles)
     gc.disable()  # the collector is the caller's business; measure the guard itself
     try:
         for i in range(cycles):
             if i % 10 == 0:
                 target = np.array([rng.uniform(w.x_min, w.x_max), rng.uniform(-w.y_max, w.y_max)])
+            c0 = time.thread_time()
             t0 = time.perf_counter()
             result = guard.step(target, q, qd)
             times[i] = time.perf_counter() - t0
+            cpu[i] = time.thread_time() - c0
             q = track(q, result.command.position, rng)
             qd = result.command.velocity
     finally:
         gc.enable()
-    ms = times * 1e3
+    ms, cpu_ms = times * 1e3, cpu * 1e3
     return {
         "p50_ms": float(np.percentile(ms, 50)),
         "p99_ms": float(np.percentile(ms, 99)),
         "max_ms": float(ms.max()),
         "mean_ms": float(ms.mean()),
+        # CPU time of this thread: the compute alone, without time spent descheduled
+        "cpu_p50_ms": float(np.percentile(cpu_ms, 50)),
+        "cpu_p99_ms": float(np.percentile(cpu_ms, 99)),
+        "cpu_max_ms": float(cpu_ms.max()),
     }
 
 
@@ -176,6 +185,10 @@ def main() -> None:
     print(
         f"IK + guard per cycle over {args.cycles} cycles: p50 {timed['p50_ms']:.4f} ms, "
         f"p99 {timed['p99_ms']:.4f} ms, max {timed['max_ms']:.4f} ms (target p99 <= 0.2 ms)"
+    )
+    print(
+        f"  thread CPU time: p50 {timed['cpu_p50_ms']:.4f} ms, p99 {timed['cpu_p99_ms']:.4f} ms, "
+        f"max {timed['cpu_max_ms']:.4f} ms (wall minus time descheduled by other load)"
     )
     fuzzed = fuzz(args.fuzz, args.seed)
     print(

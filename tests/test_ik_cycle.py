@@ -7,7 +7,13 @@ import pytest
 from airhockey_description.limits import JOINT_NAMES
 from airhockey_description.types import Strategy
 from airhockey_ik.guard import SafetyStatus
-from airhockey_ik.ik_cycle import IkCycle, IkCycleConfig, RejectedInput, match_joints
+from airhockey_ik.ik_cycle import (
+    IkCycle,
+    IkCycleConfig,
+    RejectedInput,
+    check_frame,
+    match_joints,
+)
 from airhockey_ik.kinematics import ArmKinematics
 
 Q0 = np.array([0.0, -0.1961, 0.0, -1.8436, 0.0, 0.9704, 0.0])
@@ -114,3 +120,10 @@ def test_when_fault_is_latched_expect_reset_fault_reports_and_clears_it(kin) -> 
 def test_when_timeout_is_out_of_range_expect_value_error() -> None:
     with pytest.raises(ValueError, match="target_timeout"):
         IkCycleConfig(target_timeout=0.0)
+
+
+def test_when_target_frame_is_not_the_arm_base_expect_rejected() -> None:
+    check_frame("left/base", "left/base")
+    for wrong in ("world", "", "right/base"):
+        with pytest.raises(RejectedInput, match="base frame"):
+            check_frame(wrong, "left/base")

@@ -101,7 +101,7 @@ def pinv_apply(jacobian: np.ndarray, v: np.ndarray) -> np.ndarray:
             c02 * x0 + c12 * x1 + c22 * x2,
         ]
     )
-    return jacobian.T @ (y / det)
+    return (y / det) @ jacobian
 
 
 def task_velocity(

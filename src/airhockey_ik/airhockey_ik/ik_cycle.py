@@ -56,6 +56,12 @@ def match_joints(
     return q, qd
 
 
+def check_frame(frame_id: str, expected: str) -> None:
+    """Targets must be in the arm's own base frame (a world-frame point would be far off)."""
+    if frame_id != expected:
+        raise RejectedInput(f"target frame {frame_id!r} is not the arm's base frame {expected!r}")
+
+
 @dataclass
 class IkCycleConfig:
     target_timeout: float = 0.1  # s of steady time after which a target is stale

@@ -37,6 +37,7 @@ from airhockey_ik.ik_cycle import (
     IkCycle,
     IkCycleConfig,
     RejectedInput,
+    check_frame,
     match_joints,
 )
 from airhockey_msgs.msg import JointCommand, MalletTarget
@@ -83,6 +84,7 @@ class IkNode(Node):
                 f"cannot tell the arm: set parameter arm or use namespace /left or /right "
                 f"(got arm={arm!r}, namespace={self.get_namespace()!r})"
             )
+        self.frame = interfaces.base_frame(self.arm)
         if weights not in ("paper", "singular_values"):
             raise ConfigError(f"weights must be paper or singular_values, got {weights!r}")
         w = PAPER_WEIGHTS if weights == "paper" else None
@@ -145,6 +147,7 @@ class IkNode(Node):
 
     def _on_target(self, msg: MalletTarget) -> None:
         try:
+            check_frame(msg.header.frame_id, self.frame)
             self.cycle.on_target((msg.position.x, msg.position.y), msg.strategy, time.monotonic())
         except RejectedInput as exc:
             self._reject(str(exc))
@@ -165,7 +168,7 @@ class IkNode(Node):
         result = self.cycle.on_joint_state(q, qd, time.monotonic())
         out = JointCommand()
         out.header.stamp = msg.header.stamp
-        out.header.frame_id = interfaces.base_frame(self.arm)
+        out.header.frame_id = self.frame
         out.name = list(JOINT_NAMES)
         out.position = result.command.position.tolist()
         out.velocity = result.command.velocity.tolist()
