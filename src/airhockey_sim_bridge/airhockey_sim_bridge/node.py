@@ -52,6 +52,7 @@ from .sim.scene import CONTROL_DT
 EXIT_BAD_CONFIG = 2
 IDLE_WAIT = 0.1  # s: longest spin between checks of the stop flag, pause and deadlines
 REJECT_LOG_PERIOD = 1.0  # s between log lines for one arm and kind of rejected command
+REOFFER_PERIOD = 0.5  # s: lockstep re-publishes the observation until every arm has answered once
 _STEP_NS = round(CONTROL_DT * 1e9)
 
 
@@ -106,7 +107,7 @@ class SimBridgeNode(Node):
         self.done = False  # exit_on_match_end fired
         self.rejected = dict.fromkeys(Side, 0)
         self._faulted = dict.fromkeys(Side, False)  # last status sent was a rejection
-        self._logged: dict[tuple[Side, int], float] = {}
+        self._logged: dict[tuple[Side, int, str], float] = {}
         self._reported = False
         self._record_offset_ns = 0  # keeps recording log times increasing across resets
         self._last_ns = 0
@@ -170,7 +171,7 @@ class SimBridgeNode(Node):
         self._emit(self._game, conv.game_state_msg(game, stamp), ns, record)
         now = time.monotonic()
         self.inbox.published(ns, now)
-        self._republish_at = now + self.config.lockstep_timeout
+        self._republish_at = now + REOFFER_PERIOD
 
     # -- commands ------------------------------------------------------------------------------
 
@@ -193,7 +194,7 @@ class SimBridgeNode(Node):
         self._faulted[side] = True
         ns = conv.from_time(msg.header.stamp)
         self._emit(self._status_pubs[side], conv.status_msg(rejection, msg.header.stamp), ns)
-        key = (side, int(rejection.fault))
+        key = (side, int(rejection.fault), rejection.joint)
         now = time.monotonic()
         if now - self._logged.get(key, -math.inf) >= REJECT_LOG_PERIOD:
             self._logged[key] = now

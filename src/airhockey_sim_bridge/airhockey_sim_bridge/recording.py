@@ -11,11 +11,14 @@ from __future__ import annotations
 
 import os
 import re
+from collections.abc import Iterator
 from pathlib import Path
 
 from ament_index_python.packages import get_package_share_directory
+from mcap.reader import make_reader
 from mcap.well_known import MessageEncoding, Profile, SchemaEncoding
 from mcap.writer import CompressionType, Writer
+from mcap_ros2.decoder import DecoderFactory
 from rclpy.serialization import serialize_message
 
 _PRIMITIVES = {
@@ -127,3 +130,15 @@ class McapRecorder:
             self._file.close()
             os.replace(self._part, self.path)
         return self.path
+
+
+def read_messages(path: str | Path) -> Iterator[tuple[str, int, object]]:
+    """(topic, log time ns, message) of a recording in log-time order, decoded from its schemas.
+
+    The decoder is mcap-ros2's, which knows nothing but the file: a check that the recording is
+    self-describing. Messages come back as that decoder's objects (same field names as ROS).
+    """
+    with open(path, "rb") as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        for _schema, channel, message, decoded in reader.iter_decoded_messages():
+            yield channel.topic, message.log_time, decoded

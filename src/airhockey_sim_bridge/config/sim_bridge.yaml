@@ -8,7 +8,7 @@
     # lockstep: a step runs once every controlled arm's command stamped with the current
     # observation's stamp has arrived; an arm silent for lockstep_timeout s of wall time counts as
     # late (holds: previous position, zero velocity). Before every controlled arm's first command
-    # the bridge waits (re-offering the first observation every lockstep_timeout s).
+    # the bridge waits (re-offering the current observation every 0.5 s).
     mode: realtime
     real_time_factor: 1.0
     max_lag: 0.1

@@ -1,0 +1,96 @@
+"""Which command a bridge step uses: once each, holds without one, lockstep gating and timeout."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from airhockey_description.frames import Side
+from airhockey_description.types import ArmCommand
+from airhockey_sim_bridge.inbox import CommandInbox
+
+L, R = Side.LEFT, Side.RIGHT
+
+
+def cmd(value: float) -> ArmCommand:
+    return ArmCommand(position=np.full(7, value), velocity=np.zeros(7))
+
+
+def test_when_no_command_arrived_expect_every_arm_held():
+    for lockstep in (False, True):
+        inbox = CommandInbox(lockstep, (L, R), timeout=0.5)
+        inbox.published(0, now=0.0)
+        assert inbox.take().commands == {L: None, R: None}
+
+
+def test_when_realtime_expect_newest_command_used_once_then_hold():
+    inbox = CommandInbox(False, (L, R), timeout=0.5)
+    inbox.published(0, now=0.0)
+    inbox.put(L, cmd(1.0), 0, now=0.004)
+    inbox.put(L, cmd(2.0), 0, now=0.006)
+    taken = inbox.take()
+    assert taken.commands[L].position[0] == 2.0 and taken.commands[R] is None
+    assert taken.response[L] == pytest.approx(0.006)
+    assert inbox.take().commands[L] is None  # commands stopped: hold
+    assert inbox.counters[R].missing == 2 and inbox.counters[L].missing == 1
+
+
+def test_when_lockstep_expect_ready_only_once_both_arms_answered_current_stamp():
+    inbox = CommandInbox(True, (L, R), timeout=0.5)
+    inbox.published(20, now=0.0)
+    inbox.put(L, cmd(1.0), 20, now=0.001)
+    assert not inbox.ready(now=0.002)
+    assert not inbox.put(R, cmd(9.0), 0, now=0.002)  # answers an older observation: stale
+    assert not inbox.ready(now=0.003) and inbox.counters[R].stale == 1
+    inbox.put(R, cmd(3.0), 20, now=0.004)
+    assert inbox.ready(now=0.004)
+    taken = inbox.take()
+    assert taken.commands[L].position[0] == 1.0 and taken.commands[R].position[0] == 3.0
+
+
+def test_when_lockstep_arm_is_silent_past_timeout_expect_step_with_that_arm_late():
+    inbox = CommandInbox(True, (L, R), timeout=0.5)
+    inbox.published(0, now=0.0)
+    inbox.put(L, cmd(1.0), 0, now=0.01)
+    inbox.put(R, cmd(1.0), 0, now=0.01)
+    inbox.take()
+    inbox.published(20, now=1.0)
+    inbox.put(L, cmd(2.0), 20, now=1.01)
+    assert not inbox.ready(now=1.49)
+    assert inbox.ready(now=1.5)
+    taken = inbox.take()
+    assert taken.commands[R] is None and inbox.counters[R].late == 1
+
+
+def test_when_lockstep_arm_never_commanded_expect_wait_without_timeout():
+    inbox = CommandInbox(True, (L, R), timeout=0.5)
+    inbox.published(0, now=0.0)
+    inbox.put(L, cmd(1.0), 0, now=0.01)
+    assert not inbox.started()
+    assert not inbox.ready(now=100.0)
+
+
+def test_when_only_one_arm_is_controlled_expect_lockstep_to_wait_for_it_alone():
+    inbox = CommandInbox(True, (R,), timeout=0.5)
+    inbox.published(0, now=0.0)
+    inbox.put(R, cmd(1.0), 0, now=0.01)
+    assert inbox.ready(now=0.01)
+    taken = inbox.take()
+    assert taken.commands[L] is None and inbox.counters[L].late == 0
+
+
+def test_when_rejected_command_arrives_expect_it_answers_the_step_as_hold():
+    inbox = CommandInbox(True, (L, R), timeout=0.5)
+    inbox.published(0, now=0.0)
+    inbox.put(L, None, 0, now=0.01)
+    inbox.put(R, cmd(1.0), 0, now=0.01)
+    assert inbox.ready(now=0.01)
+    assert inbox.take().commands[L] is None
+
+
+def test_when_reset_expect_pending_commands_dropped():
+    inbox = CommandInbox(False, (L, R), timeout=0.5)
+    inbox.published(40, now=0.0)
+    inbox.put(L, cmd(1.0), 40, now=0.01)
+    inbox.forget()
+    inbox.published(0, now=0.02)
+    assert inbox.take().commands[L] is None
