@@ -151,6 +151,7 @@ def test_when_node_dies_unexpectedly_expect_exit_1_and_others_stopped(tmp_path, 
     code, output, summary, _ = _finish(_popen(config, env, tmp_path), tmp_path)
     assert code == 1, output
     assert "dies exited unexpectedly with code 3" in output
+    assert "last lines of" in output and "exiting by itself with code 3" in output
     ended = {n["label"]: (n["ended_by"], n["returncode"]) for n in summary["nodes"]}
     assert ended == {"steady": ("SIGINT", 0), "dies": ("exited", 3)}
 

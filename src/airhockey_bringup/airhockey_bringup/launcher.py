@@ -90,6 +90,7 @@ class Launcher:
         self.run_dir: Path | None = None
         self._stop_requested = False
         self._log_file = None
+        self._culprit: ChildProcess | None = None  # the node whose exit or silence failed the run
 
     # -- output --------------------------------------------------------------------------------
     def say(self, text: str) -> None:
@@ -142,6 +143,11 @@ class Launcher:
                 signal.signal(sig, handler)
             self._write_summary(status, reason)
             self.say(f"exit {status}: {reason}")
+            if self._culprit is not None:
+                tail = self._culprit.log_tail(2000).rstrip().splitlines()[-10:]
+                print(
+                    f"last lines of {self._culprit.log_path}:", *tail, sep="\n  ", file=sys.stderr
+                )
             self._log_file.close()
         return status
 
@@ -182,6 +188,7 @@ class Launcher:
                 if ready:
                     self.say(f"{spec.label} ready: publishes {spec.ready_topic}")
                 elif not self._stop_requested:
+                    self._culprit = child
                     return EXIT_NODE_FAILED, (
                         f"{spec.label} not ready: no publisher of {spec.ready_topic} "
                         f"after {timeout:g} s (log {child.log_path})"
@@ -203,6 +210,7 @@ class Launcher:
             child.stopped_by = "exited"
             if spec.on_exit == "shutdown" and code == 0:
                 return EXIT_OK, f"{spec.label} finished"
+            self._culprit = child
             return EXIT_NODE_FAILED, (
                 f"{spec.label} exited unexpectedly with code {code} (log {child.log_path})"
             )
