@@ -35,7 +35,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seed", type=int, default=0, help="match i uses seed + i")
     parser.add_argument("--workers", type=int, default=default_workers())
     parser.add_argument(
-        "--output", type=Path, help="results JSON (default eval_results/<left>_vs_<right>.json)"
+        "--output", type=Path, help="results JSON (default runs/eval/<left>_vs_<right>.json)"
     )
     args = parser.parse_args(argv)
     if args.matches < 1 or args.steps < 1 or args.workers < 1:
@@ -49,7 +49,8 @@ def main(argv: list[str] | None = None) -> int:
         except (ValueError, FileNotFoundError) as exc:
             print(f"evaluate.py: {exc}", file=sys.stderr)
             return 2
-    output = args.output or Path("eval_results") / f"{_slug(args.left)}_vs_{_slug(args.right)}.json"
+    default = Path("runs") / "eval" / f"{_slug(args.left)}_vs_{_slug(args.right)}.json"
+    output = args.output or default
     start = time.perf_counter()
     reports = run_matches(args.left, args.right, args.matches, args.steps, args.seed, args.workers)
     summary = summarise(args.left, args.right, reports)

@@ -231,7 +231,7 @@ class Trainer:
         if prog.policy_version < 0 or not self.paths.policy.exists():
             self.export_policy()
         workers = make_pool(cfg, self.paths.root)
-        chunk_steps = max(16, int(cfg.chunk_steps))
+        chunk_steps = max(1, int(cfg.chunk_steps))
         per_update = self.ratio.per_step
         backlog_limit = max(1.0, chunk_steps * per_update * workers.size)
         in_flight: dict[int, int] = {}
@@ -256,9 +256,10 @@ class Trainer:
                         continue
                     if due > backlog_limit:
                         break
-                    workers.request(w, chunk_steps, prog.policy_version)
-                    in_flight[w] = chunk_steps
-                    queued += chunk_steps
+                    n = min(chunk_steps, cfg.total_steps - prog.env_steps - queued)
+                    workers.request(w, n, prog.policy_version)
+                    in_flight[w] = n
+                    queued += n
                 chunks = workers.poll(0.0 if due > 0 else 0.5)
                 for chunk in chunks:
                     in_flight.pop(chunk.worker, None)
