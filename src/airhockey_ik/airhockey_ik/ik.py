@@ -50,14 +50,16 @@ WORKSPACES: dict[Strategy, Workspace] = {
     Strategy.AGGRESSIVE: Workspace(x_min=0.58415, x_max=1.36, y_max=0.47085),
     Strategy.DEFENSIVE: Workspace(x_min=0.59665, x_max=1.365, y_max=0.46585),
 }
-# The scripted baseline plans its own Cartesian paths; it gets the widest box and full speed.
+# The scripted baseline plans its own Cartesian paths; it gets the widest box.
 WORKSPACES[Strategy.BASELINE] = WORKSPACES[Strategy.AGGRESSIVE]
 
 VELOCITY_SCALE: dict[Strategy, float] = {
     Strategy.BALANCED: 0.5,
     Strategy.AGGRESSIVE: 1.0,
     Strategy.DEFENSIVE: 0.45,
-    Strategy.BASELINE: 1.0,
+    # 0.85: at 1.0 the measured (filtered) joint velocities of the baseline overshot the 95 %
+    # constraint ~180 steps per 3000-step self-play match; at 0.85 none (baseline_check.py).
+    Strategy.BASELINE: 0.85,
 }
 
 
