@@ -34,20 +34,22 @@ def paper() -> TrainConfig:
 
 
 def cpu() -> TrainConfig:
-    """Two CPU cores: size1m, cores - 1 env workers beside the learner, train ratio 32, batch
-    16 x 64 (one update per 32 env steps), horizon 15, replay 1e6 steps, 3 M env steps; the
-    self-play snapshot interval is cut to 200 episodes so the pool grows within hours."""
+    """Two CPU cores: size1m (~0.64 M params), cores - 1 env workers beside a 1-thread learner,
+    train ratio 16 with batch 16 x 64 (one update per 64 env steps: the learner is the
+    bottleneck, so a low ratio buys more experience per update), horizon 15, replay 1e6 steps,
+    1 M env steps; self-play snapshots every 200 episodes and history every 50, so the pool
+    grows and two-step finds 8 checkpoints per strategy within hours."""
     return TrainConfig(
         preset="cpu",
         device="cpu",
-        total_steps=3_000_000,
+        total_steps=1_000_000,
         workers=default_workers(),
         backend="mp",
         torch_threads=1,
         prefill_steps=5_000,
         dreamer_size="size1m",
         dreamer={
-            "train_ratio": 32.0,
+            "train_ratio": 16.0,
             "batch_size": 16,
             "batch_length": 64,
             "imag_horizon": 15,
@@ -55,7 +57,7 @@ def cpu() -> TrainConfig:
             "replay_mem_gb": 2.0,
         },
         selfplay=SelfPlayConfig(snapshot_every_episodes=200),
-        history_every_episodes=200,
+        history_every_episodes=50,
         sync_every_updates=25,
     )
 
