@@ -5,7 +5,9 @@
   python training/baseline_check.py --predictor 30                      # crossing errors
 
 Each arm runs its policy and its own CommandGuard, as in deployment; the compute time of a step
-is policy.act + guard.step, measured per arm. The last stdout line is one JSON object.
+is policy.act + guard.step, measured per arm; policy.act is also timed in thread CPU time,
+which excludes preemption by other processes on a shared machine. The last stdout line is one
+JSON object.
 """
 
 from __future__ import annotations
@@ -57,13 +59,17 @@ def play_match(kinds: dict[Side, str], steps: int, seed: int) -> dict:
         p.guard.reset(obs[side].joint_positions)
         p.policy.reset(obs[side])
     compute = {side: [] for side in Side}
+    policy_compute = {side: [] for side in Side}
+    policy_cpu = {side: [] for side in Side}
     latched = {side: 0 for side in Side}
     while True:
         commands, times = {}, {}
         for side, p in players.items():
             o = obs[side]
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.thread_time()
             target = p.policy.act(o)
+            policy_cpu[side].append(time.thread_time() - c0)
+            policy_compute[side].append(time.perf_counter() - t0)
             result = p.guard.step(target.position, o.joint_positions, o.joint_velocities)
             times[side] = time.perf_counter() - t0
             compute[side].append(times[side])
@@ -86,6 +92,10 @@ def play_match(kinds: dict[Side, str], steps: int, seed: int) -> dict:
             "p99": float(np.percentile(t, 99)),
             "max": float(t.max()),
         }
+        tp = np.array(policy_compute[side]) * 1e3
+        tc = np.array(policy_cpu[side]) * 1e3
+        arm["policy_compute_ms"] = {"mean": float(tp.mean()), "p99": float(np.percentile(tp, 99))}
+        arm["policy_cpu_ms"] = {"p99": float(np.percentile(tc, 99)), "max": float(tc.max())}
         arm["latched_steps"] = latched[side]
     return report
 
@@ -100,7 +110,10 @@ def run_series(kinds: dict[Side, str], n: int, steps: int, seed0: int) -> list[d
             f"match {i} seed {seed0 + i}: {kinds[Side.LEFT]} {lf['score']} ({lf['goals']} goals) - "
             f"{rr['score']} ({rr['goals']} goals) {kinds[Side.RIGHT]}  winner {r['winner']}  "
             f"penalty {lf.get('penalty_points')} / {rr.get('penalty_points')}  "
-            f"p99 {lf['compute_ms']['p99']:.2f} / {rr['compute_ms']['p99']:.2f} ms  "
+            f"p99 act cpu {lf['policy_cpu_ms']['p99']:.2f} / {rr['policy_cpu_ms']['p99']:.2f} "
+            f"wall {lf['policy_compute_ms']['p99']:.2f} / {rr['policy_compute_ms']['p99']:.2f} "
+            f"act+guard {lf['compute_ms']['p99']:.2f} / {rr['compute_ms']['p99']:.2f} ms  "
+            f"violations {lf['violations']} / {rr['violations']}  "
             f"[{time.perf_counter() - t0:.0f} s]",
             flush=True,
         )
@@ -116,7 +129,9 @@ def summarise_vs_hold(reports: list[dict]) -> dict:
         "min_goals": int(base.min()),
         "conceded_total": int(hold.sum()),
         "baseline_penalty_max": max(r["arms"]["left"]["penalty_points"] for r in reports),
-        "compute_p99_ms_max": max(r["arms"]["left"]["compute_ms"]["p99"] for r in reports),
+        "act_cpu_p99_ms_max": max(r["arms"]["left"]["policy_cpu_ms"]["p99"] for r in reports),
+        "act_p99_ms_max": max(r["arms"]["left"]["policy_compute_ms"]["p99"] for r in reports),
+        "act_guard_p99_ms_max": max(r["arms"]["left"]["compute_ms"]["p99"] for r in reports),
     }
 
 
@@ -135,7 +150,13 @@ def summarise_self(reports: list[dict]) -> dict:
         "penalty_max": max(
             r["arms"][s]["penalty_points"] for r in reports for s in ("left", "right")
         ),
-        "compute_p99_ms_max": max(
+        "act_cpu_p99_ms_max": max(
+            r["arms"][s]["policy_cpu_ms"]["p99"] for r in reports for s in ("left", "right")
+        ),
+        "act_p99_ms_max": max(
+            r["arms"][s]["policy_compute_ms"]["p99"] for r in reports for s in ("left", "right")
+        ),
+        "act_guard_p99_ms_max": max(
             r["arms"][s]["compute_ms"]["p99"] for r in reports for s in ("left", "right")
         ),
     }

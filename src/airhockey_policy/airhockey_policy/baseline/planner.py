@@ -111,6 +111,7 @@ class Planner:
         self.config = config or PlannerConfig()
         self.model = model or PuckModel()
         self.predictor = PuckPredictor(self.model)
+        self._direct = np.array([[GOAL_X, gy] for gy in self.config.goal_aim_y])
 
     def clip(self, point: np.ndarray) -> np.ndarray:
         c = self.config
@@ -144,7 +145,7 @@ class Planner:
     def aim_points(self, puck: np.ndarray) -> list[np.ndarray]:
         """Direct shots across the goal mouth plus bank shots off either side rim."""
         m = self.model
-        aims = [np.array([GOAL_X, gy]) for gy in self.config.goal_aim_y]
+        aims = list(self._direct)
         if self.config.bank_shots:
             ratio = m.restitution_normal / m.restitution_tangent
             for wall in (m.half_width, -m.half_width):
@@ -188,17 +189,34 @@ class Planner:
 
     def best_shot(self, puck: np.ndarray, opponent: np.ndarray) -> ShotPlan | None:
         """The feasible shot with the widest angular margin past the opponent mallet and posts."""
-        best, best_score = None, -math.inf
-        for aim in self.aim_points(puck):
-            plan = self.shot(puck, aim, self.config.hit_speed)
-            if plan is None:
-                continue
-            score = self._margin(puck, aim, opponent)
-            if aim[0] < GOAL_X:
-                score -= self.config.bank_penalty
-            if score > best_score:
-                best, best_score = plan, score
-        return best
+        aims = self.aim_points(puck)
+        scores = [self._margin(puck, aim, opponent) for aim in aims[len(self._direct) :]]
+        scores = np.concatenate([self._direct_margins(puck, opponent), scores])
+        scores[len(self._direct) :] -= self.config.bank_penalty
+        for i in np.argsort(-scores):
+            plan = self.shot(puck, aims[i], self.config.hit_speed)
+            if plan is not None:
+                return plan
+        return None
+
+    def _direct_margins(self, puck: np.ndarray, opponent: np.ndarray) -> np.ndarray:
+        """`_margin` of every direct aim at once (the per-step compute budget is 2 ms)."""
+        seg = self._direct - puck  # (n, 2)
+        length2 = np.maximum(np.einsum("ij,ij->i", seg, seg), 1e-12)
+        margin = np.full(len(seg), np.inf)
+        for obstacle, reach in self._obstacles(opponent):
+            s = np.clip((seg @ (obstacle - puck)) / length2, 0.0, 1.0)
+            gap = np.hypot(*(puck + s[:, None] * seg - obstacle).T)
+            along = np.maximum(s * np.sqrt(length2), 0.05)
+            margin = np.minimum(margin, (gap - reach) / along)
+        return margin
+
+    @staticmethod
+    def _obstacles(opponent: np.ndarray) -> list[tuple[np.ndarray, float]]:
+        out = [(post, TABLE.puck_radius + POST_RADIUS) for post in POSTS]
+        if np.all(np.isfinite(opponent)):
+            out.append((opponent, CONTACT_DISTANCE))
+        return out
 
     def prepare(self, puck: np.ndarray) -> ShotPlan | None:
         """A slow push towards the middle of the SMASH area; the run-up is clipped to reach."""
@@ -267,11 +285,7 @@ class Planner:
         margin = math.inf
         travelled = 0.0
         for a, b in legs:
-            for obstacle, reach in [(opponent, CONTACT_DISTANCE)] + [
-                (post, TABLE.puck_radius + POST_RADIUS) for post in POSTS
-            ]:
-                if not np.all(np.isfinite(obstacle)):
-                    continue
+            for obstacle, reach in self._obstacles(opponent):
                 gap, along = _segment_distance(a, b, obstacle)
                 margin = min(margin, (gap - reach) / max(travelled + along, 0.05))
             travelled += float(np.hypot(*(b - a)))
@@ -280,7 +294,9 @@ class Planner:
 
 def _segment_distance(a: np.ndarray, b: np.ndarray, p: np.ndarray) -> tuple[float, float]:
     """Distance from p to the segment a-b and how far along the segment the closest point is."""
-    seg = b - a
-    s = float(np.clip(np.dot(p - a, seg) / max(float(np.dot(seg, seg)), 1e-12), 0.0, 1.0))
-    closest = a + s * seg
-    return float(np.hypot(*(p - closest))), s * float(np.hypot(*seg))
+    ax, ay, bx, by, px, py = float(a[0]), float(a[1]), float(b[0]), float(b[1]), p[0], p[1]
+    sx, sy = bx - ax, by - ay
+    length2 = max(sx * sx + sy * sy, 1e-12)
+    s = min(max(((px - ax) * sx + (py - ay) * sy) / length2, 0.0), 1.0)
+    gap = math.hypot(px - ax - s * sx, py - ay - s * sy)
+    return gap, s * math.sqrt(length2)

@@ -9,7 +9,7 @@ same on both axes, so the puck moves on straight segments and every event time i
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 from airhockey_description.frames import BASE_OFFSET_X
@@ -171,48 +171,66 @@ class TrackerConfig:
     gate: float = 0.01
 
 
-@dataclass
 class PuckTracker:
-    """Constant-velocity-with-decay Kalman filter on the puck position, bounce-aware."""
+    """Kalman filter on the puck position with a decaying-velocity model, bounce-aware.
 
-    config: TrackerConfig = field(default_factory=TrackerConfig)
-    predictor: PuckPredictor = field(default_factory=PuckPredictor)
-    mean: np.ndarray = field(default_factory=lambda: np.zeros(4))
-    cov: np.ndarray = field(default_factory=lambda: np.eye(4))
-    initialised: bool = False
+    The model, the noise and the measurement are separable per axis, so the 4-state filter is
+    run as two 2-state filters (position, velocity) in scalar arithmetic: a few microseconds.
+    """
+
+    def __init__(
+        self, config: TrackerConfig | None = None, predictor: PuckPredictor | None = None
+    ) -> None:
+        self.config = c = config or TrackerConfig()
+        self.predictor = predictor or PuckPredictor()
+        k = self.predictor.model.damping
+        self._decay = math.exp(-k * c.dt)
+        self._gain = (1.0 - self._decay) / k if k > 0.0 else c.dt
+        a2 = c.acceleration_noise**2
+        self._q = (a2 * c.dt**4 / 4, a2 * c.dt**3 / 2, a2 * c.dt**2)  # pp, pv, vv
+        self.mean = np.zeros(4)  # x, y, vx, vy
+        self._cov = [[0.0, 0.0, 0.0], [0.0, 0.0, 0.0]]  # per axis: pp, pv, vv
+        self.initialised = False
 
     def reset(self, position: np.ndarray) -> None:
         """Start from a puck at rest at `position` (puck resets start at rest, SPEC 4)."""
         self.mean = np.array([position[0], position[1], 0.0, 0.0], dtype=float)
-        self.cov = np.diag([self.config.position_noise**2] * 2 + [0.05**2] * 2)
+        self._cov = [[self.config.position_noise**2, 0.0, 0.05**2] for _ in range(2)]
         self.initialised = True
 
     @property
     def state(self) -> PuckState:
         return PuckState(self.mean[:2].copy(), self.mean[2:].copy())
 
-    def _predict(self) -> None:
-        c = self.config
-        k = self.predictor.model.damping
-        decay = math.exp(-k * c.dt)
-        gain = (1.0 - decay) / k if k > 0.0 else c.dt
-        f = np.eye(4)
-        f[0, 2] = f[1, 3] = gain
-        f[2, 2] = f[3, 3] = decay
+    def _predict(self, extra_velocity_var: float = 0.0) -> None:
         before = self.state
-        after = self.predictor.propagate(before, c.dt)
-        q1 = c.acceleration_noise**2 * np.array(
-            [[c.dt**4 / 4, c.dt**3 / 2], [c.dt**3 / 2, c.dt**2]]
-        )
-        q = np.zeros((4, 4))
-        q[np.ix_([0, 2], [0, 2])] = q1
-        q[np.ix_([1, 3], [1, 3])] = q1
-        self.cov = f @ self.cov @ f.T + q
-        if np.sign(after.velocity[0]) != np.sign(before.velocity[0]) or np.sign(
-            after.velocity[1]
-        ) != np.sign(before.velocity[1]):
-            self.cov[2:, 2:] += np.eye(2) * c.bounce_velocity_noise**2
+        after = self.predictor.propagate(before, self.config.dt)
+        g, d = self._gain, self._decay
+        qpp, qpv, qvv = self._q
+        bounce_var = self.config.bounce_velocity_noise**2
+        for axis in range(2):
+            pp, pv, vv = self._cov[axis]
+            vv += extra_velocity_var
+            pp, pv, vv = (
+                pp + 2 * g * pv + g * g * vv + qpp,
+                d * pv + g * d * vv + qpv,
+                d * d * vv + qvv,
+            )
+            if (after.velocity[axis] > 0.0) != (before.velocity[axis] > 0.0):
+                vv += bounce_var
+            self._cov[axis] = [pp, pv, vv]
         self.mean = np.concatenate([after.position, after.velocity])
+
+    def _correct(self, z: np.ndarray) -> None:
+        r = self.config.position_noise**2
+        for axis in range(2):
+            pp, pv, vv = self._cov[axis]
+            innovation = float(z[axis] - self.mean[axis])
+            s = pp + r
+            kp, kv = pp / s, pv / s
+            self.mean[axis] += kp * innovation
+            self.mean[axis + 2] += kv * innovation
+            self._cov[axis] = [(1 - kp) * pp, (1 - kp) * pv, vv - kv * pv]
 
     def update(self, position: np.ndarray, tracked: bool = True) -> PuckState:
         """One control step: predict, then correct with the reading unless it is unusable."""
@@ -222,25 +240,17 @@ class PuckTracker:
             if usable:
                 self.reset(z)
             return self.state
-        prior_mean, prior_cov = self.mean.copy(), self.cov.copy()
+        prior_mean, prior_cov = self.mean.copy(), [list(c) for c in self._cov]
         self._predict()
         if not usable:
             return self.state
-        innovation = z - self.mean[:2]
-        if np.hypot(*innovation) > self.config.jump_distance:
+        miss = math.hypot(z[0] - self.mean[0], z[1] - self.mean[1])
+        if miss > self.config.jump_distance:
             self.reset(z)
             return self.state
-        if np.hypot(*innovation) > self.config.gate:
+        if miss > self.config.gate:
             # The puck was hit: let the velocity be re-learnt from this very reading.
-            self.mean = prior_mean
-            self.cov = prior_cov
-            self.cov[2:, 2:] += np.eye(2) * self.config.hit_velocity_noise**2
-            self._predict()
-            innovation = z - self.mean[:2]
-        r = np.eye(2) * self.config.position_noise**2
-        s = self.cov[:2, :2] + r
-        gain = self.cov[:, :2] @ np.linalg.inv(s)
-        self.mean = self.mean + gain @ innovation
-        self.cov = (np.eye(4) - gain @ np.eye(2, 4)) @ self.cov
-        self.cov = 0.5 * (self.cov + self.cov.T)
+            self.mean, self._cov = prior_mean, prior_cov
+            self._predict(self.config.hit_velocity_noise**2)
+        self._correct(z)
         return self.state
