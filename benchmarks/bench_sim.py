@@ -3,7 +3,7 @@
 Cases (each on a fresh MatchEnv, same seed):
 - hold_bare: both arms holding, rules and monitor off (physics + low-level control only)
 - hold: both arms holding, rules and monitor on (the issue's target case: >= 2000 steps/s)
-- track: both arms following a joint-space sine at 70 % of the velocity limits, rules and
+- track: both arms following a 1 Hz joint-space sine at 60 % of the velocity limits, rules and
   monitor on (IK tracking is added to this benchmark once the IK exists)
 - hold_no_friction: as `hold` with the joints' frictionloss off (SceneOptions(joint_friction=False))
 - track_cubic: as `track` with cubic (order 3) interpolation (substeps stepped from Python)
@@ -40,10 +40,11 @@ def _hold(env: MatchEnv, k: int) -> dict[Side, ArmCommand]:
 
 
 def _track(env: MatchEnv, k: int) -> dict[Side, ArmCommand]:
-    amp = 0.7 * IIWA14.velocity / (2 * np.pi * 0.5)
-    phase = 2 * np.pi * 0.5 * 0.02 * k
+    # 1 Hz, peak speed 60 % of the limits: stays clear of the position limits (no clipping)
+    amp = 0.6 * IIWA14.velocity / (2 * np.pi)
+    phase = 2 * np.pi * 0.02 * k
     q = env.initial_q + amp * np.sin(phase)
-    qd = amp * 2 * np.pi * 0.5 * np.cos(phase)
+    qd = amp * 2 * np.pi * np.cos(phase)
     return {s: ArmCommand(q, qd) for s in Side}
 
 

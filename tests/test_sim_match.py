@@ -170,3 +170,17 @@ def test_when_commands_reach_the_sim_expect_time_and_step_to_advance():
         assert result.game.step == k
         assert result.observations[Side.LEFT].step == k
         assert result.observations[Side.LEFT].time == pytest.approx(0.02 * k)
+
+
+def test_when_reset_without_a_seed_expect_a_new_placement_and_a_reproducible_sequence():
+    def placements(env: MatchEnv) -> list[np.ndarray]:
+        env.reset(seed=11)
+        out = [env.puck_state().position.copy()]
+        for _ in range(3):
+            env.reset()
+            out.append(env.puck_state().position.copy())
+        return out
+
+    first = placements(MatchEnv(seed=0))
+    assert len({tuple(p) for p in first}) == 4  # each match starts differently
+    np.testing.assert_array_equal(first, placements(MatchEnv(seed=99)))

@@ -14,6 +14,7 @@ every substep. The PD terms, the interpolation, the limiter and the torque clipp
 
 from __future__ import annotations
 
+import math
 from enum import Enum
 
 import numpy as np
@@ -166,16 +167,16 @@ def pd_torque(
     return np.clip(tau, -torque_limit, torque_limit)
 
 
-def mallet_flat_angles(link7_rotations: np.ndarray) -> np.ndarray:
+def mallet_flat_angles(link7_rotations: np.ndarray) -> list[float]:
     """Universal-joint angles (a about x, then b about y) that point each mallet axis down.
 
     link7_rotations: (k, 9) row-major rotation matrices R7 (MuJoCo xmat). The mallet frame is
     link7's frame rotated by Rx(a) Ry(b); its z axis must equal world -z, i.e.
     Rx(a) Ry(b) e_z = R7^T (0, 0, -1) = r, so b = asin(r_x), a = atan2(-r_y, r_z).
-    Returns (2k,): a0, b0, a1, b1, ...
+    Returns [a0, b0, a1, b1, ...] (plain floats: k is 2, numpy would be slower).
     """
-    angles = np.empty(2 * link7_rotations.shape[0])
-    # r = R7^T (0, 0, -1) = -(R7[2, 0], R7[2, 1], R7[2, 2])
-    angles[1::2] = np.arcsin(np.clip(-link7_rotations[:, 6], -1.0, 1.0))
-    angles[0::2] = np.arctan2(link7_rotations[:, 7], -link7_rotations[:, 8])
+    angles = []
+    for r20, r21, r22 in link7_rotations[:, 6:9].tolist():
+        # r = R7^T (0, 0, -1) = -(R7[2, 0], R7[2, 1], R7[2, 2])
+        angles += [math.atan2(r21, -r22), math.asin(max(-1.0, min(1.0, -r20)))]
     return angles

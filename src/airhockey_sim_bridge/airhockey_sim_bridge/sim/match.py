@@ -174,18 +174,19 @@ class MatchEnv:
         self._puck_q, self._puck_v = self.puck.qpos, self.puck.dof
         self._wrists = np.array([a.wrist_body for a in order])
         self._links = np.array([b for a in order for b in (a.elbow_body, a.wrist_body)])
-        self._mallet_target = np.zeros(4)
+        self._mallet_target = [0.0] * 4
         self._qd_f = np.zeros((2, N_JOINTS))  # low-pass filtered joint velocities
         frames = [BASE_FRAMES[s] for s in SIDES]
         for f in frames:  # the SPEC's bases: yaw 0 or pi, so robot = flip * (world - t)
             assert np.allclose(np.abs(np.diag(f.rotation)), 1.0)
         self._base_t = np.array([f.translation for f in frames])
         self._flip = np.array([np.diag(f.rotation) for f in frames])
-        self._base_yaw = np.array([f.yaw for f in frames])
+        self._sign = [float(f.rotation[0, 0]) for f in frames]  # +1 / -1 per arm
+        self._yaw = [f.yaw for f in frames]
+        self._opponent_sites = np.array(self._ee_sites[::-1])
         self.rules = Rules(self.config.rules)
         self.initial_q = self._refine_home(Q0)
         self.trajectory: list[np.ndarray] = []
-        self._seed = seed
         self.reset(seed=seed)
 
     # ------------------------------------------------------------------ setup
@@ -219,15 +220,17 @@ class MatchEnv:
     ) -> dict[Side, ArmObservation]:
         """New match: score cleared, arms at `arm_q` (default initial_q), a puck placed.
 
+        `seed` restarts all random streams (None: they continue from the previous match).
         puck_position (x, y) / puck_velocity (vx, vy[, yaw rate]) are world frame; without a
         position the puck starts at rest at a random spot on `start_side` (random if None).
         """
-        if seed is not None:
-            self._seed = seed
-        seeds = np.random.SeedSequence(self._seed).spawn(3)
-        self.rng = np.random.default_rng(seeds[0])
-        noise_rngs = [np.random.default_rng(s) for s in seeds[1].spawn(2)]
-        self._disturb_rng = np.random.default_rng(seeds[2])
+        if seed is not None or not hasattr(self, "rng"):
+            # Seeding restarts every random stream; without a seed they continue, so that
+            # successive matches differ but the whole sequence is fixed by the first seed.
+            seeds = np.random.SeedSequence(0 if seed is None else seed).spawn(3)
+            self.rng = np.random.default_rng(seeds[0])
+            self._noise_rngs = [np.random.default_rng(s) for s in seeds[1].spawn(2)]
+            self._disturb_rng = np.random.default_rng(seeds[2])
         m, d = self.model, self.data
         mujoco.mj_resetData(m, d)
         self.rules.new_match()
@@ -243,7 +246,7 @@ class MatchEnv:
             self._set_q[i * N_JOINTS : (i + 1) * N_JOINTS] = q
             self._arms[side] = _ArmState(
                 monitor=ConstraintMonitor(),
-                noise=ObservationNoise(self.config.noise[side], noise_rngs[i]),
+                noise=ObservationNoise(self.config.noise[side], self._noise_rngs[i]),
             )
         mujoco.mj_kinematics(m, d)
         target = mallet_flat_angles(d.xmat[self._wrists])
@@ -304,11 +307,11 @@ class MatchEnv:
         if command is not None and not late:
             q = np.asarray(command.position, float)
             qd = np.asarray(command.velocity, float)
+            # any NaN or inf makes the sum non-finite
             if (
                 q.shape == (N_JOINTS,)
                 and qd.shape == (N_JOINTS,)
-                and np.isfinite(q).all()
-                and np.isfinite(qd).all()
+                and math.isfinite(q.sum() + qd.sum())
             ):
                 return q, qd, False
             arm.invalid_commands += 1
@@ -405,8 +408,9 @@ class MatchEnv:
         reference) at the rate of the last cycle, so the mallet stays flat while the arm moves."""
         d = self.data
         target = mallet_flat_angles(d.xmat[self._wrists])
-        rate = (target - self._mallet_target) / CONTROL_DT
-        d.act[self._mallet_acts] = target + (MALLET_KD / MALLET_KP) * rate
+        rate = [(t - p) / CONTROL_DT for t, p in zip(target, self._mallet_target, strict=True)]
+        lead = MALLET_KD / MALLET_KP
+        d.act[self._mallet_acts] = [t + lead * r for t, r in zip(target, rate, strict=True)]
         d.ctrl[self._mallet_acts] = rate
         self._mallet_target = target
 
@@ -459,20 +463,21 @@ class MatchEnv:
         puck = puck or self.puck_state()
         q = self._q_view.copy()
         qd = self._qd_f
-        mallets = (d.site_xpos[self._ee_sites[::-1]] - self._base_t) * self._flip  # opponents'
+        mallets = (d.site_xpos[self._opponent_sites] - self._base_t) * self._flip
         puck_xy = (puck.position[:2] - self._base_t[:, :2]) * self._flip[:, :2]
         vx, vy, w = puck.velocity.tolist()
         obs = {}
         for i, side in enumerate(SIDES):
-            c = self._flip[i, 0]
-            yaw = puck.yaw - self._base_yaw[i]
-            true = PuckReading(
-                position=puck_xy[i],
-                yaw=math.atan2(math.sin(yaw), math.cos(yaw)),
-                velocity=np.array([c * vx, c * vy, w]),
-            )
+            c = self._sign[i]
+            yaw = puck.yaw - self._yaw[i]
             noise = self._arms[side].noise
-            reading, tracked = noise.puck(true)
+            reading, tracked = noise.puck(
+                PuckReading(
+                    position=puck_xy[i],
+                    yaw=math.atan2(math.sin(yaw), math.cos(yaw)),
+                    velocity=np.array([c * vx, c * vy, w]),
+                )
+            )
             obs[side] = ArmObservation(  # arrays are fresh each step; treat them as read-only
                 puck_position=reading.position,
                 puck_yaw=reading.yaw,

@@ -46,8 +46,15 @@ def computation_time_points(times: list[float]) -> float:
     return 0.0
 
 
-_POSITION_BOUND = IIWA14.position_constraint
-_VELOCITY_BOUND = IIWA14.velocity_constraint
+_STATE_TYPES = (
+    Violation.JOINT_POSITION,
+    Violation.JOINT_VELOCITY,
+    Violation.END_EFFECTOR,
+    Violation.LINK_HEIGHT,
+)
+_JOINT_BOUNDS = np.concatenate((IIWA14.position_constraint, IIWA14.velocity_constraint))
+_EE_LOW = np.array([CARTESIAN.ee_x_min, -CARTESIAN.ee_y_abs_max, CARTESIAN.ee_z_min])
+_EE_HIGH = np.array([np.inf, CARTESIAN.ee_y_abs_max, CARTESIAN.ee_z_max])
 
 
 def violations(
@@ -55,29 +62,19 @@ def violations(
 ) -> list[list[Violation]]:
     """State constraints broken by k arms' measurements, stacked: q, qd (k, 7), ee (k, 3),
     link_z (k, 2) elbow and wrist heights; all in each arm's robot frame, metres."""
-    c = CARTESIAN
-    joint_pos = (np.abs(q) > _POSITION_BOUND).any(axis=1)
-    joint_vel = (np.abs(qd) > _VELOCITY_BOUND).any(axis=1)
-    ee_ok = (
-        (ee[:, 0] > c.ee_x_min)
-        & (np.abs(ee[:, 1]) < c.ee_y_abs_max)
-        & (ee[:, 2] > c.ee_z_min)
-        & (ee[:, 2] < c.ee_z_max)
+    joints = np.abs(np.hstack((q, qd))) > _JOINT_BOUNDS
+    n = q.shape[1]
+    flags = np.column_stack(
+        (
+            joints[:, :n].any(axis=1),
+            joints[:, n:].any(axis=1),
+            ~((ee > _EE_LOW) & (ee < _EE_HIGH)).all(axis=1),
+            (link_z <= CARTESIAN.link_z_min).any(axis=1),
+        )
     )
-    links_low = (link_z <= c.link_z_min).any(axis=1)
-    found = []
-    for i in range(q.shape[0]):
-        row = []
-        if joint_pos[i]:
-            row.append(Violation.JOINT_POSITION)
-        if joint_vel[i]:
-            row.append(Violation.JOINT_VELOCITY)
-        if not ee_ok[i]:
-            row.append(Violation.END_EFFECTOR)
-        if links_low[i]:
-            row.append(Violation.LINK_HEIGHT)
-        found.append(row)
-    return found
+    if not flags.any():
+        return [[] for _ in range(q.shape[0])]
+    return [[v for v, f in zip(_STATE_TYPES, row, strict=True) if f] for row in flags.tolist()]
 
 
 @dataclass

@@ -72,6 +72,7 @@ class ObservationNoise:
 
     def __init__(self, config: NoiseConfig, rng: np.random.Generator) -> None:
         self.config = config
+        self.enabled = config.enabled
         self.rng = rng
         self._buffer: deque[PuckReading] = deque()
         self._delay = 0
@@ -89,9 +90,9 @@ class ObservationNoise:
 
     def puck(self, true: PuckReading) -> tuple[PuckReading, bool]:
         """The reading this arm sees now and whether it is tracked (not a held value)."""
-        cfg = self.config
-        if not cfg.enabled:
+        if not self.enabled:
             return true, True
+        cfg = self.config
         self._buffer.append(true)
         while len(self._buffer) > self._delay + 1:
             self._buffer.popleft()
