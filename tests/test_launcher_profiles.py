@@ -8,6 +8,7 @@ import time
 from pathlib import Path
 
 import pytest
+from airhockey_bringup.launcher import parse_options
 from airhockey_bringup.processes import StopPolicy
 from airhockey_bringup.profiles import NodeSpec, ProfileError, default_config_dir, load_profile
 from airhockey_bringup.resolve import command_line
@@ -42,6 +43,12 @@ def test_when_sim_only_profile_loaded_expect_sim_bridge_alone():
     assert [(n.package, n.executable) for n in profile.nodes] == [
         ("airhockey_sim_bridge", "sim_bridge")
     ]
+
+
+def test_when_no_timeouts_given_expect_ros2_launch_escalation_of_5_s_each():
+    options = parse_options(["match"])
+    assert options.stop == StopPolicy(sigint_timeout=5.0, sigterm_timeout=5.0) == StopPolicy()
+    assert parse_options(["match", "--sigint-timeout", "1"]).stop.sigint_timeout == 1.0
 
 
 def test_when_profile_duplicates_a_node_expect_error(tmp_path):

@@ -127,7 +127,10 @@ nodes:
 @pytest.mark.slow
 def test_when_nodes_ignore_sigint_expect_escalation_to_sigterm_then_sigkill(tmp_path, ros_env):
     config, env = _setup(tmp_path, ros_env, STUBBORN)
-    code, output, summary, _ = _finish(_popen(config, env, tmp_path, "--duration", "0.5"), tmp_path)
+    # 1 s escalation steps instead of the 5 s defaults (tested in test_launcher_profiles).
+    timeouts = ["--sigint-timeout", "1", "--sigterm-timeout", "1"]
+    launcher = _popen(config, env, tmp_path, "--duration", "0.5", *timeouts)
+    code, output, summary, _ = _finish(launcher, tmp_path)
     assert code == 0, output
     ended = {n["label"]: (n["ended_by"], n["returncode"]) for n in summary["nodes"]}
     assert ended == {"ignores_sigint": ("SIGTERM", 0), "ignores_both": ("SIGKILL", -9)}
