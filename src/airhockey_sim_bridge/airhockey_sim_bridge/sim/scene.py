@@ -16,7 +16,11 @@ here on a copy of its spec, so the shared file stays a plain kinematic/dynamic d
   out of bounds, and leaving it out makes the contact-gating bound in match.py tight. Mallet
   contacts are frictionless (priority 2), so they use condim 1: the same physics, fewer rows.
 - Visual-only geoms (contype = conaffinity = 0, massless) are dropped from the physics model
-  (they cost kinematics time at every substep); render.py builds the model with them.
+  (they cost kinematics time at every substep); render.py builds the model with them. Bodies
+  without joints are fused into their parents (same dynamics, fewer bodies per substep).
+- Puck contacts use explicit pairs (see _use_explicit_pairs): no broadphase per substep.
+- Joint damping is integrated explicitly (eulerdamp off): the damping values are tiny, so
+  MuJoCo's implicit damping step only costs time.
 """
 
 from __future__ import annotations
@@ -102,6 +106,7 @@ def _drop_visual_geoms(spec: mujoco.MjSpec) -> None:
 def build_spec(options: SceneOptions | None = None) -> mujoco.MjSpec:
     options = options or SceneOptions()
     spec = mujoco.MjSpec.from_file(str(TABLE_MJCF))
+    spec.compiler.fusestatic = True  # joint-less bodies (bases, mallet rods) merge into parents
     spec.option.integrator = getattr(mujoco.mjtIntegrator, f"mjINT_{options.integrator.upper()}")
     if not options.implicit_joint_damping:
         spec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_EULERDAMP
