@@ -1,12 +1,15 @@
-"""Test helpers for the ensemble tests: observations and a fake strategy member.
+"""Test helpers for the ensemble tests: observations, a fake strategy member, untrained models.
 
 `FakeMember` fakes only the *interface* of a strategy model (reset / act /
 continue_smoothing_from): a fixed raw target per strategy, smoothed with the SPEC 7 EMA in
 metres, recording every call. It stands in for DreamerPolicy so the ensemble rules are tested
-without trained checkpoints.
+without trained checkpoints. `write_untrained_policies` writes random-weight DreamerV3 models in
+the shipped checkpoint layout: stand-ins to test the wiring (loading, stepping), not the play.
 """
 
 from __future__ import annotations
+
+from pathlib import Path
 
 import numpy as np
 from airhockey_description.frames import BASE_OFFSET_X
@@ -73,3 +76,17 @@ def fake_members() -> dict[Strategy, FakeMember]:
         Strategy.AGGRESSIVE: FakeMember(Strategy.AGGRESSIVE, (1.20, 0.2)),
         Strategy.DEFENSIVE: FakeMember(Strategy.DEFENSIVE, (0.65, -0.1)),
     }
+
+
+def write_untrained_policies(root: Path, obs_dim: int = 40) -> Path:
+    """root/<strategy>/ for the three learned strategies: one size1m model with random weights
+    saved three times (building a model is the slow part)."""
+    from airhockey_policy.agent.policy_files import LEARNED, write_policy_dir
+    from airhockey_policy.dreamer.agent import DreamerAgent
+    from airhockey_policy.dreamer.checkpoint import save_checkpoint
+    from airhockey_policy.dreamer.config import preset
+
+    agent = DreamerAgent(preset("size1m"), obs_dim=obs_dim, act_dim=2, seed=0)
+    for name in LEARNED:
+        write_policy_dir(root / name, name, lambda path: save_checkpoint(path, agent))
+    return root

@@ -7,6 +7,7 @@ import pytest
 from airhockey_description.limits import JOINT_NAMES
 from airhockey_ik.kinematics import ArmKinematics
 from builtin_interfaces.msg import Time
+from ensemble_fakes import write_untrained_policies
 from geometry_msgs.msg import PointStamped
 from sensor_msgs.msg import JointState
 
@@ -62,7 +63,7 @@ class Inputs:
         msg.point.x, msg.point.y, msg.point.z = 2.37, 0.0, 0.1645
         return msg
 
-    def send(self, step: int, joints_first: bool = False, **puck) -> None:
+    def send(self, step: int, joints_first: bool = False, **puck: float) -> None:
         msgs = [
             (self.puck, self.puck_state(step, **puck)),
             (self.opponent, self.opponent_point(step)),
@@ -174,4 +175,30 @@ def test_when_checkpoint_is_corrupt_expect_exit_2_with_one_clear_line(ros_proces
     )
     (policy_dir / "agent.pt").write_bytes(b"\x00 not a torch file")
     line = _exit_line(ros_processes, str(policy_dir))
-    assert "cannot load policy" in line
+    assert "cannot load policy" in line and "agent.pt" in line
+
+
+@pytest.mark.slow
+def test_when_checkpoint_is_for_another_observation_size_expect_exit_2(ros_processes, tmp_path):
+    root = write_untrained_policies(tmp_path, obs_dim=30)
+    line = _exit_line(ros_processes, str(root / "balanced"))
+    assert "failed its warm-up step" in line and "30" in line
+
+
+@pytest.mark.slow
+def test_when_ensemble_concedes_over_ros_expect_targets_switch_to_aggressive(
+    ros_processes, ros_env, ros_probe, tmp_path
+):
+    ros_env["AIRHOCKEY_CHECKPOINTS"] = str(write_untrained_policies(tmp_path))
+    _start(ros_processes, "ensemble", match_steps=3000)
+    inputs = Inputs(ros_probe)
+    centre = 1.51  # robot-frame x of the centre line
+    track = [(centre - 0.3, 0.0), (centre - 0.6, -2.0), (centre - 0.95, -2.0), (centre - 0.4, 0.0)]
+    for step, (x, vx) in enumerate(track, start=1):
+        inputs.send(step, x=x, y=0.0, vx=vx)
+        target = inputs.target_for(step, timeout=60.0)
+        assert np.isfinite([target.position.x, target.position.y]).all()
+    strategies = [m.strategy for m in inputs.targets.messages]
+    assert strategies[0] == MalletTarget.STRATEGY_BALANCED
+    assert strategies[-1] == MalletTarget.STRATEGY_AGGRESSIVE  # the goal against was seen
+    ros_processes.assert_alive()

@@ -26,6 +26,9 @@ import time
 from dataclasses import dataclass
 from typing import Any, Protocol
 
+import numpy as np
+from airhockey_description.frames import BASE_OFFSET_X
+from airhockey_description.limits import N_JOINTS
 from airhockey_description.types import ArmObservation, MalletTargetCommand
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PointStamped
@@ -79,6 +82,31 @@ def load_policy(spec: str, match_steps: int, seed: int) -> Policy:
     return make_policy(spec, seed=seed, match_steps=match_steps)
 
 
+def warm_up(policy: Policy, spec: str) -> None:
+    """One step on a synthetic observation before any subscription exists.
+
+    It catches what only shows when a policy runs (e.g. a checkpoint for another observation
+    size) at start instead of at every step, and it takes the first-call cost (lazy library
+    initialisation) out of the match. The node resets the policy on its first real observation.
+    """
+    obs = ArmObservation(
+        puck_position=np.array([BASE_OFFSET_X - 0.4, 0.0]),
+        puck_yaw=0.0,
+        puck_velocity=np.zeros(3),
+        puck_tracked=True,
+        joint_positions=np.zeros(N_JOINTS),
+        joint_velocities=np.zeros(N_JOINTS),
+        opponent_mallet=np.array([2 * BASE_OFFSET_X - 0.65, 0.0, 0.1645]),
+        time=0.0,
+        step=0,
+    )
+    try:
+        policy.reset(obs)
+        target_to_msg(policy.act(obs), Time(), "")
+    except Exception as exc:
+        raise PolicyLoadError(f"policy {spec!r} failed its warm-up step: {exc}") from exc
+
+
 def _descriptor(kind: int, text: str) -> ParameterDescriptor:
     return ParameterDescriptor(type=kind, description=text, read_only=True)
 
@@ -118,6 +146,7 @@ class PolicyNode(Node):
             self.policy = load_policy(spec, match_steps, seed)
         except Exception as exc:  # any load failure ends the start with its reason
             raise PolicyLoadError(f"cannot load policy {spec!r}: {exc}") from exc
+        warm_up(self.policy, spec)
         self.get_logger().info(
             f"arm={self.arm} policy={spec} ({type(self.policy).__name__}) "
             f"match_steps={match_steps} seed={seed} max_input_age={self._max_age} "
