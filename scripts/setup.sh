@@ -39,8 +39,13 @@ if [ ! -f "$VENV/.repair-stamp" ]; then
 fi
 
 CURRENT_STEP="colcon build (ros2_ws)"
-BUILD_HASH="$(cd "$ROOT" && find src -name package.xml -o -name CMakeLists.txt -o -name setup.py \
-  -o -name setup.cfg -o -name '*.msg' -o -name '*.srv' | sort | xargs cat | sha256sum | cut -d' ' -f1)"
+# Build inputs by content; installed data files (config/, models/) by name only: the symlink
+# install follows edits of existing files, but a new file needs a build to be installed.
+BUILD_HASH="$(cd "$ROOT" && {
+  find src -name package.xml -o -name CMakeLists.txt -o -name setup.py -o -name setup.cfg \
+    -o -name '*.msg' -o -name '*.srv' | sort | xargs cat
+  find src -path '*/config/*' -type f -o -path '*/models/*' -type f | sort
+} | sha256sum | cut -d' ' -f1)"
 if [ "$(cat "$ROOT/ros2_ws/install/.build-stamp" 2>/dev/null)" != "$BUILD_HASH" ]; then
   step "$CURRENT_STEP"
   (
