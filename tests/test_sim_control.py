@@ -7,7 +7,13 @@ import pytest
 from airhockey_description.frames import Side
 from airhockey_description.limits import IIWA14
 from airhockey_description.types import ArmCommand
-from airhockey_sim_bridge.sim.control import Interpolation, JointLimiter, interpolate
+from airhockey_sim_bridge.sim.control import (
+    Interpolation,
+    JointLimiter,
+    activations,
+    affine_cycle,
+    interpolate,
+)
 from airhockey_sim_bridge.sim.match import VELOCITY_FILTER, MatchConfig, MatchEnv
 
 RNG_SEED = 7
@@ -143,3 +149,40 @@ def test_when_joints_move_expect_reported_velocity_to_be_the_filtered_velocity()
         filtered = VELOCITY_FILTER * env.data.qvel[dofs] + (1 - VELOCITY_FILTER) * filtered
         np.testing.assert_allclose(result.observations[Side.RIGHT].joint_velocities, filtered)
     assert np.abs(filtered).max() > 0.1
+
+
+@pytest.mark.parametrize("mode", [Interpolation.LINEAR, Interpolation.Q_LINEAR])
+def test_when_using_the_closed_form_affine_cycle_expect_the_general_path_values(mode):
+    limiter = JointLimiter(IIWA14.position, IIWA14.velocity)
+    rng = np.random.default_rng(RNG_SEED)
+    kp, kd = rng.uniform(100, 1000, 7), rng.uniform(1, 50, 7)
+    for _ in range(50):
+        q0 = rng.uniform(-0.5, 0.5, 7)
+        q1 = q0 + rng.normal(size=7) * 0.005
+        qd0, qd1 = rng.normal(size=(2, 7)) * 0.3
+        a = rng.normal(size=(7, 7))
+        mass, bias = a @ a.T + np.eye(7), rng.normal(size=7)
+        result = affine_cycle(mode, q0, qd0, q1, qd1, mass, bias, kp, kd, limiter)
+        q, qd, qdd = interpolate(mode, q0, qd0, q1, qd1)
+        act = activations(q, qd, np.broadcast_to(qdd, q.shape), mass, bias, kp, kd)
+        assert result is not None
+        first, slope, qd_end = result
+        np.testing.assert_allclose(first, act[0], rtol=1e-10, atol=1e-10)
+        np.testing.assert_allclose(first + slope * 0.019, act[-1], rtol=1e-9, atol=1e-9)
+        np.testing.assert_allclose(qd_end, qd[-1], atol=1e-12)
+    near_limit = IIWA14.position - 0.01
+    assert (
+        affine_cycle(
+            mode,
+            near_limit,
+            np.zeros(7),
+            near_limit + 0.02,
+            np.ones(7),
+            mass,
+            bias,
+            kp,
+            kd,
+            limiter,
+        )
+        is None
+    )

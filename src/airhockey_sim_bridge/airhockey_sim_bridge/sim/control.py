@@ -98,6 +98,11 @@ class JointLimiter:
         step = (q - prev) / PHYSICS_DT
         return bool(((qd <= upper) & (qd >= lower) & (step <= upper) & (step >= lower)).all())
 
+    def passes_fast(self, *rows: np.ndarray) -> bool:
+        """Sufficient check: positions (the first three rows) clear of the narrowing zone,
+        velocities (the last three) within +-v."""
+        return bool((np.abs(np.concatenate(rows)) <= self._fast_bounds).all())
+
     def passes_affine(self, q_ends: np.ndarray, qd_ends: np.ndarray, q_start: np.ndarray) -> bool:
         """Exact check for an affine cycle from its first and last rows: every bound is affine,
         concave or convex in the substep index, so its worst case is at an end.
@@ -105,8 +110,7 @@ class JointLimiter:
         Fast accept first: away from the position limits (|p| <= q_max - v / k) the bounds are
         just +-v, so the cycle passes when its velocities and position steps stay within v."""
         step = (q_ends[0] - q_start) / PHYSICS_DT
-        values = np.concatenate((q_start, q_ends.ravel(), qd_ends.ravel(), step))
-        if (np.abs(values) <= self._fast_bounds).all():
+        if self.passes_fast(q_start, q_ends[0], q_ends[1], *qd_ends, step):
             return True
         dq = (q_ends[1] - q_ends[0]) / (SUBSTEPS - 1)
         prev = np.vstack((q_start, q_ends[1] - dq))
@@ -148,6 +152,42 @@ def activations(
     """Activations (rows, n) that make Kp act - Kp q - Kd qd = M qdd + bias + Kp e + Kd ed."""
     tau_ff = qdd @ mass_matrix.T + bias
     return q + (kd * qd + tau_ff) / kp
+
+
+def affine_cycle(
+    mode: Interpolation,
+    q0: np.ndarray,
+    qd0: np.ndarray,
+    q1: np.ndarray,
+    qd1: np.ndarray,
+    mass_matrix: np.ndarray,
+    bias: np.ndarray,
+    kp: np.ndarray,
+    kd: np.ndarray,
+    limiter: JointLimiter,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    """Closed form of interpolate + activations for the affine modes: the activation at the
+    first substep, its slope per second and the set point velocity at the cycle end, or None
+    when the limiter may clip (then the full cycle must be computed). Same values as the
+    general path with a fraction of the numpy calls (this runs at every control step)."""
+    dq = q1 - q0
+    if mode is Interpolation.LINEAR:
+        dqd = qd1 - qd0
+        qd_first = qd0 + dqd / SUBSTEPS
+        tau_ff = mass_matrix @ (dqd / _T) + bias
+        slope = (dq + kd / kp * dqd) / _T
+    elif mode is Interpolation.Q_LINEAR:
+        qd_first = qd1 = dq / _T
+        tau_ff = bias
+        slope = dq / _T
+    else:
+        raise ValueError(f"{mode} is not affine")
+    q_first = q0 + dq / SUBSTEPS
+    if not limiter.passes_fast(q0, q_first, q1, qd_first, qd1, dq / _T):
+        ends = np.vstack((q_first, q1))
+        if not limiter.passes_affine(ends, np.vstack((qd_first, qd1)), q0):
+            return None
+    return q_first + (kd * qd_first + tau_ff) / kp, slope, qd1
 
 
 def pd_torque(

@@ -27,6 +27,7 @@ from .control import (
     Interpolation,
     JointLimiter,
     activations,
+    affine_cycle,
     interpolate,
     mallet_flat_angles,
     pd_torque,
@@ -40,7 +41,6 @@ from .scene import (
     KP,
     MALLET_KD,
     MALLET_KP,
-    PHYSICS_DT,
     SUBSTEPS,
     SceneOptions,
     arm_indices,
@@ -345,10 +345,11 @@ class MatchEnv:
         mode = self.interpolation
         ramp = None
         if mode.affine and not self._exact:
-            q, qd, qdd = interpolate(mode, set_q, set_qd, q_cmd, qd_cmd, ends_only=True)
-            if self._limiter.passes_affine(q, qd, set_q):
-                act = activations(q, qd, qdd, mass, bias, _KP14, _KD14)
-                ramp = (act[0], (act[1] - act[0]) / ((SUBSTEPS - 1) * PHYSICS_DT))
+            ramp = affine_cycle(
+                mode, set_q, set_qd, q_cmd, qd_cmd, mass, bias, _KP14, _KD14, self._limiter
+            )
+            if ramp is not None:
+                self._set_q, self._set_qd = q_cmd.copy(), ramp[2].copy()
         if ramp is None:
             q, qd, qdd = interpolate(mode, set_q, set_qd, q_cmd, qd_cmd)
             q_free = q
@@ -358,7 +359,7 @@ class MatchEnv:
                     cols = slice(i * N_JOINTS, (i + 1) * N_JOINTS)
                     if not np.array_equal(q[:, cols], q_free[:, cols]):
                         self._arms[side].limiter_cycles += 1
-        self._set_q, self._set_qd = q[-1].copy(), qd[-1].copy()
+            self._set_q, self._set_qd = q[-1].copy(), qd[-1].copy()
         self._ramp_mallets()
         self._disturb()
         if ramp is not None:
