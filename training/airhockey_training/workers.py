@@ -235,9 +235,15 @@ class InlinePool:
 
 
 def _worker_main(config_dict: dict, run_dir: str, index: int, conn: Any) -> None:
-    """Process body: serve collect requests until told to stop."""
+    """Process body: serve collect requests until told to stop (or the learner is gone)."""
+    import signal
+
     import torch
 
+    # The learner owns shutdown: Ctrl-C / SIGTERM reach the whole process group, and the
+    # learner must still checkpoint; a worker ends when told to or when its pipe closes.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
     torch.set_num_threads(1)
     try:
         worker = EnvWorker(TrainConfig.from_dict(config_dict), Path(run_dir), index)
@@ -247,7 +253,7 @@ def _worker_main(config_dict: dict, run_dir: str, index: int, conn: Any) -> None
                 break
             n, version = msg
             conn.send(("ok", worker.collect(n, version)))
-    except (KeyboardInterrupt, EOFError):
+    except (EOFError, BrokenPipeError):
         pass
     except Exception:  # report the worker's crash to the learner instead of hanging it
         conn.send(("error", traceback.format_exc()))
