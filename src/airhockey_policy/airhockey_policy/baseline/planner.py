@@ -222,9 +222,10 @@ class Planner:
         """A slow push towards the middle of the SMASH area; the run-up is clipped to reach."""
         c = self.config
         target = np.array(c.prepare_goal)
-        plan = self.shot(puck, target, c.push_speed, follow=c.push_distance)
-        if plan is not None:
-            return plan
+        for aim in (target, np.array([GOAL_X, 0.0])):  # into the SMASH area, else forwards
+            plan = self.shot(puck, aim, c.push_speed, follow=c.push_distance)
+            if plan is not None:
+                return plan
         # Against a rim the mallet cannot get behind the puck: push from the reachable side.
         away = (target - puck) / max(float(np.hypot(*(target - puck))), 1e-6)
         run_up = self.clip(puck - away * (CONTACT_DISTANCE + c.run_up))

@@ -27,7 +27,8 @@ class TacticConfig:
 
     slow_speed: float = 0.4  # m/s
     slow_steps: int = 3  # the puck must be slow for more than this many steps
-    smash_x: tuple[float, float] = (0.8, 1.3)
+    # SPEC 8 says x in [0.8, 1.3]; 1.32 takes in every puck start (up to 1.31 m, SPEC 4).
+    smash_x: tuple[float, float] = (0.8, 1.32)
     smash_y_abs: float = 0.39
     smash_lookahead: float = 0.3  # s, where the puck will be when the mallet gets there
     defend_puck_x_min: float = 0.8
