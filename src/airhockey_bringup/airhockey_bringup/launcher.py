@@ -1,9 +1,10 @@
 """The launcher: start a profile's nodes one by one, supervise them, stop them in escalation.
 
 Per run: a folder ``<log-dir>/<timestamp>/`` with ``launcher.log``, one ``<label>.log`` per node
-(``left.ik_node.log``), the generated parameter files under ``params/`` and ``run.json`` (what ran,
-how each node ended). Nodes start in profile order; a node with ``ready_topic`` must show up on the
-ROS graph as a publisher of that topic before the next one starts.
+(``left.ik_node.log``: its stdout and stderr), the generated parameter files under ``params/``,
+ROS's own log files under ``ros/`` and ``run.json`` (what ran, how each node ended). Nodes start
+in profile order; a node with ``ready_topic`` must show up on the ROS graph as a publisher of that
+topic before the next one starts.
 
 Exit status: 0 after a requested stop (SIGINT/SIGTERM, --duration over, or a node with
 ``on_exit: shutdown`` finished cleanly); 1 when a node died unexpectedly or never became ready;
@@ -166,7 +167,8 @@ class Launcher:
                     return EXIT_OK, "stopped during start-up"
                 assert self.run_dir is not None
                 log = self.run_dir / f"{spec.label.replace('/', '.')}.log"
-                child = processes.start(spec.label, argv, log, processes.child_env())
+                env = processes.child_env({"ROS_LOG_DIR": str(self.run_dir / "ros")})
+                child = processes.start(spec.label, argv, log, env)
                 self.children.append((spec, child))
                 self.say(f"started {spec.label} (pid {child.pid}): {' '.join(argv)}")
                 if spec.ready_topic is None:
