@@ -101,6 +101,7 @@ def test_when_profile_runs_expect_gated_start_params_namespaces_and_clean_sigint
         "left.worker.log",
         "right.worker.log",
     }
+    assert len(list((run_dir / "ros").glob("*.log"))) == 3  # ROS's own log files, one per node
     log = (run_dir / "launcher.log").read_text()
     assert log.index("first ready") < log.index("started left/worker")
     assert log.index("left/worker ready") < log.index("started right/worker")
