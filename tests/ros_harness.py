@@ -50,10 +50,11 @@ folder of the test-only node scripts (tests/nodes).
 Example::
 
     def test_when_echo_runs_expect_message_back(ros_processes, ros_probe):
-        ros_processes.start_script(NODES / "echo_node.py", name="echo")
+        ros_processes.start_script(NODES / "echo_node.py", name="echo", namespace="/echo")
         out = ros_probe.subscribe("/echo/out/PuckState", PuckState)
         pub = ros_probe.publisher("/echo/in/PuckState", PuckState)
-        ros_probe.wait_for_subscribers(pub)
+        ros_probe.wait_for_subscribers(pub)  # volatile QoS: both directions must be matched
+        ros_probe.wait_for_publishers("/echo/out/PuckState")
         pub.publish(PuckState(tracked=True))
         assert out.wait(1)[0].tracked
 """
