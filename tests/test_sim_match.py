@@ -184,3 +184,34 @@ def test_when_reset_without_a_seed_expect_a_new_placement_and_a_reproducible_seq
     first = placements(MatchEnv(seed=0))
     assert len({tuple(p) for p in first}) == 4  # each match starts differently
     np.testing.assert_array_equal(first, placements(MatchEnv(seed=99)))
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"puck_position": [1.2, 0.0]}, "off the table"),
+        ({"puck_position": [0.0, np.inf]}, "finite"),
+        ({"puck_position": [0.0, 0.0], "puck_velocity": [1.0]}, "2 or 3"),
+        ({"arm_q": {Side.LEFT: np.zeros(5)}}, "7 finite"),
+    ],
+)
+def test_when_reset_gets_bad_values_expect_a_clear_error_and_the_match_untouched(kwargs, message):
+    env = MatchEnv(seed=0)
+    env.step(HOLD)
+    before = env.data.qpos.copy()
+    with pytest.raises(ValueError, match=message):
+        env.reset(**kwargs)
+    np.testing.assert_array_equal(env.data.qpos, before)
+    assert env.status().step == 1
+
+
+def test_when_commands_are_not_numbers_or_times_are_nonsense_expect_hold_not_crash():
+    env = MatchEnv(seed=0)
+    result = env.step(
+        {Side.LEFT: "go", Side.RIGHT: ArmCommand([[1, 2], [3]], np.zeros(7))},
+        compute_time={Side.LEFT: float("nan"), Side.RIGHT: -1.0},
+    )
+    assert result.events.held == {Side.LEFT: True, Side.RIGHT: True}
+    report = env.report()["arms"]
+    assert report["left"]["invalid_commands"] == 1 and report["right"]["invalid_commands"] == 1
+    assert report["left"]["computation_time"]["mean_s"] == 0.0

@@ -224,6 +224,11 @@ class MatchEnv:
         puck_position (x, y) / puck_velocity (vx, vy[, yaw rate]) are world frame; without a
         position the puck starts at rest at a random spot on `start_side` (random if None).
         """
+        _valid_puck(puck_position if puck_position is not None else (0.0, 0.0), puck_velocity)
+        for side, q in (arm_q or {}).items():
+            q = np.asarray(q, float)
+            if q.shape != (N_JOINTS,) or not np.all(np.isfinite(q)):
+                raise ValueError(f"arm_q[{side.value}] must be 7 finite joint angles, got {q!r}")
         if seed is not None or not hasattr(self, "rng"):
             # Seeding restarts every random stream; without a seed they continue, so that
             # successive matches differ but the whole sequence is fixed by the first seed.
@@ -240,8 +245,6 @@ class MatchEnv:
         self._arms: dict[Side, _ArmState] = {}
         for i, side in enumerate(SIDES):
             q = np.asarray(arm_q[side], float) if arm_q and side in arm_q else self.initial_q
-            if q.shape != (N_JOINTS,) or not np.all(np.isfinite(q)):
-                raise ValueError(f"arm_q[{side.value}] must be 7 finite joint angles, got {q!r}")
             d.qpos[self.arm[side].qpos] = q
             self._set_q[i * N_JOINTS : (i + 1) * N_JOINTS] = q
             self._arms[side] = _ArmState(
@@ -271,15 +274,9 @@ class MatchEnv:
         m, d, p = self.model, self.data, self.puck
         if position is None:
             side = start_side if start_side is not None else self._random_side()
-            xy = self.rules.start_position(side, self.rng)
+            xy, vel = _valid_puck(self.rules.start_position(side, self.rng), velocity)
         else:
-            xy = np.asarray(position, float)[:2]
-        vel = np.zeros(3)
-        if velocity is not None:
-            v = np.asarray(velocity, float)
-            vel[: min(3, v.size)] = v[:3]
-        if not (np.all(np.isfinite(xy)) and np.all(np.isfinite(vel))):
-            raise ValueError("puck position and velocity must be finite")
+            xy, vel = _valid_puck(position, velocity)
         d.qpos[p.qpos] = (xy[0], xy[1], 0.0)
         d.qvel[p.dof] = vel
         self.rules.puck_placed(float(xy[0]))
@@ -305,8 +302,11 @@ class MatchEnv:
         """(q, qd) to track this cycle; holds (previous position, zero velocity) when needed."""
         arm = self._arms[side]
         if command is not None and not late:
-            q = np.asarray(command.position, float)
-            qd = np.asarray(command.velocity, float)
+            try:
+                q = np.asarray(command.position, float)
+                qd = np.asarray(command.velocity, float)
+            except (AttributeError, TypeError, ValueError):
+                q = qd = _ZERO7[:0]  # not an ArmCommand of numbers: rejected below
             # any NaN or inf makes the sum non-finite
             if (
                 q.shape == (N_JOINTS,)
@@ -331,6 +331,7 @@ class MatchEnv:
         events = StepEvents()
         times = compute_time or {}
         q_cmd, qd_cmd = self._q_cmd, self._qd_cmd
+        times = {s: t for s, t in times.items() if t is not None and math.isfinite(t) and t >= 0}
         for i, side in enumerate(SIDES):
             t = times.get(side)
             late = t is not None and t > CONTROL_BUDGET
@@ -512,6 +513,30 @@ class MatchEnv:
 
     def report(self) -> dict:
         return match_report(self)
+
+
+def _valid_puck(position: np.ndarray, velocity: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+    """World (x, y) and (vx, vy, yaw rate) of a requested puck; ValueError says what is wrong."""
+    xy = np.asarray(position, float).ravel()
+    vel = np.zeros(3)
+    if velocity is not None:
+        v = np.asarray(velocity, float).ravel()
+        if v.size not in (2, 3):
+            raise ValueError(f"puck velocity needs 2 or 3 values, got {v.size}")
+        vel[: v.size] = v
+    if xy.size not in (2, 3):
+        raise ValueError(f"puck position needs 2 (or 3) values, got {xy.size}")
+    xy = xy[:2]
+    if not (np.all(np.isfinite(xy)) and np.all(np.isfinite(vel))):
+        raise ValueError("puck position and velocity must be finite")
+    x_max = TABLE.half_length - TABLE.puck_radius
+    y_max = TABLE.half_width - TABLE.puck_radius
+    if abs(xy[0]) > x_max or abs(xy[1]) > y_max:
+        raise ValueError(
+            f"puck position {xy.tolist()} is off the table (|x| <= {x_max:.4f}, "
+            f"|y| <= {y_max:.4f} m, world frame)"
+        )
+    return xy, vel
 
 
 def _block(indices: np.ndarray) -> slice:
