@@ -34,8 +34,9 @@ Fixtures (registered by tests/conftest.py; all function-scoped):
     nodes. Every wait spins the probe and raises ``HarnessTimeout`` (an AssertionError) with a
     clear message when its timeout passes; there are no fixed sleeps.
 
-    - ``subscribe(topic, msg_type, qos=STATE_QOS) -> Collector`` with ``.messages``, ``.last`` and
-      ``.wait(count=1, timeout=15.0) -> list``.
+    - ``subscribe(topic, msg_type, qos=STATE_QOS) -> Collector`` with ``.messages``, ``.last``,
+      ``.wait(count=1, timeout=15.0) -> list`` and ``.wait_for_publishers(count=1)`` (matched
+      with this subscription: the gate before a peer publishes something volatile).
     - ``publisher(topic, msg_type, qos=STATE_QOS)``; ``wait_for_subscribers(publisher, count=1)``.
     - ``wait_for_publishers(topic, count=1, timeout=15.0)``: gate on the ROS graph.
     - ``call(service, srv_type, request, timeout=15.0) -> response``, once the server is up.
@@ -54,7 +55,7 @@ Example::
         out = ros_probe.subscribe("/echo/out/PuckState", PuckState)
         pub = ros_probe.publisher("/echo/in/PuckState", PuckState)
         ros_probe.wait_for_subscribers(pub)  # volatile QoS: both directions must be matched
-        ros_probe.wait_for_publishers("/echo/out/PuckState")
+        out.wait_for_publishers()
         pub.publish(PuckState(tracked=True))
         assert out.wait(1)[0].tracked
 """
@@ -310,6 +311,15 @@ class Collector:
         self.probe = probe
         self.topic = topic
         self.messages: list[Any] = []
+        self.subscription: Any = None
+
+    def wait_for_publishers(self, count: int = 1, timeout: float = 15.0) -> None:
+        """Until `count` publishers are matched with this subscription (not just on the graph)."""
+        self.probe.spin_until(
+            lambda: self.subscription.get_publisher_count() >= count,
+            timeout,
+            f"{count} publisher(s) matched on {self.topic}",
+        )
 
     def __call__(self, msg: Any) -> None:
         self.messages.append(msg)
@@ -368,8 +378,9 @@ class RosProbe:
         from airhockey_bringup.interfaces import STATE_QOS
 
         collector = Collector(self, topic)
-        sub = self.node.create_subscription(msg_type, topic, collector, qos or STATE_QOS)
-        self._keep.append(sub)
+        collector.subscription = self.node.create_subscription(
+            msg_type, topic, collector, qos or STATE_QOS
+        )
         return collector
 
     def publisher(self, topic: str, msg_type: type, qos: Any = None) -> Any:

@@ -37,7 +37,7 @@ def test_when_every_message_type_sent_to_other_process_expect_identical_echo(
         sent[name] = fill_random(msg_type(), rng)
     for name, pub in pubs.items():
         ros_probe.wait_for_subscribers(pub)
-        ros_probe.wait_for_publishers(f"/proof/out/{name}")
+        outs[name].wait_for_publishers()
     for name, pub in pubs.items():
         pub.publish(sent[name])
     for name, collector in outs.items():
