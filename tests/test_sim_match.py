@@ -8,6 +8,7 @@ from airhockey_description.frames import Side
 from airhockey_description.types import ArmCommand
 from airhockey_sim_bridge.sim.match import MatchConfig, MatchEnv
 from airhockey_sim_bridge.sim.noise import DisturbanceConfig, NoiseConfig
+from airhockey_sim_bridge.sim.rules import ResetReason
 
 HOLD = dict.fromkeys(Side)
 
@@ -215,3 +216,28 @@ def test_when_commands_are_not_numbers_or_times_are_nonsense_expect_hold_not_cra
     report = env.report()["arms"]
     assert report["left"]["invalid_commands"] == 1 and report["right"]["invalid_commands"] == 1
     assert report["left"]["computation_time"]["mean_s"] == 0.0
+
+
+def test_when_rim_damping_is_perturbed_expect_a_livelier_bounce():
+    def rebound(scale: float) -> float:
+        env = MatchEnv(
+            MatchConfig(
+                rules_enabled=False,
+                disturbance=DisturbanceConfig(rim_damping_scale=(scale, scale)),
+            ),
+            seed=0,
+        )
+        env.reset(puck_position=[0.0, 0.3], puck_velocity=[0.0, 1.0])
+        vy = [env.step(HOLD).puck_world.velocity[1] for _ in range(30)]
+        return -min(vy) / max(vy)
+
+    assert rebound(0.2) > rebound(1.0) + 0.1
+
+
+def test_when_the_puck_is_absurdly_fast_in_the_sim_expect_an_out_of_bounds_reset():
+    env = MatchEnv(seed=0)
+    env.reset(puck_position=[0.0, 0.0], puck_velocity=[0.0, 150.0])
+    result = env.step(HOLD)
+    assert result.events.reset_reason is ResetReason.OUT_OF_BOUNDS
+    assert result.game.score == {Side.LEFT: 0, Side.RIGHT: 0}
+    assert abs(result.puck_world.position[1]) < 0.4  # a new puck, back on the table

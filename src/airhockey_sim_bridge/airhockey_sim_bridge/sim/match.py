@@ -140,10 +140,18 @@ class MatchEnv:
         self.arm = {side: arm_indices(self.model, side) for side in Side}
         self.puck = puck_indices(self.model)
         self._nominal_puck_damping = self.model.dof_damping[self.puck.dof].copy()
-        self._rim_geoms = np.array(
-            [g for g in range(self.model.ngeom) if self.model.geom_priority[g] == 1]
-        )
-        self._nominal_rim_solref = self.model.geom_solref[self._rim_geoms].copy()
+        # Rim contact parameters (perturbed by the bounce disturbance): on the puck-rim pairs
+        # when the scene lists pairs, else on the rim geoms themselves.
+        m = self.model
+        rims = {g for g in range(m.ngeom) if m.geom_priority[g] == 1}
+        if m.npair:
+            pairs = [i for i in range(m.npair) if {m.pair_geom1[i], m.pair_geom2[i]} & rims]
+            self._rim_solref = m.pair_solref[pairs]
+            self._rim_rows = (m.pair_solref, np.array(pairs))
+        else:
+            rows = np.array(sorted(rims))
+            self._rim_solref = m.geom_solref[rows]
+            self._rim_rows = (m.geom_solref, rows)
         self._mass = np.zeros((self.model.nv, self.model.nv))
         self._arm_dofs = {s: slice(int(a.dof[0]), int(a.dof[-1]) + 1) for s, a in self.arm.items()}
         self._arm_acts = {
@@ -286,9 +294,10 @@ class MatchEnv:
                 *dist.damping_scale
             )
         if dist.rim_damping_scale != (1.0, 1.0):
-            solref = self._nominal_rim_solref.copy()
+            table, rows = self._rim_rows
+            solref = self._rim_solref.copy()
             solref[:, 1] *= self._disturb_rng.uniform(*dist.rim_damping_scale)
-            m.geom_solref[self._rim_geoms] = solref
+            table[rows] = solref
         for arm in self._arms.values():
             arm.noise.puck_placed()
 
