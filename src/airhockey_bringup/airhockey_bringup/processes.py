@@ -113,6 +113,7 @@ def stop_all(children: Sequence[ChildProcess], policy: StopPolicy = StopPolicy()
     for child in children:
         if not child.alive() and child.stopped_by is None:
             child.stopped_by = "exited"
+    running = [c for c in children if c.alive()]
     for sig, timeout in steps:
         pending = [c for c in children if c.alive()]
         if not pending:
@@ -127,6 +128,7 @@ def stop_all(children: Sequence[ChildProcess], policy: StopPolicy = StopPolicy()
         for child in pending:
             if not child.alive():
                 child.stopped_by = sig.name
-    # A group may keep grandchildren after its leader exited (e.g. `ros2 run` and its node).
-    for child in children:
+    # A group may keep grandchildren after its leader exited (e.g. `ros2 run` and its node). Only
+    # groups whose leader ran a moment ago: an id reaped long ago may belong to someone else now.
+    for child in running:
         child.signal_group(signal.SIGKILL)
