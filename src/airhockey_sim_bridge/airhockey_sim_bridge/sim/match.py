@@ -81,6 +81,8 @@ class MatchConfig:
 
 @dataclass
 class PuckWorldState:
+    """True puck state, world frame (no noise)."""
+
     position: np.ndarray  # (3,) world [m]
     yaw: float  # [rad]
     velocity: np.ndarray  # (3,) vx, vy [m/s], yaw rate [rad/s]
@@ -88,6 +90,9 @@ class PuckWorldState:
 
 @dataclass
 class StepEvents:
+    """What happened in one control step. After a goal, foul, stuck or out-of-bounds reset the
+    env has already placed the next puck: `puck_at_event` is the state that triggered it."""
+
     goal_by: Side | None = None
     foul_by: Side | None = None
     reset_reason: ResetReason | None = None
@@ -98,6 +103,8 @@ class StepEvents:
 
 @dataclass
 class GameStatus:
+    """Score keeping after a step; fault_timer/fault_side drive the foul rule (SPEC 4)."""
+
     step: int
     score: dict[Side, int]
     goals: dict[Side, int]
@@ -111,6 +118,9 @@ class GameStatus:
 
 @dataclass
 class StepResult:
+    """One control step: observations (each arm's own robot frame, after any new placement),
+    events, the true world-frame puck state and the game status."""
+
     observations: dict[Side, ArmObservation]
     events: StepEvents
     puck_world: PuckWorldState
