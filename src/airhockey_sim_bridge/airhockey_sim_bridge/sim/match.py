@@ -149,10 +149,19 @@ class MatchEnv:
         self.data = mujoco.MjData(self.model)
         self.arm = {side: arm_indices(self.model, side) for side in Side}
         self.puck = puck_indices(self.model)
+        self._index_model()
+        self.rules = Rules(self.config.rules)
+        self.initial_q = self._refine_home(Q0)
+        self.trajectory: list[np.ndarray] = []
+        self.reset(seed=seed)
+
+    # ------------------------------------------------------------------ setup
+    def _index_model(self) -> None:
+        """Addresses and views the step loop uses (both arms stacked, LEFT then RIGHT)."""
+        m = self.model
         self._nominal_puck_damping = self.model.dof_damping[self.puck.dof].copy()
         # Rim contact parameters (perturbed by the bounce disturbance): on the puck-rim pairs
         # when the scene lists pairs, else on the rim geoms themselves.
-        m = self.model
         rims = {g for g in range(m.ngeom) if m.geom_priority[g] == 1}
         if m.npair:
             pairs = [i for i in range(m.npair) if {m.pair_geom1[i], m.pair_geom2[i]} & rims]
@@ -162,11 +171,7 @@ class MatchEnv:
             rows = np.array(sorted(rims))
             self._rim_solref = m.geom_solref[rows]
             self._rim_rows = (m.geom_solref, rows)
-        self._mass = np.zeros((self.model.nv, self.model.nv))
-        self._arm_dofs = {s: slice(int(a.dof[0]), int(a.dof[-1]) + 1) for s, a in self.arm.items()}
-        self._arm_acts = {
-            s: slice(int(a.actuators[0]), int(a.actuators[-1]) + 1) for s, a in self.arm.items()
-        }
+        self._mass = np.zeros((m.nv, m.nv))
         order = [self.arm[s] for s in SIDES]
         self._qpos14 = np.concatenate([a.qpos for a in order])
         self._dof14 = np.concatenate([a.dof for a in order])
@@ -188,7 +193,7 @@ class MatchEnv:
         self._set_qd = np.zeros(2 * N_JOINTS)
         self._q_cmd = np.zeros(2 * N_JOINTS)
         self._qd_cmd = np.zeros(2 * N_JOINTS)
-        self._ee_sites = [a.ee_site for a in order]
+        self._ee_sites = np.array([a.ee_site for a in order])
         self._puck_q, self._puck_v = self.puck.qpos, self.puck.dof
         self._wrists = np.array([a.wrist_body for a in order])
         self._links = np.array([b for a in order for b in (a.elbow_body, a.wrist_body)])
@@ -202,12 +207,7 @@ class MatchEnv:
         self._sign = [float(f.rotation[0, 0]) for f in frames]  # +1 / -1 per arm
         self._yaw = [f.yaw for f in frames]
         self._opponent_sites = np.array(self._ee_sites[::-1])
-        self.rules = Rules(self.config.rules)
-        self.initial_q = self._refine_home(Q0)
-        self.trajectory: list[np.ndarray] = []
-        self.reset(seed=seed)
 
-    # ------------------------------------------------------------------ setup
     def _refine_home(self, q: np.ndarray) -> np.ndarray:
         """q0 refined (damped least squares on the ee site) to put the ee at EE_HOME."""
         m, d = self.model, mujoco.MjData(self.model)
