@@ -235,6 +235,21 @@ def test_when_acceleration_limit_would_carry_mallet_out_of_box_expect_override_n
     assert kin.fk(q)[0] == pytest.approx(CARTESIAN.ee_x_min + guard.config.box_margin, abs=1e-3)
 
 
+def test_when_mallet_runs_fast_along_the_border_expect_it_stays_in_the_target_box(kin) -> None:
+    guard = CommandGuard(kin, GuardConfig(strategy=Strategy.AGGRESSIVE))
+    guard.reset(Q0)
+    box = guard.config.target_box
+    q = Q0.copy()
+    for corner in ([0.0, -0.6], [0.0, 0.6], [0.0, -0.6], [2.0, 0.6], [2.0, -0.6]):
+        results = _track(guard, corner, q, 50)
+        q = results[-1].command.position
+        for r in results:
+            assert r.status == SafetyStatus.OK and not r.latched
+            x, y, z = kin.fk(r.command.position)
+            assert box.x_min - 5e-4 <= x <= box.x_max + 5e-4 and abs(y) <= box.y_max + 5e-4
+            assert z == pytest.approx(MALLET_Z, abs=0.005)
+
+
 # 7. Final hard check -------------------------------------------------------------------------
 
 
@@ -271,6 +286,18 @@ def test_when_latched_expect_hold_until_clear_fault_then_resume_from_measured(ki
     r = guard.step(kin.fk(Q0)[:2], Q0, np.zeros(7))
     assert r.status == SafetyStatus.OK and not r.latched
     np.testing.assert_allclose(r.command.position, Q0, atol=1e-4)  # restarted at the measured q
+
+
+def test_when_measured_mallet_overshot_the_box_expect_command_from_last_safe_one(
+    kin, q_mallet_lifted
+):
+    guard = CommandGuard(kin)
+    guard.reset(Q0)
+    r = guard.step(np.array([0.8, 0.0]), q_mallet_lifted, np.zeros(7))
+    assert r.status == SafetyStatus.OK and not r.latched
+    assert "integrating from the command" in r.message
+    assert np.max(np.abs(r.command.position - Q0)) < 0.05  # not from the lifted posture
+    assert check_command(kin, r.command) is None
 
 
 class _ReportedHeights(ArmKinematics):

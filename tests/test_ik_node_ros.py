@@ -155,32 +155,31 @@ def test_when_target_stream_stops_expect_decelerated_hold_within_timeout_plus_on
     ros_processes.assert_alive()
 
 
-def test_when_bridge_dies_expect_ik_node_silent_and_fault_reset_service_works(
+def test_when_fault_latches_expect_reset_service_then_silence_when_bridge_dies(
     ros_processes, ros_probe
 ):
     _start(ros_processes)
     bridge = Bridge(ros_probe)
-    for step in range(1, 6):
+    # Starting with the mallet far off the table: holding there is refused, the fault latches.
+    lifted = Q0.copy()
+    lifted[3] += 0.3
+    bridge.send_target(0.8, 0.0)
+    bridge.send_joints(1, q=lifted)
+    np.testing.assert_allclose(bridge.command_for(1).velocity, 0.0)  # a hold
+    fault = bridge.status_for(SafetyStatus.END_EFFECTOR_BOX)
+    assert fault.latched and "refused" in fault.message
+    reply = ros_probe.call(interfaces.ik_reset_fault(ARM), Trigger, Trigger.Request())
+    assert reply.success and reply.message == "fault cleared"
+    bridge.q = Q0.copy()
+    for step in range(2, 7):
         bridge.send_target(0.9, 0.1)
         bridge.send_joints(step)
         bridge.command_for(step)
+    np.testing.assert_allclose(bridge.command_for(2).position, Q0, atol=0.05)
     count = len(bridge.commands.messages)
     quiet_until = time.monotonic() + 0.5  # the bridge is gone; the policy keeps sending
     while time.monotonic() < quiet_until:
         bridge.send_target(1.3, -0.4)
         ros_probe.executor.spin_once(timeout_sec=CYCLE)
     assert len(bridge.commands.messages) == count  # silence, not blind commands
-    # A mallet lifted far off the table: the first command is refused and the fault latches.
-    lifted = Q0.copy()
-    lifted[3] += 0.3
-    bridge.send_target(0.8, 0.0)
-    bridge.send_joints(10, q=lifted)
-    bridge.command_for(10)
-    fault = bridge.status_for(SafetyStatus.END_EFFECTOR_BOX)
-    assert fault.latched and "refused" in fault.message
-    reply = ros_probe.call(interfaces.ik_reset_fault(ARM), Trigger, Trigger.Request())
-    assert reply.success and reply.message == "fault cleared"
-    bridge.send_target(0.8, 0.0)
-    bridge.send_joints(11, q=Q0)
-    np.testing.assert_allclose(bridge.command_for(11).position, Q0, atol=0.05)
     ros_processes.assert_alive()

@@ -40,6 +40,7 @@ VELOCITY_BOUND = IIWA14.velocity_constraint
 _P = POSITION_BOUND.tolist()
 _V = VELOCITY_BOUND.tolist()
 _TARGET_SHAPES = ((2,), (3,))
+Z_TOLERANCE = 0.005  # m off the mallet height before a step's end is corrected
 
 
 class SafetyStatus(IntEnum):
@@ -120,6 +121,11 @@ class Violation(NamedTuple):
     value: float
     bound: float
     message: str
+
+
+def _in_box(x: float, y: float, z: float) -> bool:
+    c = CARTESIAN
+    return x > c.ee_x_min and abs(y) < c.ee_y_abs_max and c.ee_z_min < z < c.ee_z_max
 
 
 def check_command(kin: ArmKinematics, command: ArmCommand) -> Violation | None:
@@ -260,7 +266,7 @@ class CommandGuard:
         k = cfg.soft_limit_gain
         # 3. IK from q (the measured state: the paper's step); one common factor keeps every
         #    joint under min(strategy scale x limit, 95 % constraint), direction unchanged.
-        jac, xdot = task_velocity(self.kin, q, np.array([*xy, MALLET_Z]), dt, cfg.weights)
+        ee, jac, xdot = task_velocity(self.kin, q, np.array([*xy, MALLET_Z]), dt, cfg.weights)
         qd_arr = pinv_apply(jac, xdot)
         ratio = float((np.abs(qd_arr) * self._inv_vmax).max())
         if ratio > 1.0:
@@ -269,6 +275,12 @@ class CommandGuard:
         # 4. Soft velocity limits near the position limits (from q clipped into the bounds).
         #    Joints that would pass them are held at their bound and the task is re-solved
         #    with the others, which keeps the mallet height steady.
+        #    Where the measured mallet is already outside the constraint box (the arm overshot
+        #    a command), commands are integrated from the last (safe) command instead, so that
+        #    moving back in is not refused.
+        if not _in_box(*ee.tolist()):
+            q = prev.position
+            message = message or "measured mallet outside the box: integrating from the command"
         q_ref, lo, hi = [], [], []
         qd = qd_arr.tolist()
         saturated = False
@@ -283,6 +295,12 @@ class CommandGuard:
             hi.append(high)
         if saturated:
             qd = _saturate(jac, xdot, qd_arr, np.array(lo), np.array(hi)).tolist()
+        #    Then keep the step's end in the target box: a joint-space step curves off the
+        #    straight line the IK planned, and the common speed factor scales the IK's
+        #    cross-track and height corrections down with the rest (by ~8 on a fast move along
+        #    the border), so a mallet running along a face would drift out ~0.5 mm a step.
+        q_ref_arr = np.array(q_ref)
+        qd = self._straighten(q_ref_arr, jac, np.array(qd), lo, hi).tolist()
         # 5. Step limited around the previous command (|q_cmd - q_prev| <= 95 % v_max * dt);
         #    where the arm lags that far behind, the safety bounds win.
         # 6. Acceleration limited by one common factor on the change (a per-joint clip would
@@ -297,7 +315,6 @@ class CommandGuard:
             qd[i] = d
             change = abs(d - prev_v[i]) / self._dv[i]
             ratio = change if change > ratio else ratio
-        q_ref_arr = np.array(q_ref)
         free = None
         if ratio > 1.0:
             free = np.array(qd)
@@ -305,18 +322,40 @@ class CommandGuard:
                 min(max(pv + (v - pv) / ratio, lo_i), hi_i)
                 for v, pv, lo_i, hi_i in zip(qd, prev_v, lo, hi, strict=True)
             ]
-        # 7. Final hard check: refuses (holds) and latches. The acceleration limit is a comfort
-        #    limit, the box a constraint: when only the acceleration limit carries the mallet
-        #    out (a fast approach to the border), the unlimited command is checked instead.
         qd_arr = np.array(qd)
+        # 7. Final hard check: refuses (holds) and latches. Before refusing a command that
+        #    only leaves the Cartesian box, milder ones are checked: the acceleration limit is
+        #    a comfort limit, not a constraint, so a fast approach to the border may brake
+        #    harder than it allows; then a half and a quarter step.
         command = ArmCommand(q_ref_arr + dt * qd_arr, qd_arr)
         violation = check_command(self.kin, command)
-        if violation is not None and free is not None and violation.status in _CARTESIAN:
-            braking = ArmCommand(q_ref_arr + dt * free, free)
-            if check_command(self.kin, braking) is None:
-                command, violation = braking, None
-                message = message or "acceleration limit overridden to stay in the box"
+        if violation is not None and violation.status in _CARTESIAN:
+            fallbacks = [] if free is None else [(free, "acceleration limit overridden")]
+            fallbacks += [(0.5 * qd_arr, "step halved"), (0.25 * qd_arr, "step quartered")]
+            for velocity, what in fallbacks:
+                milder = ArmCommand(q_ref_arr + dt * velocity, velocity)
+                if check_command(self.kin, milder) is None:
+                    command, violation = milder, None
+                    message = message or f"{what} to stay in the box"
+                    break
         return self._finish(command, violation, status, message)
+
+    def _straighten(
+        self, q_ref: np.ndarray, jac: np.ndarray, qd: np.ndarray, lo: list, hi: list
+    ) -> np.ndarray:
+        """Where the step's end would leave the target box (or the mallet height by more than
+        Z_TOLERANCE), one Newton step moves it to the planned point (the IK's straight line;
+        xy projected into the box). Its height is not pulled any further to the table: on a
+        lagging arm that extra gain makes the height oscillate."""
+        dt = self.config.dt
+        x, y, z = self.kin.fk(q_ref + dt * qd).tolist()
+        box = self.config.target_box
+        if box.x_min <= x <= box.x_max and abs(y) <= box.y_max and abs(z - MALLET_Z) <= Z_TOLERANCE:
+            return qd
+        px, py, pz = (self.kin.fk(q_ref) + dt * (jac @ qd)).tolist()
+        px, py = box.clamp((px, py)).tolist()
+        correction = pinv_apply(jac, np.array([px - x, py - y, pz - z])) / dt
+        return np.minimum(np.maximum(qd + correction, lo), hi)
 
     def _require_last(self) -> ArmCommand:
         if self._last is None:

@@ -112,14 +112,15 @@ def task_velocity(
     target_xyz: np.ndarray,
     dt: float = 0.02,
     weights: tuple[float, float, float] | None = PAPER_WEIGHTS,
-) -> tuple[np.ndarray, np.ndarray]:
-    """(J, w * dx / dt): the Jacobian at q and the weighted Cartesian velocity the step asks for."""
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(ee, J, w * dx / dt): the mallet point and Jacobian at q, and the weighted Cartesian
+    velocity the step asks for."""
     target = np.asarray(target_xyz, dtype=float)
     if target.shape == (2,):
         target = np.array([target[0], target[1], MALLET_Z])
     ee, jac = kin.ee_jacobian(q)
     w = singular_value_weights(jac) if weights is None else np.asarray(weights)
-    return jac, w * (target - ee) / dt
+    return ee, jac, w * (target - ee) / dt
 
 
 def ik_velocity(
@@ -131,7 +132,7 @@ def ik_velocity(
     weights: tuple[float, float, float] | None = PAPER_WEIGHTS,
 ) -> np.ndarray:
     """qdot of the paper's IK step; weights None selects the singular-value weighting."""
-    jac, xdot = task_velocity(kin, q, target_xyz, dt, weights)
+    _, jac, xdot = task_velocity(kin, q, target_xyz, dt, weights)
     qdot = pinv_apply(jac, xdot)
     ratio = float((np.abs(qdot) * (_INV_VELOCITY / velocity_scale)).max())
     return qdot / ratio if ratio > 1.0 else qdot
