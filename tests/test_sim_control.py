@@ -62,7 +62,7 @@ def test_when_checking_affine_cycles_from_their_ends_expect_same_answer_as_full_
         q1 = start + rng.normal(size=7) * 0.03
         qd0, qd1 = rng.normal(size=(2, 7)) * 1.2
         q, qd, _ = interpolate(Interpolation.LINEAR, start, qd0, q1, qd1)
-        ends, ends_d, _ = interpolate(Interpolation.LINEAR, start, qd0, q1, qd1, ends_only=True)
+        ends, ends_d = q[[0, -1]], qd[[0, -1]]
         full = limiter.passes(q, qd, np.vstack((start, q[:-1])))
         assert limiter.passes_affine(ends, ends_d, start) == full
         verdicts.add(full)

@@ -37,7 +37,6 @@ class Interpolation(Enum):
 
 _T = SUBSTEPS * PHYSICS_DT
 _S_ALL = (np.arange(1, SUBSTEPS + 1) / SUBSTEPS)[:, None]  # (20, 1) fraction of the cycle
-_S_ENDS = np.array([[1.0 / SUBSTEPS], [1.0]])  # first and last substep
 
 
 def interpolate(
@@ -46,12 +45,10 @@ def interpolate(
     qd0: np.ndarray,
     q1: np.ndarray,
     qd1: np.ndarray,
-    ends_only: bool = False,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Set points (q, qd, qdd), each (20, n) (or (2, n): first and last substep), from the
-    previous set point (q0, qd0) to the command (q1, qd1). For the affine modes qdd is
-    constant and returned as one (n,) row."""
-    s = _S_ENDS if ends_only else _S_ALL
+    """Set points (q, qd, qdd), each (20, n), from the previous set point (q0, qd0) to the
+    command (q1, qd1). For the affine modes qdd is constant and returned as one (n,) row."""
+    s = _S_ALL
     dq = q1 - q0
     if mode is Interpolation.LINEAR:
         q = q0 + s * dq

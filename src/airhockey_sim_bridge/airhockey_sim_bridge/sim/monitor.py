@@ -1,7 +1,9 @@
 """Constraint monitor and penalty points of one arm (SPEC 5).
 
-Checked on the measured state after every control step. Each violation type costs its points at
-most once per 500-step episode; computation time is scored per episode from its max and mean.
+Checked on the measured state after every control step (joint velocity: the low-pass filtered
+velocity the agents observe, as the challenge's observation-based check). Each violation type
+costs its points at most once per 500-step episode; computation time is scored per episode from
+its max and mean.
 """
 
 from __future__ import annotations
