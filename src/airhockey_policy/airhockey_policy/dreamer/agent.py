@@ -134,9 +134,9 @@ class DreamerAgent:
                 self.bins,
                 self.generator,
             )
-            b, t = obs.shape[:2]
-            start_deter = post.deter.detach().reshape(b * t, -1)
-            start_stoch = post.stoch.detach().reshape(b * t, -1)
+            b, k = obs.shape[0], cfg.imag_last or obs.shape[1]
+            start_deter = post.deter[:, -k:].detach().reshape(b * k, -1)
+            start_stoch = post.stoch[:, -k:].detach().reshape(b * k, -1)
             raw: list[Tensor] = []
             feat, action = self.wm.rssm.imagine(
                 start_deter,
@@ -146,7 +146,7 @@ class DreamerAgent:
                 self.generator,
             )
             dist = BoundedNormal(
-                torch.stack(raw, 1).reshape(b * t * (cfg.imag_horizon + 1), -1),
+                torch.stack(raw, 1).reshape(b * k * (cfg.imag_horizon + 1), -1),
                 cfg.minstd,
                 cfg.maxstd,
             )
@@ -167,15 +167,15 @@ class DreamerAgent:
                 self.bins,
             )
             losses.update(ac_losses)
-            boot = ret[:, 0].reshape(b, t)
+            boot = ret[:, 0].reshape(b, k)
             losses["repval"] = repl_loss(
                 cfg,
                 self.critic,
                 self.slow_critic,
-                post.feat.detach(),
-                is_last,
-                is_term,
-                reward,
+                post.feat[:, -k:].detach(),
+                is_last[:, -k:],
+                is_term[:, -k:],
+                reward[:, -k:],
                 boot,
                 self.bins,
             )

@@ -41,6 +41,7 @@ class DreamerConfig:
     # Actor-critic.
     discount_horizon: float = 333.0
     imag_horizon: int = 15
+    imag_last: int = 0  # imagine from the last K replayed steps of each chunk; 0 = all
     lam: float = 0.95
     actent: float = 3e-4
     minstd: float = 0.1
@@ -86,6 +87,8 @@ class DreamerConfig:
             raise ValueError("classes must fit in uint8 (the replay stores latent indices)")
         if self.imag_horizon < 1 or self.batch_length < 2:
             raise ValueError("imag_horizon must be >= 1 and batch_length >= 2")
+        if not 0 <= self.imag_last <= self.batch_length:
+            raise ValueError("imag_last must be in [0, batch_length] (0 = every replayed step)")
         if self.replay_context not in (0, 1):
             raise ValueError("replay_context must be 0 or 1")
 
