@@ -15,9 +15,11 @@ import dataclasses
 import importlib.metadata
 import importlib.util
 import json
+import os
 import sys
 from pathlib import Path
 
+from airhockey_bringup.domains import claim_domain
 from airhockey_bringup.launcher import Launcher, LaunchOptions, default_log_root
 from airhockey_bringup.profiles import NodeSpec, Profile, default_config_dir, load_profile
 from airhockey_bringup.resolve import ResolveError, find_executable
@@ -90,6 +92,10 @@ def main(argv: list[str] | None = None) -> int:
     if args.steps <= 0:
         parser.error(f"--steps must be positive, got {args.steps}")
 
+    if "ROS_DOMAIN_ID" not in os.environ:  # a free domain of our own: parallel runs stay apart
+        lease = claim_domain()  # held until this process exits
+        os.environ["ROS_DOMAIN_ID"] = str(lease.domain_id)
+        print(f"[match] ROS_DOMAIN_ID={lease.domain_id} (export it to watch the topics)")
     profile, what = smoke_profile(args.seed, args.record)
     duration = args.steps * CYCLE_S
     print(f"[match] smoke run: profile {what}, {args.steps} cycles = {duration:g} s wall time")

@@ -62,9 +62,6 @@ Example::
 
 from __future__ import annotations
 
-import fcntl
-import itertools
-import os
 import random
 import sys
 import time
@@ -74,16 +71,15 @@ from pathlib import Path
 from typing import Any
 
 import yaml
+from airhockey_bringup.domains import DOMAIN_IDS, LOCK_DIR, DomainLease, claim_domain, try_claim
 from airhockey_bringup.processes import ChildProcess, StopPolicy
 
 from airhockey_bringup import processes
 
+__all__ = ["DOMAIN_IDS", "LOCK_DIR", "DomainLease", "claim_domain", "try_claim"]  # re-exported
 REPO = Path(__file__).resolve().parent.parent
 NODES = REPO / "tests" / "nodes"
-DOMAIN_IDS = (*range(1, 102), *range(215, 233))
-LOCK_DIR = Path("/tmp/airhockey-ros-domains")
 LAUNCHER_STOP = StopPolicy(sigint_timeout=15.0, sigterm_timeout=5.0)
-_counter = itertools.count()
 
 
 _INT_RANGES = {
@@ -139,40 +135,6 @@ def fill_random(msg: Any, rng: random.Random) -> Any:
 
 class HarnessTimeout(AssertionError):
     """A wait of the harness ran out of time."""
-
-
-@dataclass
-class DomainLease:
-    """A ROS_DOMAIN_ID held through an exclusive file lock until `release()`."""
-
-    domain_id: int
-    _fd: int
-
-    def release(self) -> None:
-        fcntl.flock(self._fd, fcntl.LOCK_UN)
-        os.close(self._fd)
-
-
-def try_claim(domain: int) -> DomainLease | None:
-    """The lease of `domain`, or None while another holder has it."""
-    LOCK_DIR.mkdir(exist_ok=True)
-    fd = os.open(LOCK_DIR / f"{domain}.lock", os.O_CREAT | os.O_RDWR, 0o666)
-    try:
-        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-    except BlockingIOError:
-        os.close(fd)
-        return None
-    return DomainLease(domain, fd)
-
-
-def claim_domain() -> DomainLease:
-    """Claim a free domain id, starting at one derived from pid and a counter to spread tries."""
-    start = (os.getpid() * 7 + next(_counter)) % len(DOMAIN_IDS)
-    for offset in range(len(DOMAIN_IDS)):
-        lease = try_claim(DOMAIN_IDS[(start + offset) % len(DOMAIN_IDS)])
-        if lease is not None:
-            return lease
-    raise RuntimeError("all ROS domain ids are in use by other tests")
 
 
 def make_ament_prefix(root: Path, package: str, executables: dict[str, Path]) -> Path:

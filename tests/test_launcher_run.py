@@ -212,3 +212,25 @@ def test_when_node_dies_while_next_is_starting_expect_exit_1_naming_the_dead_nod
     assert "dies exited unexpectedly with code 5" in output
     assert "not ready" not in output
     assert summary["nodes"][1]["ended_by"] == "SIGINT"
+
+
+def test_when_launcher_stdout_closed_expect_nodes_still_stopped_cleanly(
+    tmp_path, ros_env, ros_probe
+):
+    config, env = _setup(tmp_path, ros_env, PROFILE.split("  - name: worker")[0])
+    first = ros_probe.subscribe("/first_ready", String)
+    argv = [sys.executable, str(LAUNCH), "test", "--config-dir", str(config)]
+    argv += ["--log-dir", str(tmp_path / "runs")]
+    launcher = subprocess.Popen(argv, env=env, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL)
+    launcher.stdout.close()  # like `airhockey_launch.py ... | head -1` after the first line
+    try:
+        first.wait(1)
+        ros_probe.spin_until(
+            lambda: "all nodes started" in _launcher_log(tmp_path), 30, "all nodes started"
+        )
+    finally:
+        launcher.send_signal(signal.SIGINT)
+    assert launcher.wait(timeout=60) == 0
+    (run_dir,) = (tmp_path / "runs").iterdir()
+    summary = json.loads((run_dir / "run.json").read_text())
+    assert [n["ended_by"] for n in summary["nodes"]] == ["SIGINT"]

@@ -15,6 +15,7 @@ line on stderr.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import os
 import signal
@@ -95,8 +96,10 @@ class Launcher:
 
     # -- output --------------------------------------------------------------------------------
     def say(self, text: str) -> None:
+        """Report to stdout and launcher.log; a closed stdout must never stop the shutdown."""
         line = f"[launch] {text}"
-        print(line, flush=True)
+        with contextlib.suppress(OSError):  # e.g. BrokenPipeError when piped into `head`
+            print(line, flush=True)
         if self._log_file is not None:
             self._log_file.write(line + "\n")
             self._log_file.flush()
@@ -146,9 +149,13 @@ class Launcher:
             self.say(f"exit {status}: {reason}")
             if self._culprit is not None:
                 tail = self._culprit.log_tail(2000).rstrip().splitlines()[-10:]
-                print(
-                    f"last lines of {self._culprit.log_path}:", *tail, sep="\n  ", file=sys.stderr
-                )
+                with contextlib.suppress(OSError):
+                    print(
+                        f"last lines of {self._culprit.log_path}:",
+                        *tail,
+                        sep="\n  ",
+                        file=sys.stderr,
+                    )
             self._log_file.close()
         return status
 
