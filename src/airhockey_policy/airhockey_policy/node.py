@@ -15,7 +15,7 @@ defensive | <checkpoint path> | baseline | hold), ``arm`` (left | right; default
 node namespace), ``match_steps`` (what the ensemble calls the whole match), ``seed``,
 ``max_input_age`` (s of stamp difference up to which an older puck/opponent reading is still
 used when the matching one never arrives), ``stats_period`` (s of wall time between inference
-timing reports).
+timing reports), ``torch_threads`` (intra-op threads of a torch policy, default 1).
 """
 
 from __future__ import annotations
@@ -82,6 +82,16 @@ def load_policy(spec: str, match_steps: int, seed: int) -> Policy:
     return make_policy(spec, seed=seed, match_steps=match_steps)
 
 
+def limit_torch_threads(threads: int) -> None:
+    """Batch-1 inference gains nothing from several threads, and on a machine shared with the
+    simulation and the other nodes their spin-waits cost orders of magnitude (measured: a small
+    bmm at 2 threads under load took 6.5 ms instead of 0.01 ms). Only touches torch when the
+    policy already imported it (baseline and hold never do)."""
+    torch = sys.modules.get("torch")
+    if torch is not None and threads > 0:
+        torch.set_num_threads(threads)
+
+
 def warm_up(policy: Policy, spec: str) -> None:
     """One step on a synthetic observation before any subscription exists.
 
@@ -132,6 +142,9 @@ class PolicyNode(Node):
             "max_input_age", 0.1, double, "s; oldest puck/opponent reading used as a fallback"
         )
         stats_period = self._param("stats_period", 5.0, double, "s between timing reports")
+        torch_threads = self._param(
+            "torch_threads", 1, integer, "intra-op threads of a torch policy (0: torch default)"
+        )
 
         self.arm = arm or self.get_namespace().strip("/")
         if self.arm not in interfaces.ARMS:
@@ -146,11 +159,12 @@ class PolicyNode(Node):
             self.policy = load_policy(spec, match_steps, seed)
         except Exception as exc:  # any load failure ends the start with its reason
             raise PolicyLoadError(f"cannot load policy {spec!r}: {exc}") from exc
+        limit_torch_threads(torch_threads)
         warm_up(self.policy, spec)
         self.get_logger().info(
             f"arm={self.arm} policy={spec} ({type(self.policy).__name__}) "
             f"match_steps={match_steps} seed={seed} max_input_age={self._max_age} "
-            f"stats_period={stats_period}"
+            f"stats_period={stats_period} torch_threads={torch_threads}"
         )
 
         self._joints: Joints | None = None  # newest joint state not yet stepped
