@@ -5,6 +5,8 @@ Cases (each on a fresh MatchEnv, same seed):
 - hold: both arms holding, rules and monitor on (the issue's target case: >= 2000 steps/s)
 - track: both arms following a 1 Hz joint-space sine at 60 % of the velocity limits, rules and
   monitor on (IK tracking is added to this benchmark once the IK exists)
+- hold_bouncing: as `hold` with random puck impulses (p = 0.1 per step, 1.5 m/s) keeping the
+  puck moving into rims, mallets and goals (contacts and rule resets included)
 - hold_no_friction: as `hold` with the joints' frictionloss off (SceneOptions(joint_friction=False))
 - track_cubic: as `track` with cubic (order 3) interpolation (substeps stepped from Python)
 - hold_exact: as `hold` with the per-substep reference controller (control="exact")
@@ -29,6 +31,7 @@ from airhockey_description.frames import Side
 from airhockey_description.limits import IIWA14
 from airhockey_description.types import ArmCommand
 from airhockey_sim_bridge.sim.match import MatchConfig, MatchEnv
+from airhockey_sim_bridge.sim.noise import DisturbanceConfig
 from airhockey_sim_bridge.sim.scene import SceneOptions
 
 TARGET = 2000.0
@@ -52,6 +55,10 @@ CASES = {
     "hold_bare": (dict(rules_enabled=False, monitor_enabled=False), _hold),
     "hold": ({}, _hold),
     "track": ({}, _track),
+    "hold_bouncing": (
+        dict(disturbance=DisturbanceConfig(impulse_probability=0.1, impulse_std=1.5)),
+        _hold,
+    ),
     "hold_no_friction": (dict(scene=SceneOptions(joint_friction=False)), _hold),
     "track_cubic": (dict(interpolation="cubic"), _track),
     "hold_exact": (dict(control="exact"), _hold),
