@@ -6,9 +6,13 @@ command; acceleration limited; a final hard check of the command against the con
 (joint position 95 %, joint velocity 95 %, end-effector box, elbow/wrist height) that REFUSES
 (holds the last safe command) and latches with the reason until `clear_fault`.
 
-The command position is integrated from the measured position clipped into the position bounds,
-with the soft-limit gain k * dt < 1, so joint position and velocity stay inside their bounds by
-construction; the hard check is what catches the Cartesian constraints (and any bug).
+The command position is integrated from the measured position clipped into the position bounds
+(from the last safe command instead when the measured mallet has overshot the box), with the
+soft-limit gain k * dt < 1, so joint position and velocity stay inside their bounds by
+construction. The Cartesian constraints are kept by targets 3 mm inside the box, a one-step
+straightening of steps that would leave it and, before a refusal, milder variants of the
+command; the hard check then refuses only what none of that saved (and any bug).
+Bad input or no target: a decelerated hold, run through the same stages.
 The per-joint stages work on plain floats: at 7 elements that is several times faster than
 numpy's per-call overhead, and training calls this for both arms every 20 ms cycle.
 """
