@@ -114,7 +114,8 @@ def short_run(steps: int) -> dict:
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--env-steps", type=int, default=600, help="per worker, env scaling")
-    parser.add_argument("--updates", type=int, default=3, help="timed updates per preset")
+    parser.add_argument("--updates", type=int, default=3, help="timed updates, cpu preset")
+    parser.add_argument("--paper-updates", type=int, default=1, help="timed updates, paper")
     parser.add_argument("--run-steps", type=int, default=1500, help="cpu-preset short run")
     parser.add_argument("--device", default="cpu")
     parser.add_argument("--skip-paper", action="store_true", help="size12m is slow on CPU")
@@ -127,7 +128,7 @@ def main() -> int:
     result["env_steps_per_s"] = {f"{n}_workers": v for n, v in scaling.items()}
     result["env_scaling_2_over_1"] = scaling[2] / scaling[1]
     for name in ("cpu",) if args.skip_paper else ("cpu", "paper"):
-        u = update_seconds(name, args.updates, args.device)
+        u = update_seconds(name, args.updates if name == "cpu" else args.paper_updates, args.device)
         print(
             f"{name}: {u['params']} params, {u['s_per_update']:.2f} s/update, "
             f"learner-bound {u['learner_bound_env_steps_per_s']:.1f} env steps/s"

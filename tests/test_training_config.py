@@ -44,3 +44,15 @@ def test_when_config_is_saved_expect_identical_after_load(tmp_path):
     cfg = apply_overrides(make_preset("cpu"), ["noise.puck_std=0.003", "strategy=defensive"])
     save_config(cfg, tmp_path / "config.yaml")
     assert load_config(tmp_path / "config.yaml") == cfg
+
+
+def test_when_ray_backend_is_asked_without_ray_expect_clear_message(tmp_path):
+    import importlib.util
+
+    from airhockey_training.workers import make_pool
+
+    if importlib.util.find_spec("ray") is not None:
+        pytest.skip("Ray is installed here")
+    cfg = apply_overrides(make_preset("smoke"), ["backend=ray", "workers=1"])
+    with pytest.raises(SystemExit, match="pip install ray"):
+        make_pool(cfg, tmp_path)

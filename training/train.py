@@ -73,7 +73,11 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     from airhockey_training.trainer import Trainer
 
-    trainer = Trainer(config, args.run_dir, progress_bar=not args.no_progress)
+    try:
+        trainer = Trainer(config, args.run_dir, progress_bar=not args.no_progress)
+    except (ValueError, FileNotFoundError) as exc:  # e.g. a resume with a different model
+        print(f"train.py: cannot start {args.run_dir}: {exc}", file=sys.stderr)
+        return 2
     if trainer.resumed:
         p = trainer.progress
         print(f"resumed at {p.env_steps} env steps, {p.updates} updates, {p.episodes} episodes")
