@@ -28,6 +28,7 @@ from airhockey_policy.baseline.agent import BaselinePolicy
 from airhockey_policy.baseline.predictor import PuckTracker
 from airhockey_policy.hold import HoldPolicy
 from airhockey_sim_bridge.sim.match import MatchConfig, MatchEnv
+from airhockey_sim_bridge.sim.monitor import POINTS
 from airhockey_sim_bridge.sim.scene import build_model, puck_indices
 
 PolicyFactory = Callable[[ArmKinematics], object]
@@ -97,6 +98,8 @@ def play_match(kinds: dict[Side, str], steps: int, seed: int) -> dict:
         arm["policy_compute_ms"] = {"mean": float(tp.mean()), "p99": float(np.percentile(tp, 99))}
         arm["policy_cpu_ms"] = {"p99": float(np.percentile(tc, 99)), "max": float(tc.max())}
         arm["latched_steps"] = latched[side]
+        episodes = arm["penalised_episodes"]
+        arm["penalty_points_motion"] = sum(POINTS[v] * episodes[v.value] for v in POINTS)
     return report
 
 
@@ -109,7 +112,8 @@ def run_series(kinds: dict[Side, str], n: int, steps: int, seed0: int) -> list[d
         print(
             f"match {i} seed {seed0 + i}: {kinds[Side.LEFT]} {lf['score']} ({lf['goals']} goals) - "
             f"{rr['score']} ({rr['goals']} goals) {kinds[Side.RIGHT]}  winner {r['winner']}  "
-            f"penalty {lf.get('penalty_points')} / {rr.get('penalty_points')}  "
+            f"penalty {lf['penalty_points']} / {rr['penalty_points']} "
+            f"(motion {lf['penalty_points_motion']} / {rr['penalty_points_motion']})  "
             f"p99 act cpu {lf['policy_cpu_ms']['p99']:.2f} / {rr['policy_cpu_ms']['p99']:.2f} "
             f"wall {lf['policy_compute_ms']['p99']:.2f} / {rr['policy_compute_ms']['p99']:.2f} "
             f"act+guard {lf['compute_ms']['p99']:.2f} / {rr['compute_ms']['p99']:.2f} ms  "
@@ -129,6 +133,9 @@ def summarise_vs_hold(reports: list[dict]) -> dict:
         "min_goals": int(base.min()),
         "conceded_total": int(hold.sum()),
         "baseline_penalty_max": max(r["arms"]["left"]["penalty_points"] for r in reports),
+        "baseline_motion_penalty_max": max(
+            r["arms"]["left"]["penalty_points_motion"] for r in reports
+        ),
         "act_cpu_p99_ms_max": max(r["arms"]["left"]["policy_cpu_ms"]["p99"] for r in reports),
         "act_p99_ms_max": max(r["arms"]["left"]["policy_compute_ms"]["p99"] for r in reports),
         "act_guard_p99_ms_max": max(r["arms"]["left"]["compute_ms"]["p99"] for r in reports),
@@ -149,6 +156,9 @@ def summarise_self(reports: list[dict]) -> dict:
         ),
         "penalty_max": max(
             r["arms"][s]["penalty_points"] for r in reports for s in ("left", "right")
+        ),
+        "motion_penalty_max": max(
+            r["arms"][s]["penalty_points_motion"] for r in reports for s in ("left", "right")
         ),
         "act_cpu_p99_ms_max": max(
             r["arms"][s]["policy_cpu_ms"]["p99"] for r in reports for s in ("left", "right")

@@ -145,7 +145,9 @@ class BaselinePolicy:
         start = self._target  # continue from the last commanded point: no jump in the target
         crossing = situation.crossing
         if tactic is Tactic.DEFEND and crossing is not None:
-            self._path = self.planner.defend(start, crossing.position, crossing.time)
+            self._path = self.planner.defend(
+                start, crossing.position, crossing.velocity, crossing.time
+            )
             self._phase = _Phase.FREE
             return
         shot = None

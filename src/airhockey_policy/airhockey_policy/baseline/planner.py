@@ -46,8 +46,10 @@ class PlannerConfig:
     clearance: float = 0.02  # m kept between mallet and puck while going around it
     line_up_tolerance: float = 0.005  # m from the run-up point before a hit is committed
     line_up_speed: float = 0.1  # m/s, mallet speed below which it counts as lined up
-    defend_push: float = 0.06  # m the mallet steps towards the puck when it arrives
-    defend_push_time: float = 0.12  # s before the predicted arrival the step starts
+    defend_run_up: float = 0.05  # m behind the block point where DEFEND waits
+    defend_speed: float = 0.8  # m/s of the return swing
+    defend_follow: float = 0.08  # m past the block point
+    tracking_lag: float = 0.06  # s the mallet trails its target (IK weight 0.25: ~3 cycles)
     prepare_goal: tuple[float, float] = (1.05, 0.0)  # where PREPARE pushes the puck to
     goal_aim_y: tuple[float, ...] = tuple(np.linspace(-0.09, 0.09, 19))
     bank_shots: bool = True
@@ -129,17 +131,32 @@ class Planner:
         return self._go_to(mallet, home, puck.position, self.config.ready_speed)
 
     # DEFEND --------------------------------------------------------------------------------
-    def defend(self, mallet: np.ndarray, intercept: np.ndarray, arrival: float) -> Path:
-        """Get onto the puck's path fast, then step towards it as it arrives (repels it)."""
+    def defend(
+        self, mallet: np.ndarray, intercept: np.ndarray, incoming: np.ndarray, arrival: float
+    ) -> Path:
+        """Block the puck's path at the intercept point, and as it arrives swing through that
+        point between straight back and towards the opponent goal, so it is returned at once.
+
+        The waiting point stays within half a contact distance of the puck's path, so even a
+        mistimed swing still blocks.
+        """
         c = self.config
+        back = -np.asarray(incoming, dtype=float)
+        back = back / max(float(np.hypot(*back)), 1e-6)
+        to_goal = np.array([GOAL_X, 0.0]) - intercept
+        to_goal = to_goal / max(float(np.hypot(*to_goal)), 1e-6)
+        swing_dir = back + to_goal
+        swing_dir = swing_dir / max(float(np.hypot(*swing_dir)), 1e-6)
         block = self.clip(intercept)
-        poke = self.clip(block + np.array([c.defend_push, 0.0]))
-        reach = Path.through(mallet, [(block, c.travel_speed)])
-        wait = max(arrival - c.defend_push_time - reach.duration, 0.0)
-        times = np.concatenate([reach.times, [reach.duration + wait, arrival + 0.1]])
-        points = np.vstack([reach.points, block, poke])
-        times = np.maximum.accumulate(times)
-        return Path(points, times)
+        wait_at = self.clip(block - swing_dir * c.defend_run_up)
+        end = self._last_inside(block, block + swing_dir * c.defend_follow)
+        reach = Path.through(mallet, [(wait_at, c.travel_speed)])
+        swing = c.defend_run_up / c.defend_speed
+        start = max(arrival - swing - c.tracking_lag, reach.duration)
+        through = start + swing + c.defend_follow / c.defend_speed
+        times = [*reach.times, start, start + swing, through]
+        points = np.vstack([reach.points, wait_at, block, end])
+        return Path(points, np.maximum.accumulate(np.array(times)))
 
     # SMASH / PREPARE -----------------------------------------------------------------------
     def aim_points(self, puck: np.ndarray) -> list[np.ndarray]:
