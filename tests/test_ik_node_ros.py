@@ -182,4 +182,5 @@ def test_when_fault_latches_expect_reset_service_then_silence_when_bridge_dies(
         bridge.send_target(1.3, -0.4)
         ros_probe.executor.spin_once(timeout_sec=CYCLE)
     assert len(bridge.commands.messages) == count  # silence, not blind commands
+    assert "no command sent" in bridge.status_for(SafetyStatus.NO_JOINT_STATE).message
     ros_processes.assert_alive()

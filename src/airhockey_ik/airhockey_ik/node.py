@@ -4,7 +4,8 @@ Subscribes ``/<arm>/mallet_target`` and ``/<arm>/joint_states``; for every valid
 publishes one ``/<arm>/joint_command`` stamped with that joint state's stamp (so latency can be
 measured end to end) and, when it changes (and once a second), ``/<arm>/safety_status``.
 It starts by holding the measured position and never sends a default or zero command; without
-joint states it publishes nothing (a dead bridge means silence, not blind commands). A target
+joint states it publishes nothing (a dead bridge means silence, not blind commands; targets
+arriving then give a NO_JOINT_STATE status). A target
 older than ``target_timeout`` on the steady clock gives a decelerated hold. A latched guard
 fault holds until ``/<arm>/ik/reset_fault`` (std_srvs/Trigger).
 
@@ -106,6 +107,7 @@ class IkNode(Node):
         )
         self._last_status: tuple[int, bool] | None = None
         self._status_time = -float("inf")
+        self._joint_state_time = -float("inf")  # steady time of the last valid joint state
         self._logged: dict[str, float] = {}
         self.rejected = 0
         qos = interfaces.STATE_QOS
@@ -146,11 +148,19 @@ class IkNode(Node):
     # -- callbacks ------------------------------------------------------------------------------
 
     def _on_target(self, msg: MalletTarget) -> None:
+        now = time.monotonic()
         try:
             check_frame(msg.header.frame_id, self.frame)
-            self.cycle.on_target((msg.position.x, msg.position.y), msg.strategy, time.monotonic())
+            self.cycle.on_target((msg.position.x, msg.position.y), msg.strategy, now)
         except RejectedInput as exc:
             self._reject(str(exc))
+        age = now - self._joint_state_time
+        if age > self.cycle.config.target_timeout:  # targets but no bridge: say so, send nothing
+            text = "no joint state yet" if self._joint_state_time < 0 else f"{age:.2f} s old"
+            self._publish_status(
+                msg.header.stamp, SafetyStatus.NO_JOINT_STATE,
+                f"joint state {text}: no command sent", self.cycle.guard.latched,
+            )  # fmt: skip
 
     def _on_joint_state(self, msg: JointState) -> None:
         try:
@@ -165,7 +175,8 @@ class IkNode(Node):
             latched = self.cycle.guard.latched
             self._publish_status(msg.header.stamp, status, str(exc), latched)
             return  # no command: the bridge keeps holding the last one
-        result = self.cycle.on_joint_state(q, qd, time.monotonic())
+        self._joint_state_time = time.monotonic()
+        result = self.cycle.on_joint_state(q, qd, self._joint_state_time)
         out = JointCommand()
         out.header.stamp = msg.header.stamp
         out.header.frame_id = self.frame
