@@ -151,3 +151,17 @@ def test_when_arm_is_at_q0_expect_own_mallet_from_real_forward_kinematics():
     builder.reset(obs)
     out = builder.build(obs)
     np.testing.assert_allclose(out[32:34], [(0.650 - 1.51) / 0.94235, 0.0], atol=2e-3)
+
+
+def test_when_reset_keeps_fault_timer_expect_timer_to_continue():
+    builder = ObservationBuilder(FixedFk((0.8, 0.0)))
+    first = make_obs(puck=(1.0, 0.0))
+    builder.reset(first)
+    builder.build(first)
+    for k in range(1, 151):  # 3 s on the own half
+        builder.build(make_obs(puck=(1.0, 0.0), t=0.02 * k, step=k))
+    later = make_obs(puck=(1.0, 0.0), t=3.02, step=151)
+    builder.reset(later, keep_fault_timer=True)
+    assert builder.build(later)[0] == pytest.approx(-3.02 / 15, abs=1e-5)
+    builder.reset(later)
+    assert builder.build(later)[0] == pytest.approx(0.0)

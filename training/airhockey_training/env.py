@@ -75,8 +75,6 @@ class TrainingEnv:
         self.strategy = Strategy(config.strategy)
         self._draw = draw_opponent
         self._rng = np.random.default_rng(seed)
-        self._seed = seed
-        self._matches = 0
         self._match = MatchEnv(MatchConfig(steps=config.match_steps), seed)
         self.kin = ArmKinematics()
         self._opp_kin = ArmKinematics()
@@ -93,6 +91,7 @@ class TrainingEnv:
         self.opponent_name = ""
         self._ep_reward = 0.0
         self._ep_length = 0
+        self._truncated = False  # the last episode was cut mid-puck: keep the fault timer
 
     def _set_learner_noise(self) -> None:
         """Only the learner's arm observes with noise and loss of tracking (SPEC 6)."""
@@ -113,7 +112,7 @@ class TrainingEnv:
         self._has_opponent = True
         learner = self._learner_obs
         assert learner is not None
-        self.builder.reset(learner)
+        self.builder.reset(learner, keep_fault_timer=self._truncated and not self._match_over)
         q = np.asarray(learner.joint_positions, dtype=float)
         self.filter.reset(self.kin.fk(q)[:2] if np.all(np.isfinite(q)) else None)
         if self._guard.latched:
@@ -123,7 +122,6 @@ class TrainingEnv:
         return self.builder.build(learner, self.noise.own_mallet_offset())
 
     def _new_match(self) -> None:
-        self._matches += 1
         self.side = Side.LEFT if self._rng.random() < 0.5 else Side.RIGHT
         self._set_learner_noise()
         self._obs = self._match.reset(seed=int(self._rng.integers(2**31)))
@@ -152,6 +150,7 @@ class TrainingEnv:
         terminal = _is_reset(events.reset_reason)
         self._match_over = bool(events.match_over)
         truncated = self._match_over or self._ep_length >= self.config.max_episode_steps
+        self._truncated = truncated and not terminal
         seen = self._learner_obs
         if terminal and events.puck_at_event is not None:
             seen = self._terminal_view(seen, events.puck_at_event)

@@ -135,15 +135,21 @@ class ObservationBuilder:
         self._puck_own_half = True
         self._fresh = True
 
-    def reset(self, obs: ArmObservation) -> None:
-        """Start an episode: the next `build` fills every stack with copies of its frame."""
+    def reset(self, obs: ArmObservation, keep_fault_timer: bool = False) -> None:
+        """Start an episode: the next `build` fills every stack with copies of its frame.
+
+        The fault timer restarts too (a new puck restarts the rules' timer), unless
+        `keep_fault_timer` (an episode cut short in training while the same puck plays on).
+        """
+        keep = keep_fault_timer and self._last is not None
         self._last = None
         self._fresh = True
-        self._side_time = 0.0
         frame = self._frame(obs)
         self._last = frame
-        self._puck_own_half = bool(frame.puck_xy[0] < 0.0)
-        self._last_time = float(obs.time) if np.isfinite(obs.time) else 0.0
+        if not keep:
+            self._side_time = 0.0
+            self._puck_own_half = bool(frame.puck_xy[0] < 0.0)
+            self._last_time = float(obs.time) if np.isfinite(obs.time) else 0.0
 
     def build(self, obs: ArmObservation, own_mallet_offset: np.ndarray | None = None) -> np.ndarray:
         """The observation vector; `own_mallet_offset` (m) is the training's mallet noise."""
