@@ -11,8 +11,10 @@ from __future__ import annotations
 import argparse
 import os
 import re
+import time
 from pathlib import Path
 
+MIN_AGE_S = 60.0
 _MEMBER = re.compile(r"^(?:sem\.)?(fastrtps_[^/]*?)(?:_el|_sl|_mutex)?$")
 
 
@@ -35,8 +37,12 @@ def files_in_use(proc: Path = Path("/proc")) -> set[str]:
     return used
 
 
-def stale_files(shm: Path, in_use: set[str]) -> list[Path]:
-    """Members of Fast DDS file groups none of whose members is in use."""
+def stale_files(shm: Path, in_use: set[str], min_age_s: float = MIN_AGE_S) -> list[Path]:
+    """Members of Fast DDS file groups none of whose members is in use or younger than min_age_s.
+
+    The age guard covers a participant starting right now, between creating a file and mapping it.
+    """
+    now = time.time()
     groups: dict[str, list[Path]] = {}
     for path in shm.iterdir():
         match = _MEMBER.match(path.name)
@@ -44,14 +50,22 @@ def stale_files(shm: Path, in_use: set[str]) -> list[Path]:
             groups.setdefault(match.group(1), []).append(path)
     stale = []
     for members in groups.values():
-        if not any(str(m) in in_use for m in members):
-            stale += members
+        if any(str(m) in in_use or now - _mtime(m) < min_age_s for m in members):
+            continue
+        stale += members
     return sorted(stale)
 
 
-def clean(shm: Path = Path("/dev/shm"), in_use: set[str] | None = None) -> list[Path]:
+def _mtime(path: Path) -> float:
+    try:
+        return path.stat().st_mtime
+    except FileNotFoundError:
+        return 0.0
+
+
+def clean(shm: Path = Path("/dev/shm"), min_age_s: float = MIN_AGE_S) -> list[Path]:
     removed = []
-    for path in stale_files(shm, files_in_use() if in_use is None else in_use):
+    for path in stale_files(shm, files_in_use(), min_age_s):
         try:
             path.unlink()
             removed.append(path)

@@ -2,6 +2,7 @@
 
 import importlib.util
 import os
+import time
 
 from ros_harness import REPO
 
@@ -27,7 +28,7 @@ def test_when_group_member_open_expect_group_kept_and_unused_groups_removed(tmp_
         (tmp_path / name).write_text("")
     held = [os.open(tmp_path / n, os.O_RDONLY) for n in ("fastrtps_aaaa_el", "fastrtps_port7013")]
     try:
-        removed = {p.name for p in clean_fastdds_shm.clean(tmp_path)}
+        removed = {p.name for p in clean_fastdds_shm.clean(tmp_path, min_age_s=0.0)}
     finally:
         for fd in held:
             os.close(fd)
@@ -45,3 +46,13 @@ def test_when_group_member_open_expect_group_kept_and_unused_groups_removed(tmp_
         "sem.fastrtps_port7013_mutex",
         "unrelated_file",
     }
+
+
+def test_when_unused_files_are_fresh_expect_kept_as_a_starting_participant_may_own_them(tmp_path):
+    for name in ("fastrtps_cccc", "fastrtps_cccc_el"):
+        (tmp_path / name).write_text("")
+    assert clean_fastdds_shm.clean(tmp_path) == []
+    old = time.time() - 3600
+    for path in tmp_path.iterdir():
+        os.utime(path, (old, old))
+    assert len(clean_fastdds_shm.clean(tmp_path)) == 2
