@@ -11,6 +11,7 @@ import time
 import numpy as np
 import pytest
 from airhockey_description.limits import JOINT_NAMES
+from airhockey_ik.kinematics import ArmKinematics
 from builtin_interfaces.msg import Time
 from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
@@ -184,3 +185,52 @@ def test_when_fault_latches_expect_reset_service_then_silence_when_bridge_dies(
     assert len(bridge.commands.messages) == count  # silence, not blind commands
     assert "no command sent" in bridge.status_for(SafetyStatus.NO_JOINT_STATE).message
     ros_processes.assert_alive()
+
+
+@pytest.mark.slow
+def test_when_real_bridge_runs_then_dies_expect_mallet_reaches_target_then_ik_node_silent(
+    ros_processes, ros_probe
+):
+    bridge = ros_processes.start_node("airhockey_sim_bridge", "sim_bridge", name="sim_bridge")
+    _start(ros_processes)
+    states = ros_probe.subscribe(interfaces.joint_states(ARM), JointState)
+    commands = ros_probe.subscribe(interfaces.joint_command(ARM), JointCommand)
+    status = ros_probe.subscribe(
+        interfaces.safety_status(ARM), SafetyStatus, interfaces.LATCHED_QOS
+    )
+    targets = ros_probe.publisher(interfaces.mallet_target(ARM), MalletTarget)
+    ros_probe.wait_for_subscribers(targets, timeout=30.0)
+    ros_probe.wait_for_publishers(interfaces.joint_command(ARM), timeout=30.0)
+    states.wait(1, timeout=30.0)
+
+    def send_target() -> None:
+        msg = MalletTarget(strategy=MalletTarget.STRATEGY_BALANCED)
+        msg.header.frame_id = interfaces.base_frame(ARM)
+        msg.position.x, msg.position.y = 1.0, 0.25
+        targets.publish(msg)
+
+    start = time.monotonic()
+    for step in range(1, 151):  # 3 s of targets at the control rate
+        due = start + step * CYCLE
+        ros_probe.spin_until(lambda due=due: time.monotonic() >= due, 5.0, "next cycle")
+        send_target()
+    assert len(commands.messages) > 50
+    last = states.last
+    q = np.array([last.position[list(last.name).index(n)] for n in JOINT_NAMES])
+    np.testing.assert_allclose(ArmKinematics().fk(q)[:2], [1.0, 0.25], atol=0.02)
+    assert ros_processes.stop(bridge) == 0
+    settle = time.monotonic() + 0.2  # commands still in flight from the last joint states
+    while time.monotonic() < settle:
+        send_target()
+        ros_probe.executor.spin_once(timeout_sec=CYCLE)
+    count = len(commands.messages)
+    quiet_until = time.monotonic() + 0.5
+    while time.monotonic() < quiet_until:
+        send_target()
+        ros_probe.executor.spin_once(timeout_sec=CYCLE)
+    assert len(commands.messages) == count  # no joint states, no commands
+    ros_probe.spin_until(
+        lambda: any(m.status == SafetyStatus.NO_JOINT_STATE for m in status.messages),
+        5.0,
+        "a NO_JOINT_STATE status",
+    )
