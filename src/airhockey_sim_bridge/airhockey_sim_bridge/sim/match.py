@@ -14,6 +14,7 @@ the state at every substep: the reference the fast path is tested against.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import mujoco
@@ -200,13 +201,11 @@ class MatchEnv:
         self._mallet_target = [0.0] * 4
         self._qd_f = np.zeros((2, N_JOINTS))  # low-pass filtered joint velocities
         frames = [BASE_FRAMES[s] for s in SIDES]
-        for f in frames:  # the SPEC's bases: yaw 0 or pi, so robot = flip * (world - t)
+        for f in frames:  # the SPEC's bases: yaw 0 or pi, so robot = sign * (world - t) in x, y
             assert np.allclose(np.abs(np.diag(f.rotation)), 1.0)
-        self._base_t = np.array([f.translation for f in frames])
-        self._flip = np.array([np.diag(f.rotation) for f in frames])
         self._sign = [float(f.rotation[0, 0]) for f in frames]  # +1 / -1 per arm
+        self._base_list = [f.translation.tolist() for f in frames]
         self._yaw = [f.yaw for f in frames]
-        self._opponent_sites = np.array(self._ee_sites[::-1])
 
     def _refine_home(self, q: np.ndarray) -> np.ndarray:
         """q0 refined (damped least squares on the ee site) to put the ee at EE_HOME."""
@@ -452,9 +451,14 @@ class MatchEnv:
     def _after_physics(self, events: StepEvents, times: dict[Side, float]) -> StepResult:
         d = self.data
         self._qd_f = VELOCITY_FILTER * self._qd_view + (1 - VELOCITY_FILTER) * self._qd_f
+        ee_world = d.site_xpos[self._ee_sites].tolist()
         if self.config.monitor_enabled:
-            ee = (d.site_xpos[self._ee_sites] - self._base_t) * self._flip
-            link_z = d.xpos[self._links, 2].reshape(2, 2) - self._base_t[:, 2:3]
+            ee = [self._to_robot(i, p) for i, p in enumerate(ee_world)]
+            heights = d.xpos[self._links, 2].tolist()  # elbow, wrist of each arm
+            link_z = [
+                (heights[2 * i] - tz, heights[2 * i + 1] - tz)
+                for i, (_, _, tz) in enumerate(self._base_list)
+            ]
             found = violations(self._q_view, self._qd_f, ee, link_z)
             for i, side in enumerate(SIDES):
                 self._arms[side].monitor.record(found[i], times.get(side))
@@ -475,26 +479,40 @@ class MatchEnv:
         if self.config.record:
             self.trajectory.append(d.qpos.copy())
         return StepResult(
-            observations=self._observe(puck), events=events, puck_world=puck, game=self.status()
+            observations=self._observe(puck, ee_world),
+            events=events,
+            puck_world=puck,
+            game=self.status(),
         )
 
     # ------------------------------------------------------------------ views
-    def _observe(self, puck: PuckWorldState | None = None) -> dict[Side, ArmObservation]:
+    def _to_robot(self, i: int, p: Sequence[float]) -> tuple[float, float, float]:
+        """World point -> arm i's robot frame (bases are yawed 0 or pi: a sign flip in x, y)."""
+        (tx, ty, tz), c = self._base_list[i], self._sign[i]
+        return c * (p[0] - tx), c * (p[1] - ty), p[2] - tz
+
+    def _observe(
+        self, puck: PuckWorldState | None = None, ee_world: list[list[float]] | None = None
+    ) -> dict[Side, ArmObservation]:
+        """Each arm's observation; `ee_world` is both arms' ee points (world), if known."""
         d = self.data
         puck = puck or self.puck_state()
+        if ee_world is None:
+            ee_world = d.site_xpos[self._ee_sites].tolist()
         q = self._q_view.copy()
         qd = self._qd_f
-        mallets = (d.site_xpos[self._opponent_sites] - self._base_t) * self._flip
-        puck_xy = (puck.position[:2] - self._base_t[:, :2]) * self._flip[:, :2]
+        px, py, pz = puck.position.tolist()
         vx, vy, w = puck.velocity.tolist()
         obs = {}
         for i, side in enumerate(SIDES):
             c = self._sign[i]
             yaw = puck.yaw - self._yaw[i]
             noise = self._arms[side].noise
+            x, y, _ = self._to_robot(i, (px, py, pz))
+            opponent = self._to_robot(i, ee_world[1 - i])
             reading, tracked = noise.puck(
                 PuckReading(
-                    position=puck_xy[i],
+                    position=np.array([x, y]),
                     yaw=math.atan2(math.sin(yaw), math.cos(yaw)),
                     velocity=np.array([c * vx, c * vy, w]),
                 )
@@ -506,7 +524,7 @@ class MatchEnv:
                 puck_tracked=tracked,
                 joint_positions=q[i],
                 joint_velocities=qd[i],
-                opponent_mallet=noise.opponent(mallets[i]),
+                opponent_mallet=noise.opponent(np.array(opponent)),
                 time=d.time,
                 step=self.step_count,
             )

@@ -8,6 +8,7 @@ its max and mean.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from enum import Enum
 
@@ -48,35 +49,36 @@ def computation_time_points(times: list[float]) -> float:
     return 0.0
 
 
-_STATE_TYPES = (
-    Violation.JOINT_POSITION,
-    Violation.JOINT_VELOCITY,
-    Violation.END_EFFECTOR,
-    Violation.LINK_HEIGHT,
-)
 _JOINT_BOUNDS = np.concatenate((IIWA14.position_constraint, IIWA14.velocity_constraint))
-_EE_LOW = np.array([CARTESIAN.ee_x_min, -CARTESIAN.ee_y_abs_max, CARTESIAN.ee_z_min])
-_EE_HIGH = np.array([np.inf, CARTESIAN.ee_y_abs_max, CARTESIAN.ee_z_max])
 
 
 def violations(
-    q: np.ndarray, qd: np.ndarray, ee: np.ndarray, link_z: np.ndarray
+    q: np.ndarray, qd: np.ndarray, ee: Sequence[Sequence[float]], link_z: Sequence[Sequence[float]]
 ) -> list[list[Violation]]:
-    """State constraints broken by k arms' measurements, stacked: q, qd (k, 7), ee (k, 3),
-    link_z (k, 2) elbow and wrist heights; all in each arm's robot frame, metres."""
+    """State constraints broken by k arms' measurements: q, qd (k, 7) arrays; ee (k, 3) and
+    link_z (k, 2) (elbow, wrist height) as arrays or nested lists; robot frames, metres.
+
+    Joints are checked in numpy, the dozen Cartesian numbers in plain Python (faster for k = 2).
+    """
+    c = CARTESIAN
     joints = np.abs(np.hstack((q, qd))) > _JOINT_BOUNDS
     n = q.shape[1]
-    flags = np.column_stack(
-        (
-            joints[:, :n].any(axis=1),
-            joints[:, n:].any(axis=1),
-            ~((ee > _EE_LOW) & (ee < _EE_HIGH)).all(axis=1),
-            (link_z <= CARTESIAN.link_z_min).any(axis=1),
-        )
-    )
-    if not flags.any():
-        return [[] for _ in range(q.shape[0])]
-    return [[v for v, f in zip(_STATE_TYPES, row, strict=True) if f] for row in flags.tolist()]
+    joint_pos = joints[:, :n].any(axis=1).tolist()
+    joint_vel = joints[:, n:].any(axis=1).tolist()
+    found = []
+    for i in range(q.shape[0]):
+        x, y, z = ee[i]
+        row = []
+        if joint_pos[i]:
+            row.append(Violation.JOINT_POSITION)
+        if joint_vel[i]:
+            row.append(Violation.JOINT_VELOCITY)
+        if not (x > c.ee_x_min and abs(y) < c.ee_y_abs_max and c.ee_z_min < z < c.ee_z_max):
+            row.append(Violation.END_EFFECTOR)
+        if min(link_z[i]) <= c.link_z_min:
+            row.append(Violation.LINK_HEIGHT)
+        found.append(row)
+    return found
 
 
 @dataclass
