@@ -325,11 +325,11 @@ class MatchEnv:
                 qd = np.asarray(command.velocity, float)
             except (AttributeError, TypeError, ValueError):
                 q = qd = _ZERO7[:0]  # not an ArmCommand of numbers: rejected below
-            # any NaN or inf makes the sum non-finite
+            # any NaN or inf (or absurd magnitude) makes the squared norms non-finite
             if (
                 q.shape == (N_JOINTS,)
                 and qd.shape == (N_JOINTS,)
-                and math.isfinite(q.sum() + qd.sum())
+                and math.isfinite(q.dot(q) + qd.dot(qd))
             ):
                 return q, qd, False
             arm.invalid_commands += 1
@@ -349,7 +349,10 @@ class MatchEnv:
         events = StepEvents()
         times = compute_time or {}
         q_cmd, qd_cmd = self._q_cmd, self._qd_cmd
-        times = {s: t for s, t in times.items() if t is not None and math.isfinite(t) and t >= 0}
+        if times:
+            times = {
+                s: t for s, t in times.items() if t is not None and math.isfinite(t) and t >= 0
+            }
         for i, side in enumerate(SIDES):
             t = times.get(side)
             late = t is not None and t > CONTROL_BUDGET
