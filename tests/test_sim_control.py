@@ -186,3 +186,18 @@ def test_when_using_the_closed_form_affine_cycle_expect_the_general_path_values(
         )
         is None
     )
+
+
+def test_when_commanded_beyond_a_joint_limit_expect_the_arm_to_stop_inside_it():
+    env = MatchEnv(MatchConfig(rules_enabled=False), seed=0)
+    beyond = env.initial_q.copy()
+    beyond[6] = IIWA14.position[6] + 0.5  # joint 7: nothing else moves, the ee stays put
+    start = env.initial_q[6]
+    for k in range(1, 151):
+        q = env.initial_q.copy()
+        q[6] = start + (beyond[6] - start) * min(1.0, k / 100)
+        result = env.step({Side.LEFT: ArmCommand(q, np.zeros(7)), Side.RIGHT: None})
+        assert abs(result.observations[Side.LEFT].joint_positions[6]) < IIWA14.position[6]
+    assert env.report()["arms"]["left"]["limiter_cycles"] > 0
+    final = result.observations[Side.LEFT].joint_positions[6]
+    assert final > IIWA14.position[6] - 0.1  # it did go as far as the limiter allows
