@@ -120,3 +120,23 @@ def test_when_the_table_is_built_expect_goal_mouth_open_between_the_posts():
     assert post.pos[1] - post.size[0] == pytest.approx(TABLE.goal_half_width)
     rim = model.geom("rim_right_pos")
     assert rim.pos[1] - rim.size[1] == pytest.approx(0.13)
+
+
+def test_when_a_moving_mallet_strikes_the_puck_expect_it_to_leave_faster_than_the_mallet():
+    env = MatchEnv(MatchConfig(rules_enabled=False), seed=0)
+    env.reset(puck_position=[-0.62, 0.0])  # 0.24 m in front of the left mallet
+    m, d, arm = env.model, env.data, env.arm[Side.LEFT]
+    jac = np.zeros((3, m.nv))
+    speeds, heights = [], []
+    for k in range(1, 30):
+        # Cartesian sweep along +x at 0.75 m/s (15 mm per cycle), table height
+        target = np.array([min(0.65 + 0.015 * k, 1.1), 0.0, 0.1645])
+        mujoco.mj_jacSite(m, d, jac, None, arm.ee_site)
+        j = jac[:, arm.dof]
+        dq = j.T @ np.linalg.solve(j @ j.T + 1e-6 * np.eye(3), target - env.ee_position(Side.LEFT))
+        q = d.qpos[arm.qpos] + dq
+        result = env.step({Side.LEFT: ArmCommand(q, dq / 0.02), Side.RIGHT: None})
+        speeds.append(result.puck_world.velocity[0])
+        heights.append(env.ee_position(Side.LEFT)[2])
+    assert 0.75 < max(speeds) < 1.5  # (1 + e) x mallet speed with a soft mallet contact
+    assert np.abs(np.array(heights) - 0.1645).max() < 0.005
