@@ -82,6 +82,7 @@ class GuardConfig:
     # (the aggressive box IS the constraint box in x_min and |y|).
     box_margin: float = 0.003
     acceleration: np.ndarray = field(default_factory=lambda: IIWA14.acceleration.copy())
+    target_box: Workspace = field(init=False)  # workspace within the margin: what targets clamp to
 
     def __post_init__(self) -> None:
         if not 0.0 < self.dt <= 0.1:
