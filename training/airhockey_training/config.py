@@ -50,7 +50,7 @@ class TrainConfig:
     strategy: str = "balanced"
     preset: str = "cpu"
     seed: int = 0
-    device: str = "cpu"
+    device: str = "cpu"  # learner device: cpu, cuda, cuda:N or auto (CUDA when present)
     total_steps: int = 1_000_000  # environment steps of the learner
     workers: int = 1  # environment worker processes (0 = run the env in the learner process)
     backend: str = "mp"  # inline | mp | ray

@@ -13,7 +13,7 @@ def paper() -> TrainConfig:
     imagination horizon 50, replay 1e7, 100 M env steps. Meant for a GPU workstation."""
     return TrainConfig(
         preset="paper",
-        device="cuda",
+        device="auto",
         total_steps=100_000_000,
         workers=10,
         backend="mp",

@@ -100,8 +100,9 @@ class Trainer:
         self.progress_bar = progress_bar
         torch.set_num_threads(max(1, config.torch_threads))
         self.dreamer_config = preset(config.dreamer_size, **config.dreamer)
+        self.device = None if config.device == "auto" else config.device  # auto: CUDA if any
         self.agent = DreamerAgent(
-            self.dreamer_config, OBS_DIM, ACT_DIM, device=config.device, seed=config.seed
+            self.dreamer_config, OBS_DIM, ACT_DIM, device=self.device, seed=config.seed
         )
         n_envs = max(1, config.workers)
         self.replay = Replay(self.dreamer_config, OBS_DIM, ACT_DIM, n_envs=n_envs, seed=config.seed)
@@ -127,7 +128,7 @@ class Trainer:
         if self.paths.learner.exists():
             self.agent = load_checkpoint(
                 self.paths.learner,
-                device=self.config.device,
+                device=self.device,
                 expect_config=self.dreamer_config,
                 expect_dims=(OBS_DIM, ACT_DIM),
             )

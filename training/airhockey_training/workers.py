@@ -159,7 +159,9 @@ class EnvWorker:
 
             try:
                 files = read_policy_dir(policy_dir)
-                self._actor = Policy(files.weights, n_envs=1, seed=self._seed, deterministic=False)
+                self._actor = Policy(
+                    files.weights, n_envs=1, seed=self._seed, deterministic=False, device="cpu"
+                )
                 self._actor_version = version
                 return
             except (FileNotFoundError, ValueError, RuntimeError, OSError):
