@@ -3,6 +3,7 @@
   python training/baseline_check.py --hold 10 --self 20 --steps 3000   # matches
   python training/baseline_check.py --rim 40                            # rim restitution
   python training/baseline_check.py --predictor 30                      # crossing errors
+  python training/baseline_check.py --aim 20                            # shot direction bias
 
 Each arm runs its policy and its own CommandGuard, as in deployment; the compute time of a step
 is policy.act + guard.step, measured per arm; policy.act is also timed in thread CPU time,
@@ -13,6 +14,7 @@ JSON object.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import time
 from collections.abc import Callable
@@ -215,6 +217,53 @@ def measure_rim(n: int, seed: int) -> dict:
     }
 
 
+def measure_aim(n: int, seed: int) -> dict:
+    """Shots at the goal centre from random resting pucks (baseline vs hold): the angle the puck
+    leaves at vs the contact line's angle t, fitted as out = (1 + b) t + a sign(t), and the
+    remaining error against the wanted direction with the planner's current aim_bias."""
+    frame = BASE_FRAMES[Side.LEFT]
+    rng = np.random.default_rng(seed)
+    contact_line, wanted, out = [], [], []
+    for i in range(n):
+        puck = np.array([rng.uniform(0.9, 1.25), rng.uniform(-0.3, 0.3)])
+        env = MatchEnv(MatchConfig(steps=300), seed=seed + i)
+        obs = env.reset(puck_position=frame.to_world(np.array([*puck, 0.0]))[:2])
+        players = {Side.LEFT: _player("baseline"), Side.RIGHT: _player("hold")}
+        base = players[Side.LEFT].policy
+        planner = dataclasses.replace(base.config.planner, goal_aim_y=(0.0,), bank_shots=False)
+        base = BaselinePolicy(base.kinematics, dataclasses.replace(base.config, planner=planner))
+        players[Side.LEFT].policy = base
+        for side, p in players.items():
+            p.guard.reset(obs[side].joint_positions)
+            p.policy.reset(obs[side])
+        shot = None
+        for _ in range(300):
+            commands = {}
+            for side, p in players.items():
+                o = obs[side]
+                target = p.policy.act(o).position
+                commands[side] = p.guard.step(target, o.joint_positions, o.joint_velocities).command
+            shot = base._shot if shot is None and base._phase.value == "strike" else shot
+            res = env.step(commands)
+            obs = res.observations
+            v = frame.vec_to_robot(np.array([*res.puck_world.velocity[:2], 0.0]))[:2]
+            if shot is not None and np.hypot(*v) > 0.3:
+                contact_line.append(np.arctan2(shot.direction[1], shot.direction[0]))
+                wanted.append(np.arctan2(*(shot.aim - puck)[::-1]))
+                out.append(np.arctan2(v[1], v[0]))
+                break
+    t, w, o = np.array(contact_line), np.array(wanted), np.array(out)
+    (a, b), *_ = np.linalg.lstsq(np.stack([np.sign(t), t], 1), o - t, rcond=None)
+    err = np.degrees(o - w)
+    return {
+        "shots": len(t),
+        "fit_a_rad": float(a),
+        "fit_b": float(b),
+        "error_deg_mean_abs": float(np.abs(err).mean()),
+        "error_deg_max_abs": float(np.abs(err).max()),
+    }
+
+
 def measure_predictor(n: int, seed: int, noise: float = 0.0) -> dict:
     """Crossing error (robot x = 0.9, left arm) for random one-bounce shots, predicted 0.16 s
     after the shot (before the bounce) and 5 readings after the bounce."""
@@ -276,12 +325,16 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--rim", type=int, default=0, help="rim bounces to measure")
     ap.add_argument("--predictor", type=int, default=0, help="one-bounce shots to predict")
+    ap.add_argument("--aim", type=int, default=0, help="shots to fit the aim bias with")
     ap.add_argument("--noise", type=float, default=0.0, help="puck reading noise for --predictor")
     args = ap.parse_args()
     out: dict = {}
     if args.rim:
         out["rim"] = measure_rim(args.rim, args.seed)
         print(out["rim"])
+    if args.aim:
+        out["aim"] = measure_aim(args.aim, args.seed)
+        print(out["aim"])
     if args.predictor:
         out["predictor"] = measure_predictor(args.predictor, args.seed, args.noise)
         print(out["predictor"])

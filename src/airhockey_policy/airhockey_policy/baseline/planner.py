@@ -54,6 +54,10 @@ class PlannerConfig:
     goal_aim_y: tuple[float, ...] = tuple(np.linspace(-0.09, 0.09, 19))
     bank_shots: bool = True
     bank_penalty: float = 0.01  # rad of margin a bank shot gives up (rim restitution scatters)
+    # Hits leave the mallet at angle (1 + b) * t + a * sign(t) for a contact line at angle t
+    # to the robot x axis; the contact line is pre-turned to cancel it. (a [rad], b) fitted in
+    # the simulation: `python training/baseline_check.py --aim 20`.
+    aim_bias: tuple[float, float] = (0.00925, -0.115)
 
 
 @dataclass(frozen=True)
@@ -181,7 +185,10 @@ class Planner:
         norm = float(np.hypot(*direction))
         if norm < 1e-6:
             return None
-        u = direction / norm
+        wanted = math.atan2(direction[1], direction[0])
+        a, b = c.aim_bias
+        angle = (wanted - math.copysign(a, wanted)) / (1.0 + b)
+        u = np.array([math.cos(angle), math.sin(angle)])
         contact = puck - u * CONTACT_DISTANCE
         if not self.in_workspace(contact):
             return None

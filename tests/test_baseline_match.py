@@ -1,0 +1,67 @@
+"""The scripted baseline in the tournament simulation, through the same command guard as every
+agent: it scores past a holding opponent and saves a shot at its goal."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from airhockey_description.frames import BASE_FRAMES, Side
+from airhockey_description.types import Strategy
+from airhockey_ik.guard import CommandGuard, GuardConfig
+from airhockey_ik.kinematics import ArmKinematics
+from airhockey_policy.baseline.agent import BaselinePolicy
+from airhockey_policy.hold import HoldPolicy
+from airhockey_sim_bridge.sim.match import MatchConfig, MatchEnv
+
+pytestmark = pytest.mark.slow
+
+
+def _play(kinds, steps, puck_world, puck_velocity=None):
+    """Run until the first puck reset or `steps`; return (events of the reset or None, env)."""
+    env = MatchEnv(MatchConfig(steps=steps), seed=3)
+    obs = env.reset(puck_position=np.asarray(puck_world), puck_velocity=puck_velocity)
+    players = {}
+    for side, kind in kinds.items():
+        kin = ArmKinematics()
+        policy = BaselinePolicy(kin) if kind == "baseline" else HoldPolicy(kin)
+        guard = CommandGuard(kin, GuardConfig(strategy=Strategy.BASELINE))
+        guard.reset(obs[side].joint_positions)
+        policy.reset(obs[side])
+        players[side] = (policy, guard)
+    for _ in range(steps):
+        commands = {}
+        for side, (policy, guard) in players.items():
+            o = obs[side]
+            target = policy.act(o)
+            assert np.all(np.isfinite(target.position))
+            commands[side] = guard.step(target.position, o.joint_positions, o.joint_velocities)
+            assert not commands[side].latched, commands[side].message
+            commands[side] = commands[side].command
+        result = env.step(commands)
+        obs = result.observations
+        if result.events.reset_reason is not None and int(result.events.reset_reason) != 0:
+            return result.events, env
+    return None, env
+
+
+def _world(side: Side, robot_xy) -> np.ndarray:
+    return BASE_FRAMES[side].to_world(np.array([*robot_xy, 0.0]))[:2]
+
+
+@pytest.mark.parametrize("puck", [(1.05, -0.25), (0.95, 0.3), (1.3, 0.05)])
+def test_when_puck_rests_on_own_half_expect_goal_past_holding_opponent(puck):
+    kinds = {Side.LEFT: "baseline", Side.RIGHT: "hold"}
+    events, env = _play(kinds, 400, _world(Side.LEFT, puck))
+    assert events is not None and events.goal_by is Side.LEFT
+    report = env.report()["arms"]["left"]
+    assert report["violations"]["joint_velocity"] == 0
+    assert report["violations"]["end_effector"] == 0
+
+
+def test_when_shot_heads_for_the_goal_expect_baseline_saves_it():
+    start, goal = np.array([0.4, 0.3]), np.array([-0.974, 0.085])  # past a holding mallet
+    shot = (start, 1.6 * (goal - start) / np.hypot(*(goal - start)))
+    unguarded, _ = _play({Side.LEFT: "hold", Side.RIGHT: "hold"}, 150, *shot)
+    assert unguarded is not None and unguarded.goal_by is Side.RIGHT  # the shot is on target
+    guarded, _ = _play({Side.LEFT: "baseline", Side.RIGHT: "hold"}, 150, *shot)
+    assert guarded is None or guarded.goal_by is not Side.RIGHT

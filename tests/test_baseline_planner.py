@@ -1,0 +1,75 @@
+"""Cartesian paths of the scripted baseline: strikes, aims, detours and blocks."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from airhockey_policy.baseline.planner import CONTACT_DISTANCE, GOAL_X, Planner
+from airhockey_policy.baseline.predictor import PuckState
+
+PLANNER = Planner()
+HOLD_MALLET = np.array([2.37, 0.0])  # an opponent holding in front of its goal, our frame
+
+
+def _samples(path, n=400):
+    return np.array([path.sample(t) for t in np.linspace(0.0, path.duration, n)])
+
+
+def _inside(points) -> bool:
+    c = PLANNER.config
+    return bool(
+        np.all(points[:, 0] >= c.x_min - 1e-9)
+        and np.all(points[:, 0] <= c.x_max + 1e-9)
+        and np.all(np.abs(points[:, 1]) <= c.y_abs_max + 1e-9)
+    )
+
+
+def test_when_striking_from_off_line_expect_path_through_contact_point():
+    puck = np.array([1.1, -0.2])
+    plan = PLANNER.best_shot(puck, HOLD_MALLET)
+    assert plan is not None
+    mallet = plan.run_up + np.array([0.004, -0.003])  # lined up only roughly
+    strike = PLANNER.strike(plan, mallet)
+    np.testing.assert_allclose(strike.points[1], plan.contact)
+    np.testing.assert_allclose(np.hypot(*(plan.contact - puck)), CONTACT_DISTANCE)
+    assert _inside(_samples(strike))
+
+
+def test_when_opponent_guards_goal_centre_expect_aim_past_it():
+    for puck in (np.array([1.0, -0.3]), np.array([1.2, 0.25])):
+        plan = PLANNER.best_shot(puck, HOLD_MALLET)
+        assert plan is not None and plan.aim[0] == pytest.approx(GOAL_X)
+        assert abs(plan.aim[1]) > 0.06 and np.sign(plan.aim[1]) == np.sign(puck[1])
+        assert PLANNER._margin(puck, plan.aim, HOLD_MALLET) > 0.0
+
+
+def test_when_contact_point_is_out_of_reach_expect_no_shot():
+    assert PLANNER.shot(np.array([1.6, 0.0]), np.array([GOAL_X, 0.0]), 1.2) is None
+
+
+def test_when_route_crosses_the_puck_expect_detour_that_never_touches_it():
+    puck = np.array([1.0, 0.05])
+    path = PLANNER.ready(np.array([1.25, 0.0]), PuckState(puck, np.zeros(2)))
+    gaps = np.hypot(*(_samples(path) - puck).T)
+    assert gaps.min() > CONTACT_DISTANCE
+    np.testing.assert_allclose(path.points[-1], PLANNER.config.ready_position)
+
+
+def test_when_defending_expect_wait_on_the_puck_path_then_swing_through_it():
+    intercept, incoming = np.array([0.9, 0.2]), np.array([-1.0, -0.3])
+    path = PLANNER.defend(np.array([0.65, 0.0]), intercept, incoming, arrival=0.6)
+    wait_at = path.points[-3]
+    direction = incoming / np.hypot(*incoming)
+    offset = wait_at - intercept
+    off_path = abs(offset[0] * direction[1] - offset[1] * direction[0])
+    assert off_path < 0.5 * CONTACT_DISTANCE  # a mistimed swing still blocks
+    np.testing.assert_allclose(path.points[-2], intercept)
+    assert path.times[-2] <= 0.6  # reaches the block point no later than the puck
+    assert _inside(_samples(path))
+
+
+def test_when_puck_is_against_side_rim_expect_a_reachable_push():
+    puck = np.array([1.0, 0.48735])
+    plan = PLANNER.prepare(puck)
+    assert plan is not None
+    assert _inside(_samples(PLANNER.strike(plan, plan.run_up)))
