@@ -35,6 +35,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seed", type=int, default=0, help="match i uses seed + i")
     parser.add_argument("--workers", type=int, default=default_workers())
     parser.add_argument(
+        "--no-compute-limit",
+        action="store_true",
+        help="do not hold late (> 20 ms) answers; times are still measured and reported",
+    )
+    parser.add_argument(
         "--output", type=Path, help="results JSON (default runs/eval/<left>_vs_<right>.json)"
     )
     args = parser.parse_args(argv)
@@ -52,9 +57,18 @@ def main(argv: list[str] | None = None) -> int:
     default = Path("runs") / "eval" / f"{_slug(args.left)}_vs_{_slug(args.right)}.json"
     output = args.output or default
     start = time.perf_counter()
-    reports = run_matches(args.left, args.right, args.matches, args.steps, args.seed, args.workers)
+    reports = run_matches(
+        args.left,
+        args.right,
+        args.matches,
+        args.steps,
+        args.seed,
+        args.workers,
+        enforce_compute_time=not args.no_compute_limit,
+    )
     summary = summarise(args.left, args.right, reports)
     summary["steps"], summary["seed"] = args.steps, args.seed
+    summary["compute_limit"] = not args.no_compute_limit
     summary["wall_s"] = round(time.perf_counter() - start, 2)
     summary["results"] = str(output)
     summary["plot"] = str(output.with_suffix(".png"))

@@ -24,6 +24,7 @@ class MatchSpec:
     steps: int
     seed: int
     index: int
+    enforce_compute_time: bool = True  # late answers are held (tournament rule)
 
 
 def play_match(spec: MatchSpec) -> dict:
@@ -51,7 +52,7 @@ def play_match(spec: MatchSpec) -> dict:
         for side, arm in arms.items():
             commands[side], compute[side] = arm.command(obs[side])
             times[side].append(compute[side])
-        result = env.step(commands, compute_time=compute)
+        result = env.step(commands, compute_time=compute if spec.enforce_compute_time else None)
         obs = result.observations
         if result.events.match_over:
             break
@@ -69,9 +70,17 @@ def play_match(spec: MatchSpec) -> dict:
 
 
 def run_matches(
-    left: str, right: str, matches: int, steps: int, seed: int = 0, workers: int = 1
+    left: str,
+    right: str,
+    matches: int,
+    steps: int,
+    seed: int = 0,
+    workers: int = 1,
+    enforce_compute_time: bool = True,
 ) -> list[dict]:
-    specs = [MatchSpec(left, right, steps, seed + i, i) for i in range(matches)]
+    specs = [
+        MatchSpec(left, right, steps, seed + i, i, enforce_compute_time) for i in range(matches)
+    ]
     if workers <= 1 or matches == 1:
         return [play_match(s) for s in specs]
     with mp.get_context("spawn").Pool(min(workers, matches)) as pool:
