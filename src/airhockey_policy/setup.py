@@ -8,7 +8,14 @@ setup(
     name=PACKAGE,
     version="0.1.0",
     packages=find_packages(exclude=["test"]),
-    package_data={PACKAGE: ["models/*.xml", "config/*.yaml"]},
+    package_data={
+        PACKAGE: [
+            "models/*.xml",
+            "config/*.yaml",
+            "checkpoints/*/agent.json",  # shipped policies (agent/registry.py)
+            "checkpoints/*/agent.pt",
+        ]
+    },
     data_files=[
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),
