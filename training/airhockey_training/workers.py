@@ -110,8 +110,11 @@ class EnvWorker:
             return
         mtime = file.stat().st_mtime
         if mtime != self._pool_mtime:
-            self._pool = OpponentPool.open(file.parent, self.config.selfplay.capacity)
-            self._pool_mtime = mtime
+            try:
+                self._pool = OpponentPool.open(file.parent, self.config.selfplay.capacity)
+                self._pool_mtime = mtime
+            except (FileNotFoundError, ValueError):
+                pass  # the learner is replacing a snapshot right now: keep the last pool
 
     def _draw_opponent(self) -> tuple[str, Any]:
         self._refresh_pool()
