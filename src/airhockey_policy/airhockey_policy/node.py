@@ -309,20 +309,27 @@ def main(args: list[str] | None = None) -> None:
     from rclpy.executors import ExternalShutdownException
 
     rclpy.init(args=args)
+    node: PolicyNode | None = None
+    code = 0
     try:
         node = PolicyNode()
-    except PolicyLoadError as exc:
-        print(f"policy_node: {exc}", file=sys.stderr, flush=True)
-        rclpy.try_shutdown()
-        sys.exit(EXIT_LOAD_FAILED)
-    try:
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
-        pass
+        pass  # SIGINT: a clean stop
+    except Exception as exc:
+        if not rclpy.ok():
+            pass  # SIGINT while starting: the shut-down context broke the construction
+        elif isinstance(exc, PolicyLoadError):
+            print(f"policy_node: {exc}", file=sys.stderr, flush=True)
+            code = EXIT_LOAD_FAILED
+        else:
+            raise
     finally:
-        node.close()
-        node.destroy_node()
+        if node is not None:
+            node.close()
+            node.destroy_node()
         rclpy.try_shutdown()
+    sys.exit(code)
 
 
 if __name__ == "__main__":
