@@ -61,7 +61,7 @@ def violations(
     Joints are checked in numpy, the dozen Cartesian numbers in plain Python (faster for k = 2).
     """
     c = CARTESIAN
-    joints = np.abs(np.hstack((q, qd))) > _JOINT_BOUNDS
+    joints = np.abs(np.concatenate((q, qd), axis=1)) > _JOINT_BOUNDS
     n = q.shape[1]
     joint_pos = joints[:, :n].any(axis=1).tolist()
     joint_vel = joints[:, n:].any(axis=1).tolist()

@@ -13,6 +13,10 @@ import numpy as np
 from airhockey_description.frames import Side
 from airhockey_description.geometry import TABLE
 
+_HALF_LENGTH = TABLE.half_length  # goal line: inner face of the end rims
+_HALF_WIDTH = TABLE.half_width
+_GOAL_HALF_WIDTH = TABLE.goal_half_width
+
 
 class ResetReason(IntEnum):
     """Values equal airhockey_msgs/GameState RESET_* constants."""
@@ -96,7 +100,7 @@ class Rules:
         vx, vy = float(velocity[0]), float(velocity[1])
         cfg = self.config
         finite = math.isfinite(x + y + vx + vy)
-        if finite and abs(x) > TABLE.half_length and abs(y) <= TABLE.goal_half_width:
+        if finite and abs(x) > _HALF_LENGTH and abs(y) <= _GOAL_HALF_WIDTH:
             scorer = Side.LEFT if x > 0 else Side.RIGHT
             self.score[scorer] += 1
             self.goals[scorer] += 1
@@ -105,8 +109,8 @@ class Rules:
             )
         if (
             not finite
-            or abs(x) > TABLE.half_length
-            or abs(y) > TABLE.half_width
+            or abs(x) > _HALF_LENGTH
+            or abs(y) > _HALF_WIDTH
             or math.hypot(vx, vy) > cfg.max_speed
         ):
             return RuleEvent(reset_reason=ResetReason.OUT_OF_BOUNDS)
