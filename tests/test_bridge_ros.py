@@ -73,7 +73,7 @@ def python_match(
 ) -> tuple[MatchEnv, list]:
     """The same match through the Python API: observations at steps 0..steps."""
     env = MatchEnv(MatchConfig(steps=steps), seed=seed)
-    history = [env.reset(**(reset or {}))]
+    history = [env.reset(seed=seed, **(reset or {}))]  # the bridge starts from reset(seed)
     for k in range(steps):
         q, qd = commander.scripted_command(k)
         command = ArmCommand(position=np.array(q), velocity=np.array(qd))

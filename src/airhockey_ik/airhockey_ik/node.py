@@ -11,7 +11,9 @@ fault holds until ``/<arm>/ik/reset_fault`` (std_srvs/Trigger).
 
 Parameters (read-only, logged at start): ``arm`` (left | right; default: the namespace),
 ``target_timeout`` (s), ``soft_limit_gain`` (1/s), ``box_margin`` (m), ``weights``
-(paper | singular_values), and the limits actually enforced (``limits.*``, informational).
+(paper | singular_values), ``lockstep`` (answer each joint state with the target made from it,
+waiting up to ``lockstep_wait`` s; see lockstep.py) and the limits actually enforced
+(``limits.*``, informational).
 """
 
 from __future__ import annotations
@@ -26,6 +28,7 @@ from rcl_interfaces.msg import (
     ParameterDescriptor,
     ParameterType,
 )
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
@@ -41,12 +44,14 @@ from airhockey_ik.ik_cycle import (
     check_frame,
     match_joints,
 )
+from airhockey_ik.lockstep import LockstepGate
 from airhockey_msgs.msg import JointCommand, MalletTarget
 from airhockey_msgs.msg import SafetyStatus as SafetyStatusMsg
 
 EXIT_BAD_CONFIG = 2
 STATUS_REPEAT = 1.0  # s of steady time between repeats of an unchanged safety status
 REJECT_LOG_PERIOD = 1.0
+LOCKSTEP_POLL = 0.005  # s of steady time between checks of a held joint state's wait
 
 
 class ConfigError(RuntimeError):
@@ -77,6 +82,16 @@ class IkNode(Node):
             "weights", "paper", ParameterType.PARAMETER_STRING,
             "IK weights: paper (0.25, 0.25, 0.5) | singular_values",
         )  # fmt: skip
+        lockstep = self._param(
+            "lockstep", False, ParameterType.PARAMETER_BOOL,
+            "answer each joint state with the target stamped with its stamp (waits up to "
+            "lockstep_wait): reproducible matches with the sim bridge in lockstep",
+        )  # fmt: skip
+        lockstep_wait = self._param(
+            "lockstep_wait", 0.5, ParameterType.PARAMETER_DOUBLE,
+            "s (steady clock) a joint state waits for its target in lockstep; keep it below the "
+            "bridge's lockstep_timeout", _range(0.02, 5.0),
+        )  # fmt: skip
         self._declare_limits()
 
         self.arm = arm or self.get_namespace().strip("/")
@@ -99,7 +114,8 @@ class IkNode(Node):
             raise ConfigError(str(exc)) from exc
         self.get_logger().info(
             f"arm={self.arm} target_timeout={timeout} soft_limit_gain={gain} "
-            f"box_margin={margin} weights={weights}; limits: position 95 % "
+            f"box_margin={margin} weights={weights} lockstep={lockstep} "
+            f"lockstep_wait={lockstep_wait}; limits: position 95 % "
             f"{[round(v, 4) for v in IIWA14.position_constraint.tolist()]} rad, velocity 95 % "
             f"{[round(v, 4) for v in IIWA14.velocity_constraint.tolist()]} rad/s, ee x > "
             f"{CARTESIAN.ee_x_min}, |y| < {CARTESIAN.ee_y_abs_max}, {CARTESIAN.ee_z_min} < z < "
@@ -122,6 +138,11 @@ class IkNode(Node):
             JointState, interfaces.joint_states(self.arm), self._on_joint_state, qos
         )
         self.create_service(Trigger, interfaces.ik_reset_fault(self.arm), self._on_reset_fault)
+        self._gate: LockstepGate | None = None
+        if lockstep:
+            self._gate = LockstepGate(lockstep_wait)
+            steady = Clock(clock_type=ClockType.STEADY_TIME)
+            self.create_timer(LOCKSTEP_POLL, self._on_lockstep_poll, clock=steady)
 
     # -- parameters -----------------------------------------------------------------------------
 
@@ -154,6 +175,11 @@ class IkNode(Node):
             self.cycle.on_target((msg.position.x, msg.position.y), msg.strategy, now)
         except RejectedInput as exc:
             self._reject(str(exc))
+        else:
+            released = None if self._gate is None else self._gate.target(_ns(msg.header.stamp))
+            if released is not None:
+                self._answer(*released)
+                return  # a held joint state answered: the bridge is there
         age = now - self._joint_state_time
         if age > self.cycle.config.target_timeout:  # targets but no bridge: say so, send nothing
             text = "no joint state yet" if self._joint_state_time < 0 else f"{age:.2f} s old"
@@ -176,15 +202,36 @@ class IkNode(Node):
             self._publish_status(msg.header.stamp, status, str(exc), latched)
             return  # no command: the bridge keeps holding the last one
         self._joint_state_time = time.monotonic()
-        result = self.cycle.on_joint_state(q, qd, self._joint_state_time)
+        if self._gate is not None:
+            ns = _ns(msg.header.stamp)
+            again = self._gate.repeat(ns)
+            if again is not None:
+                self._cmd_pub.publish(again)
+                return
+            held = (q, qd, msg.header.stamp)
+            if self._gate.joint_state(held, ns, self._joint_state_time) is None:
+                return  # answered once its target arrives, or when the wait is over
+        self._answer(q, qd, msg.header.stamp)
+
+    def _on_lockstep_poll(self) -> None:
+        assert self._gate is not None
+        released = self._gate.expired(time.monotonic())
+        if released is not None:
+            self._answer(*released)
+
+    def _answer(self, q: Any, qd: Any, stamp: Any) -> None:
+        """The one command for a joint state (and its safety status)."""
+        result = self.cycle.on_joint_state(q, qd, time.monotonic())
         out = JointCommand()
-        out.header.stamp = msg.header.stamp
+        out.header.stamp = stamp
         out.header.frame_id = self.frame
         out.name = list(JOINT_NAMES)
         out.position = result.command.position.tolist()
         out.velocity = result.command.velocity.tolist()
         self._cmd_pub.publish(out)
-        self._publish_result(msg.header.stamp, result)
+        if self._gate is not None:
+            self._gate.answered(_ns(stamp), out)
+        self._publish_result(stamp, result)
 
     def _on_reset_fault(self, _request: Trigger.Request, response: Trigger.Response):
         was_latched = self.cycle.reset_fault()
@@ -239,6 +286,10 @@ class IkNode(Node):
         if now - self._logged.get(kind, -float("inf")) >= REJECT_LOG_PERIOD:
             self._logged[kind] = now
             self.get_logger().warning(f"rejected input: {reason} ({self.rejected} so far)")
+
+
+def _ns(stamp: Any) -> int:
+    return stamp.sec * 1_000_000_000 + stamp.nanosec
 
 
 def main(args: list[str] | None = None) -> None:

@@ -143,7 +143,9 @@ class SimBridgeNode(Node):
                 raise ConfigError(f"record_mcap: cannot write {cfg.record_mcap!r}: {exc}") from exc
         for side in Side:
             self._emit(self._status_pubs[side], conv.status_msg(None, conv.to_time(0)), 0)
-        self._last = (self.env.reset(), self.env.status())
+        # The state MatchEnv(seed) starts in, as in the in-process evaluation (a second reset
+        # without a seed would place a different first puck than `seed` does there).
+        self._last = (self.env.reset(seed=cfg.seed), self.env.status())
         self._publish(*self._last)
         self.pacer.restart(time.monotonic())
 
