@@ -4,6 +4,7 @@ table-wide disturbances of the puck. Everything is off by default and driven by 
 
 from __future__ import annotations
 
+import math
 from collections import deque
 from dataclasses import dataclass
 
@@ -112,7 +113,7 @@ class ObservationNoise:
             position=reading.position + self.rng.normal(0.0, cfg.puck_position_std, 2)
             if cfg.puck_position_std > 0
             else reading.position,
-            yaw=float(reading.yaw + self.rng.normal(0.0, cfg.puck_yaw_std))
+            yaw=_wrap(reading.yaw + self.rng.normal(0.0, cfg.puck_yaw_std))
             if cfg.puck_yaw_std > 0
             else reading.yaw,
             velocity=reading.velocity,
@@ -121,5 +122,14 @@ class ObservationNoise:
         return noisy, True
 
     def opponent(self, position: np.ndarray) -> np.ndarray:
+        """The opponent's mallet point with noise on x and y (its height is known)."""
         std = self.config.opponent_mallet_std
-        return position + self.rng.normal(0.0, std, 3) if std > 0 else position
+        if std <= 0:
+            return position
+        noisy = position.copy()
+        noisy[:2] += self.rng.normal(0.0, std, 2)
+        return noisy
+
+
+def _wrap(angle: float) -> float:
+    return math.atan2(math.sin(angle), math.cos(angle))

@@ -9,11 +9,12 @@ here on a copy of its spec, so the shared file stays a plain kinematic/dynamic d
   integrates ctrl, so an affine-in-time set point over the 20 substeps is one (act, slope) pair
   and the substeps run inside one mj_step call (see control.py, match.py).
 - The passive mallet joints get the challenge's small PD (Kp 4, Kd 0.31) as integrator
-  actuators whose target keeps the mallet axis vertical (targets ramped over the cycle).
+  actuators whose target keeps the mallet axis vertical (ramped over the cycle, with a velocity
+  reference, see match.py).
 - Only the mallet collides, and only with the puck. Not with the rims: the constraint monitor's
   end-effector box is exactly the region where the mallet clears the rims (|y| < 0.519 - r and
   x > 1.51 - 0.974 + r in the robot frame), so rim contact could only happen to an arm already
-  out of bounds, and leaving it out makes the contact-gating bound in match.py tight. Mallet
+  out of bounds (and penalised); leaving it out saves 20 mallet-rim tests per substep. Mallet
   contacts are frictionless (priority 2), so they use condim 1: the same physics, fewer rows.
 - Visual-only geoms (contype = conaffinity = 0, massless) are dropped from the physics model
   (they cost kinematics time at every substep); render.py builds the model with them. Bodies
