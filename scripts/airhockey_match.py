@@ -170,8 +170,12 @@ class ArmTrace:
     commands: dict[int, float] = field(default_factory=dict)
     joints: dict[int, np.ndarray] = field(default_factory=dict)
 
-    def latencies(self, arrivals: dict[int, float]) -> list[float]:
-        return [t - self.observed[s] for s, t in arrivals.items() if s in self.observed]
+    def latencies(self, arrivals: dict[int, float], steps: int) -> list[float]:
+        """Of the observations a step answered (not the final one, published after the end)."""
+        last = (steps - 1) * round(CONTROL_DT * 1e9)
+        return [
+            t - self.observed[s] for s, t in arrivals.items() if s in self.observed and s <= last
+        ]
 
 
 class Observer:
@@ -372,6 +376,7 @@ def arm_summary(report: dict, arm: str) -> dict[str, Any]:
         "penalty_points": a["penalty_points"],
         "violations": a["violations"],
         "held_commands": a["held_commands"],
+        "limiter_cycles": a["limiter_cycles"],
     }
 
 
@@ -556,8 +561,8 @@ def finish(
     latency: dict[str, Any] = {}
     for arm, trace in observer.traces.items():
         latency[arm] = {
-            "observation_to_command": percentiles_ms(trace.latencies(trace.commands)),
-            "observation_to_target": percentiles_ms(trace.latencies(trace.targets)),
+            "observation_to_command": percentiles_ms(trace.latencies(trace.commands, opts.steps)),
+            "observation_to_target": percentiles_ms(trace.latencies(trace.targets, opts.steps)),
         }
         if run_dir is not None:
             log = run_dir / f"{arm}.policy_node.log"
