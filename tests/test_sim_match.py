@@ -241,3 +241,23 @@ def test_when_the_puck_is_absurdly_fast_in_the_sim_expect_an_out_of_bounds_reset
     assert result.events.reset_reason is ResetReason.OUT_OF_BOUNDS
     assert result.game.score == {Side.LEFT: 0, Side.RIGHT: 0}
     assert abs(result.puck_world.position[1]) < 0.4  # a new puck, back on the table
+
+
+def test_when_observations_are_modified_by_the_caller_expect_the_sim_unaffected():
+    config = MatchConfig(rules_enabled=False)
+    config.noise[Side.RIGHT] = NoiseConfig(latency_steps=(2, 2), tracking_loss_hazard=1e-3)
+    reference, scribbled = MatchEnv(config, seed=4), MatchEnv(config, seed=4)
+    for env in (reference, scribbled):
+        env.reset(puck_position=[0.2, 0.1], puck_velocity=[0.3, -0.2])
+    for k in range(60):
+        command = {
+            s: ArmCommand(reference.initial_q + 0.02 * np.sin(0.2 * k), np.zeros(7)) for s in Side
+        }
+        expected = reference.step(command).observations
+        got = scribbled.step(command).observations
+        for side in Side:
+            for name in ("puck_position", "puck_velocity", "joint_positions", "joint_velocities"):
+                np.testing.assert_array_equal(
+                    getattr(got[side], name), getattr(expected[side], name)
+                )
+                getattr(got[side], name)[:] = 99.0  # a careless consumer

@@ -503,7 +503,7 @@ class MatchEnv:
         if ee_world is None:
             ee_world = d.site_xpos[self._ee_sites].tolist()
         q = self._q_view.copy()
-        qd = self._qd_f
+        qd = self._qd_f.copy()  # the filter state itself must not leak out
         px, py, pz = puck.position.tolist()
         vx, vy, w = puck.velocity.tolist()
         obs = {}
@@ -520,10 +520,11 @@ class MatchEnv:
                     velocity=np.array([c * vx, c * vy, w]),
                 )
             )
-            obs[side] = ArmObservation(  # arrays are fresh each step; treat them as read-only
-                puck_position=reading.position,
+            obs[side] = ArmObservation(  # fresh arrays: callers may keep or modify them
+                # a delayed or held reading is shared with the noise buffer: hand out copies
+                puck_position=reading.position.copy() if noise.enabled else reading.position,
                 puck_yaw=reading.yaw,
-                puck_velocity=reading.velocity,
+                puck_velocity=reading.velocity.copy() if noise.enabled else reading.velocity,
                 puck_tracked=tracked,
                 joint_positions=q[i],
                 joint_velocities=qd[i],
