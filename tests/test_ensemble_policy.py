@@ -160,6 +160,13 @@ def test_when_output_expect_strategy_is_the_active_one():
     command = policy.act(make_obs(-0.4, step=4))
     assert command.strategy is Strategy.AGGRESSIVE is policy.active
     assert members[Strategy.AGGRESSIVE].acts[-1] == 4
+    # Steps 0-2 balanced; the reset at step 3 switched at once; step 4 aggressive too.
+    assert policy.steps_played == {
+        Strategy.BALANCED: 3,
+        Strategy.AGGRESSIVE: 2,
+        Strategy.DEFENSIVE: 0,
+    }
+    assert policy.switches == 1
 
 
 def test_when_a_member_lacks_smoothing_handover_expect_type_error():

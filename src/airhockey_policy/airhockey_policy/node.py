@@ -227,9 +227,11 @@ class PolicyNode(Node):
         active = getattr(self.policy, "active", None)
         estimate = getattr(self.policy, "estimate", None)
         if active is not None and estimate is not None:
+            played = getattr(self.policy, "steps_played", {})
+            usage = ", ".join(f"{s.name.lower()} {n}" for s, n in played.items())
             line += (
                 f"; active {active.name.lower()}, estimated score {estimate.score}, "
-                f"expected penalty {estimate.penalty:.2f}"
+                f"expected penalty {estimate.penalty:.2f}, steps played: {usage}"
             )
         return line
 

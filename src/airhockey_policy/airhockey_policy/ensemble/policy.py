@@ -78,6 +78,8 @@ class EnsemblePolicy:
         self._prev_obs: ArmObservation | None = None
         self._last_target: np.ndarray | None = None
         self._fresh = True  # the next act() is the first of an episode
+        self.steps_played: dict[Strategy, int] = dict.fromkeys(STRATEGIES, 0)  # this match
+        self.switches = 0  # changes of the active strategy this match
 
     @property
     def estimate(self) -> ScoreEstimate:
@@ -93,6 +95,8 @@ class EnsemblePolicy:
         self._prev_obs = obs
         self._last_target = None
         self._fresh = True
+        self.steps_played = dict.fromkeys(STRATEGIES, 0)
+        self.switches = 0
 
     def act(self, obs: ArmObservation) -> MalletTargetCommand:
         if self._prev_obs is None:
@@ -115,6 +119,7 @@ class EnsemblePolicy:
         target = np.asarray(commands[self.active].position, dtype=np.float64)[:2].copy()
         self._last_target = target
         self._prev_obs = obs
+        self.steps_played[self.active] += 1
         return MalletTargetCommand(position=target, strategy=self.active)
 
     def _wanted(self, obs: ArmObservation) -> Strategy:
@@ -132,3 +137,4 @@ class EnsemblePolicy:
         if self._last_target is not None:
             self.members[strategy].continue_smoothing_from(self._last_target)
         self.active = strategy
+        self.switches += 1
