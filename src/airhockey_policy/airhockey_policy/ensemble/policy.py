@@ -101,14 +101,16 @@ class EnsemblePolicy:
     def act(self, obs: ArmObservation) -> MalletTargetCommand:
         if self._prev_obs is None:
             self.reset(obs)
-        at_reset = self._fresh
-        if not self._fresh and detect_puck_reset(self._prev_obs, obs):
+        if self._fresh:  # the match start: reset() has set everything up
+            at_reset = True
+        elif detect_puck_reset(self._prev_obs, obs):
             self._estimator.puck_reset(self._prev_obs, obs, self.active)
             for member in self.members.values():
                 member.reset(obs)
             at_reset = True
-        elif not self._fresh:
+        else:
             self._estimator.observe(obs, self.active)
+            at_reset = False
         self._fresh = False
         wanted = self._wanted(obs)
         if wanted is not self.active and (
