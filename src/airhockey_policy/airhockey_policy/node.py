@@ -27,7 +27,8 @@ from dataclasses import dataclass
 from typing import Any, Protocol
 
 import numpy as np
-from airhockey_description.frames import BASE_OFFSET_X
+from airhockey_description.frames import BASE_HEIGHT, BASE_OFFSET_X
+from airhockey_description.geometry import TABLE
 from airhockey_description.limits import N_JOINTS
 from airhockey_description.types import ArmObservation, MalletTargetCommand
 from builtin_interfaces.msg import Time
@@ -55,6 +56,7 @@ from airhockey_policy.worker import LatestOnlyWorker
 
 EXIT_LOAD_FAILED = 2
 REJECT_LOG_PERIOD = 1.0  # s between log lines for one kind of rejected input
+MALLET_Z = TABLE.mallet_height - BASE_HEIGHT  # ee height in a robot frame (0.1645 m)
 
 
 class Policy(Protocol):
@@ -106,7 +108,7 @@ def warm_up(policy: Policy, spec: str) -> None:
         puck_tracked=True,
         joint_positions=np.zeros(N_JOINTS),
         joint_velocities=np.zeros(N_JOINTS),
-        opponent_mallet=np.array([2 * BASE_OFFSET_X - 0.65, 0.0, 0.1645]),
+        opponent_mallet=np.array([2 * BASE_OFFSET_X - 0.65, 0.0, MALLET_Z]),
         time=0.0,
         step=0,
     )
