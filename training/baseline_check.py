@@ -4,6 +4,7 @@
   python training/baseline_check.py --rim 40                            # rim restitution
   python training/baseline_check.py --predictor 30                      # crossing errors
   python training/baseline_check.py --aim 20                            # shot direction bias
+  python training/baseline_check.py --shots 40                          # goals per shot vs hold
 
 Each arm runs its policy and its own CommandGuard, as in deployment; the compute time of a step
 is policy.act + guard.step, measured per arm; policy.act is also timed in thread CPU time,
@@ -264,6 +265,46 @@ def measure_aim(n: int, seed: int) -> dict:
     }
 
 
+def measure_conversion(n: int, seed: int) -> dict:
+    """One shot per episode at a resting puck drawn from the start distribution (SPEC 4) on the
+    baseline's half, against hold: how often it scores, and how long it takes."""
+    frame = BASE_FRAMES[Side.LEFT]
+    rng = np.random.default_rng(seed)
+    steps_to_goal, misses = [], []
+    for i in range(n):
+        puck = np.array([frame.to_robot(np.array([-rng.uniform(0.2, 0.7), 0.0, 0.0]))[0], 0.0])
+        puck[1] = rng.uniform(-0.39105, 0.39105)
+        env = MatchEnv(MatchConfig(steps=400), seed=seed + i)
+        obs = env.reset(puck_position=frame.to_world(np.array([*puck, 0.0]))[:2])
+        players = {Side.LEFT: _player("baseline"), Side.RIGHT: _player("hold")}
+        for side, p in players.items():
+            p.guard.reset(obs[side].joint_positions)
+            p.policy.reset(obs[side])
+        scored = None
+        for k in range(400):
+            commands = {}
+            for side, p in players.items():
+                o = obs[side]
+                target = p.policy.act(o).position
+                commands[side] = p.guard.step(target, o.joint_positions, o.joint_velocities).command
+            res = env.step(commands)
+            obs = res.observations
+            if res.events.reset_reason is not None and int(res.events.reset_reason) != 0:
+                scored = k + 1 if res.events.goal_by is Side.LEFT else None
+                break
+        if scored is None:
+            misses.append([round(float(v), 3) for v in puck])
+        else:
+            steps_to_goal.append(scored)
+    return {
+        "shots": n,
+        "goals": len(steps_to_goal),
+        "steps_to_goal_mean": float(np.mean(steps_to_goal)) if steps_to_goal else None,
+        "steps_to_goal_max": int(max(steps_to_goal)) if steps_to_goal else None,
+        "missed_from": misses,
+    }
+
+
 def measure_predictor(n: int, seed: int, noise: float = 0.0) -> dict:
     """Crossing error (robot x = 0.9, left arm) for random one-bounce shots, predicted 0.16 s
     after the shot (before the bounce) and 5 readings after the bounce."""
@@ -325,6 +366,7 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--rim", type=int, default=0, help="rim bounces to measure")
     ap.add_argument("--predictor", type=int, default=0, help="one-bounce shots to predict")
+    ap.add_argument("--shots", type=int, default=0, help="single shots vs hold (conversion)")
     ap.add_argument("--aim", type=int, default=0, help="shots to fit the aim bias with")
     ap.add_argument("--noise", type=float, default=0.0, help="puck reading noise for --predictor")
     args = ap.parse_args()
@@ -332,6 +374,9 @@ def main() -> None:
     if args.rim:
         out["rim"] = measure_rim(args.rim, args.seed)
         print(out["rim"])
+    if args.shots:
+        out["conversion"] = measure_conversion(args.shots, args.seed)
+        print(out["conversion"])
     if args.aim:
         out["aim"] = measure_aim(args.aim, args.seed)
         print(out["aim"])
