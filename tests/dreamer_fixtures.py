@@ -2,20 +2,42 @@
 
 from __future__ import annotations
 
-import numpy as np
+from collections.abc import Iterator
 
+import numpy as np
+import pytest
+import torch
 from airhockey_policy.dreamer.config import DreamerConfig, preset
 from airhockey_policy.dreamer.replay import Replay
 
 OBS, ACT = 6, 2
 
 
+@pytest.fixture(autouse=True)
+def one_torch_thread() -> Iterator[None]:
+    """Tiny models run fastest on one thread; on a loaded 2-core host two threads spin."""
+    before = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(before)
+
+
 def tiny_config(**overrides: object) -> DreamerConfig:
     """A few-thousand-parameter model with the reference structure (fast on CPU)."""
     values = {
-        "deter": 32, "hidden": 16, "classes": 4, "stoch": 4, "units": 16, "blocks": 4,
-        "bins": 31, "batch_size": 4, "batch_length": 8, "imag_horizon": 3,
-        "replay_capacity": 4_000, "warmup": 0, "lr": 1e-3,
+        "deter": 32,
+        "hidden": 16,
+        "classes": 4,
+        "stoch": 4,
+        "units": 16,
+        "blocks": 4,
+        "bins": 31,
+        "batch_size": 4,
+        "batch_length": 8,
+        "imag_horizon": 3,
+        "replay_capacity": 4_000,
+        "warmup": 0,
+        "lr": 1e-3,
     }
     values.update(overrides)
     return preset("size1m", **values)

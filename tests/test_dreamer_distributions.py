@@ -5,7 +5,6 @@ from __future__ import annotations
 import math
 
 import torch
-
 from airhockey_policy.dreamer.distributions import (
     BoundedNormal,
     categorical_kl,
@@ -19,6 +18,7 @@ from airhockey_policy.dreamer.distributions import (
     twohot_mean,
     unimix_logprobs,
 )
+from dreamer_fixtures import one_torch_thread  # noqa: F401 (autouse fixture)
 
 
 def test_when_symexp_of_symlog_expect_identity_over_many_magnitudes():
@@ -78,8 +78,12 @@ def test_when_unimix_is_applied_expect_every_class_at_least_mix_over_classes():
 
 
 def test_when_distributions_are_equal_expect_zero_kl_else_positive_sum_over_groups():
-    logp = unimix_logprobs(torch.randn(5, 3 * 4, generator=torch.Generator().manual_seed(1)), 4, 0.01)
-    logq = unimix_logprobs(torch.randn(5, 3 * 4, generator=torch.Generator().manual_seed(2)), 4, 0.01)
+    logp = unimix_logprobs(
+        torch.randn(5, 3 * 4, generator=torch.Generator().manual_seed(1)), 4, 0.01
+    )
+    logq = unimix_logprobs(
+        torch.randn(5, 3 * 4, generator=torch.Generator().manual_seed(2)), 4, 0.01
+    )
     assert categorical_kl(logp, logp).abs().max() < 1e-6
     kl = categorical_kl(logp, logq)
     assert kl.shape == (5,) and bool((kl > 0).all())

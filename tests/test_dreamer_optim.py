@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 import torch
-
 from airhockey_policy.dreamer.optim import LaProp, agc_
+from dreamer_fixtures import one_torch_thread  # noqa: F401 (autouse fixture)
 
 
 def test_when_gradient_exceeds_clip_times_param_norm_expect_rescaled_to_the_limit():

@@ -4,9 +4,14 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from dreamer_fixtures import ACT, OBS, filled_replay, tiny_config
-
 from airhockey_policy.dreamer.replay import Replay
+from dreamer_fixtures import (
+    ACT,
+    OBS,
+    filled_replay,
+    one_torch_thread,  # noqa: F401 (autouse fixture)
+    tiny_config,
+)
 
 
 def _add(replay: Replay, env: int, t: int) -> None:

@@ -3,12 +3,12 @@
 from __future__ import annotations
 
 import torch
-
 from airhockey_policy.dreamer.actor_critic import PercentileNorm, lambda_return
+from dreamer_fixtures import one_torch_thread  # noqa: F401 (autouse fixture)
 
 
 def _reference(last, term, rew, boot, disc, lam):
-    """R_t = r_{t+1} + live_{t+1} ((1 - cont_{t+1}) boot_{t+1} + cont_{t+1} R_{t+1}), per element."""
+    """R_t = r_{t+1} + live_{t+1} ((1 - cont_{t+1}) boot_{t+1} + cont_{t+1} R_{t+1})."""
     n, t_len = rew.shape
     out = torch.zeros(n, t_len - 1)
     for i in range(n):
@@ -77,4 +77,6 @@ def test_when_returns_are_small_expect_scale_limited_to_one_else_ema_of_p95_minu
 def test_when_normaliser_updates_once_expect_one_percent_step_toward_percentiles():
     norm = PercentileNorm(decay=0.99, limit=1.0, lo=5.0, hi=95.0)
     norm.update(torch.linspace(0.0, 100.0, 101))
-    assert torch.allclose(norm.lo, torch.tensor(0.05)) and torch.allclose(norm.hi, torch.tensor(0.95))
+    assert torch.allclose(norm.lo, torch.tensor(0.05)) and torch.allclose(
+        norm.hi, torch.tensor(0.95)
+    )

@@ -25,7 +25,7 @@ from airhockey_policy.dreamer.checkpoint import save_checkpoint
 from airhockey_policy.dreamer.config import DreamerConfig, preset
 from airhockey_policy.dreamer.inference import Policy
 from airhockey_policy.dreamer.replay import Replay
-from pendulum_task import ACT_DIM, OBS_DIM, SOLVED_RETURN, PendulumBatch
+from pendulum_task import ACT_DIM, OBS_DIM, SOLVED_RETURN, PendulumBatch, PendulumParams
 
 
 @dataclass
@@ -36,6 +36,7 @@ class CheckConfig:
     random_steps: int = 1_000  # uniform random actions before learning starts
     eval_every: int = 1_000
     eval_episodes: int = 4
+    episode_steps: int = 200
     size: str = "size1m"
     # Deviations from the reference (lr 4e-5, warm-up 1000, chunks of 64, imagination from
     # every replayed step, ratio 512) that fit the check into about an hour on two shared CPU
@@ -64,9 +65,9 @@ class Row:
     episode_return: float
 
 
-def evaluate(agent: DreamerAgent, episodes: int, seed: int) -> float:
+def evaluate(agent: DreamerAgent, episodes: int, seed: int, episode_steps: int = 200) -> float:
     """Mean return of the deterministic policy over `episodes` parallel episodes."""
-    env = PendulumBatch(episodes, seed=seed)
+    env = PendulumBatch(episodes, seed=seed, params=PendulumParams(episode_steps=episode_steps))
     policy = Policy(agent, n_envs=episodes, seed=seed, deterministic=True)
     obs, first = env.reset(), np.ones(episodes, bool)
     done: list[float] = []
@@ -85,7 +86,9 @@ def train(
     agent = DreamerAgent(dcfg, OBS_DIM, ACT_DIM, device="cpu", seed=cfg.seed)
     replay = Replay(dcfg, OBS_DIM, ACT_DIM, n_envs=cfg.envs, seed=cfg.seed)
     ratio = TrainRatio(dcfg.train_ratio, dcfg.batch_size * dcfg.batch_length)
-    env = PendulumBatch(cfg.envs, seed=cfg.seed)
+    env = PendulumBatch(
+        cfg.envs, seed=cfg.seed, params=PendulumParams(episode_steps=cfg.episode_steps)
+    )
     policy = Policy(agent, n_envs=cfg.envs, seed=cfg.seed + 1)
     rng = np.random.default_rng(cfg.seed + 2)
     rows: list[Row] = []
@@ -117,7 +120,7 @@ def train(
                 metrics.append(agent.update(replay))
         if cfg.eval_every and steps >= next_eval:
             next_eval += cfg.eval_every
-            ret = evaluate(agent, cfg.eval_episodes, seed=10_000 + steps)
+            ret = evaluate(agent, cfg.eval_episodes, 10_000 + steps, cfg.episode_steps)
             emit(Row("eval", steps, agent.updates, time.perf_counter() - start, ret))
     return agent, rows, metrics
 

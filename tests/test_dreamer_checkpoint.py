@@ -1,0 +1,108 @@
+"""Checkpoints: full round trip, atomic writes under a simulated kill, clear errors on mismatch."""
+
+from __future__ import annotations
+
+import pytest
+import torch
+from airhockey_policy.dreamer import checkpoint as ckpt
+from airhockey_policy.dreamer.agent import DreamerAgent
+from airhockey_policy.dreamer.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
+from dreamer_fixtures import (
+    ACT,
+    OBS,
+    filled_replay,
+    one_torch_thread,  # noqa: F401 (autouse fixture)
+    tiny_config,
+)
+
+
+def _trained_agent(seed: int = 0) -> DreamerAgent:
+    cfg = tiny_config()
+    agent = DreamerAgent(cfg, OBS, ACT, seed=seed)
+    replay = filled_replay(cfg)
+    for _ in range(2):
+        agent.update(replay)
+    agent.extra["env_steps"] = 1234
+    return agent
+
+
+def _same_weights(a: DreamerAgent, b: DreamerAgent) -> bool:
+    return all(
+        torch.equal(x, y)
+        for name in a.modules()
+        for x, y in zip(
+            a.modules()[name].state_dict().values(),
+            b.modules()[name].state_dict().values(),
+            strict=True,
+        )
+    )
+
+
+def test_when_saved_and_loaded_expect_same_weights_counters_and_next_update(tmp_path):
+    agent = _trained_agent()
+    path = tmp_path / "agent.pt"
+    save_checkpoint(path, agent)
+    loaded = load_checkpoint(path, expect_config=agent.config, expect_dims=(OBS, ACT))
+    assert _same_weights(agent, loaded)
+    assert loaded.updates == 2 and loaded.extra == {"env_steps": 1234}
+    assert torch.equal(loaded.retnorm.hi, agent.retnorm.hi)
+    # Optimiser moments and RNG state came along: the next update is bit-identical.
+    m1 = agent.update(filled_replay(agent.config, seed=5))
+    m2 = loaded.update(filled_replay(agent.config, seed=5))
+    assert m1 == m2
+
+
+def test_when_killed_during_write_expect_previous_checkpoint_still_loadable(tmp_path, monkeypatch):
+    path = tmp_path / "agent.pt"
+    first = _trained_agent()
+    save_checkpoint(path, first)
+    real_save = torch.save
+
+    def dying_save(obj, f):
+        real_save({"partial": torch.zeros(10)}, f)  # some bytes reach the temp file, then...
+        raise KeyboardInterrupt("killed mid-write")
+
+    monkeypatch.setattr(ckpt.torch, "save", dying_save)
+    second = _trained_agent(seed=1)
+    with pytest.raises(KeyboardInterrupt):
+        save_checkpoint(path, second)
+    monkeypatch.setattr(ckpt.torch, "save", real_save)
+    assert _same_weights(load_checkpoint(path), first)
+    assert [p.name for p in tmp_path.iterdir()] == ["agent.pt"]  # no temp file left behind
+
+
+def test_when_config_differs_expect_error_naming_the_field(tmp_path):
+    agent = _trained_agent()
+    save_checkpoint(tmp_path / "a.pt", agent)
+    with pytest.raises(CheckpointError, match="imag_horizon"):
+        load_checkpoint(tmp_path / "a.pt", expect_config=tiny_config(imag_horizon=7))
+
+
+def test_when_dims_differ_expect_clear_error(tmp_path):
+    save_checkpoint(tmp_path / "a.pt", _trained_agent())
+    with pytest.raises(CheckpointError, match=r"\(obs_dim, act_dim\)"):
+        load_checkpoint(tmp_path / "a.pt", expect_dims=(40, 2))
+
+
+def test_when_tensor_shape_was_tampered_expect_error_naming_the_tensor(tmp_path):
+    path = tmp_path / "a.pt"
+    save_checkpoint(path, _trained_agent())
+    payload = torch.load(path, weights_only=True)
+    key = next(iter(payload["modules"]["actor"]))
+    payload["modules"]["actor"][key] = torch.zeros(3, 3)
+    torch.save(payload, path)
+    with pytest.raises(CheckpointError, match=f"actor.{key}.*shape"):
+        load_checkpoint(path)
+
+
+@pytest.mark.parametrize("content", [b"", b"not a checkpoint at all", b"PK\x03\x04garbage"])
+def test_when_file_is_torn_or_foreign_expect_checkpoint_error(tmp_path, content):
+    path = tmp_path / "bad.pt"
+    path.write_bytes(content)
+    with pytest.raises(CheckpointError):
+        load_checkpoint(path)
+
+
+def test_when_file_is_missing_expect_checkpoint_error(tmp_path):
+    with pytest.raises(CheckpointError, match="no checkpoint"):
+        load_checkpoint(tmp_path / "missing.pt")
