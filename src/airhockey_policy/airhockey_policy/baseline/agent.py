@@ -1,8 +1,10 @@
 """BaselinePolicy: the scripted opponent (SPEC 8) behind the same interface as every agent.
 
 Per control step: track the puck (Kalman filter on the observed position), pick a tactic, rebuild
-the tactic's path every `replan_every` steps and return the path point one step ahead as the
-mallet target. It sees only the agent's observation; the IK and command guard do the rest.
+the tactic's path every `replan_every` steps and return the path's next point as the mallet
+target. It sees only the agent's observation; the IK and command guard do the rest. Paths are
+planned for the mallet cylinder's centre; the target handed out is the ee point that puts the
+cylinder there.
 """
 
 from __future__ import annotations
@@ -16,7 +18,7 @@ from airhockey_ik.kinematics import ArmKinematics
 
 from .planner import Path, Planner, PlannerConfig, ShotPlan
 from .predictor import CONTROL_DT, PuckModel, PuckPredictor, PuckTracker, TrackerConfig
-from .tactics import Tactic, TacticConfig, TacticMachine, assess, slow_counter
+from .tactics import Situation, Tactic, TacticConfig, TacticMachine, assess, slow_counter
 
 
 @dataclass(frozen=True)
@@ -52,8 +54,9 @@ class BaselinePolicy:
         self.tracker = PuckTracker(self.config.tracker, predictor)
         self.machine = TacticMachine(self.config.tactics)
         self.planner = Planner(self.config.planner, self.config.model)
-        self._target = np.array(self.config.planner.ready_position, dtype=float)
-        self._path = Path.hold(self._target)
+        self._point = np.array(self.config.planner.ready_position, dtype=float)  # path space
+        self._target = self._ee_for(self._point)  # what act() last returned (ee point)
+        self._path = Path.hold(self._point)
         self._path_time = 0.0
         self._since_plan = 0
         self._phase = _Phase.FREE
@@ -67,13 +70,16 @@ class BaselinePolicy:
         return self.machine.tactic
 
     def reset(self, obs: ArmObservation) -> None:
-        """New match: forget the puck track and the plan; start from the measured mallet."""
+        """New match or new puck: forget the puck track and the plan; start from the measured
+        mallet (an unusable joint reading keeps the last target)."""
         self.tracker = PuckTracker(self.config.tracker, self.predictor)
         self.machine.reset()
         self._slow_steps = 0
         mallet = self._mallet(obs)
-        self._target = mallet if mallet is not None else self._target
-        self._path = Path.hold(self._target)
+        if mallet is not None:
+            self._point = mallet
+            self._target = self._ee_for(mallet)
+        self._path = Path.hold(self._point)
         self._path_time = 0.0
         self._since_plan = self.config.replan_every  # plan at the first act()
         self._phase = _Phase.FREE
@@ -98,15 +104,15 @@ class BaselinePolicy:
             self._phase = _Phase.FREE
             self._since_plan = self.config.replan_every
         self._since_plan += 1
-        opponent = np.asarray(obs.opponent_mallet, dtype=float)[:2]
+        opponent = _opponent_xy(obs.opponent_mallet)
         self._advance_phase(mallet)
         if self._phase is not _Phase.STRIKE and self._since_plan >= self.config.replan_every:
             self._replan(tactic, mallet, situation, opponent)
         self._path_time += CONTROL_DT
-        target = self._path.sample(self._path_time)
-        target = self.planner.clip(self._ee_for(target))
+        point = self._path.sample(self._path_time)
+        target = self.planner.clip(self._ee_for(point))
         if np.all(np.isfinite(target)):
-            self._target = target
+            self._point, self._target = point, target
         return MalletTargetCommand(self._target.copy(), self.strategy)
 
     def _mallet(self, obs: ArmObservation) -> np.ndarray | None:
@@ -138,11 +144,13 @@ class BaselinePolicy:
             self._phase = _Phase.FREE
             self._since_plan = self.config.replan_every
 
-    def _replan(self, tactic: Tactic, mallet: np.ndarray, situation, opponent: np.ndarray) -> None:
+    def _replan(
+        self, tactic: Tactic, mallet: np.ndarray, situation: Situation, opponent: np.ndarray
+    ) -> None:
         self._since_plan = 0
         self._path_time = 0.0
         puck = situation.puck
-        start = self._target  # continue from the last commanded point: no jump in the target
+        start = self._point  # continue from the last commanded point: no jump in the target
         crossing = situation.crossing
         if tactic is Tactic.DEFEND and crossing is not None:
             self._path = self.planner.defend(
@@ -167,3 +175,12 @@ class BaselinePolicy:
     def _time_to_reach(self, mallet: np.ndarray, point: np.ndarray) -> float:
         c = self.config.planner
         return float(np.hypot(*(point - mallet))) / c.travel_speed + c.run_up / c.hit_speed
+
+
+def _opponent_xy(reading: object) -> np.ndarray:
+    """Opponent mallet xy, or NaN (ignored when aiming) if the reading is unusable."""
+    try:
+        xy = np.asarray(reading, dtype=float).reshape(-1)[:2]
+    except (TypeError, ValueError):
+        xy = np.empty(0)
+    return xy if xy.shape == (2,) else np.full(2, np.nan)
