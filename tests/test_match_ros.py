@@ -15,8 +15,10 @@ import sys
 import types
 from pathlib import Path
 
+import numpy as np
 import pytest
 import yaml
+from airhockey_description.frames import Side
 from airhockey_description.limits import JOINT_NAMES
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from ros_harness import REPO
@@ -37,19 +39,45 @@ DEEP_LATCHED = QoSProfile(
     depth=500,
     durability=DurabilityPolicy.TRANSIENT_LOCAL,
 )
+STEP_NS = 20_000_000
 COMPARED = ("score", "goals", "faults", "penalty_points", "violations", "limiter_cycles")
 
 
-def in_process_match(left: str, right: str, steps: int, seed: int, monkeypatch) -> dict:
-    """training/evaluate.py's match, without charging computation time (as lockstep does not):
-    on this shared machine a policy step can take over 20 ms, which the in-process run would
-    hold and penalise, making it depend on the load."""
+def in_process_match(left: str, right: str, steps: int, seed: int, monkeypatch) -> tuple:
+    """training/evaluate.py's match and the observations of every step.
+
+    Computation time is not charged (lockstep does not charge it either): on this shared
+    machine a policy step can take over 20 ms, which the in-process run would hold and
+    penalise, making its result depend on the load.
+    """
     sys.path.insert(0, str(REPO / "training"))
+    from airhockey_sim_bridge.sim.match import MatchEnv
     from airhockey_training import arm
     from airhockey_training.evaluation import MatchSpec, play_match
 
     monkeypatch.setattr(arm, "time", types.SimpleNamespace(perf_counter=lambda: 0.0))
-    return play_match(MatchSpec(left, right, steps, seed, 0))
+    history: list[dict] = []
+    step = MatchEnv.step
+
+    def recording_step(env, *args, **kwargs):
+        result = step(env, *args, **kwargs)
+        history.append(result.observations)
+        return result
+
+    monkeypatch.setattr(MatchEnv, "step", recording_step)
+    return play_match(MatchSpec(left, right, steps, seed, 0)), history
+
+
+def recorded_states(path: Path) -> dict[str, dict[int, object]]:
+    """Per topic, the message of each stamp in an MCAP recording of the bridge."""
+    from airhockey_sim_bridge.recording import read_messages
+
+    out: dict[str, dict[int, object]] = {}
+    for topic, _log_time, msg in read_messages(path):
+        header = getattr(msg, "header", None)
+        if header is not None:
+            out.setdefault(topic, {})[stamp_ns(msg)] = msg
+    return out
 
 
 def run_match_script(ros_processes, tmp_path: Path, *args: str, timeout: float = 300.0) -> dict:
@@ -63,22 +91,30 @@ def run_match_script(ros_processes, tmp_path: Path, *args: str, timeout: float =
 def test_when_lockstep_match_runs_over_ros_expect_in_process_result_and_latency_measured(
     ros_processes, tmp_path, monkeypatch
 ):
-    seed, steps = 3, 600  # seed 3: the right arm scores within 600 steps
+    seed, steps = 3, 500
+    mcap = tmp_path / "match.mcap"
     summary = run_match_script(
         ros_processes,
         tmp_path,
-        *("--left", "baseline", "--opponent", "baseline"),
+        *("--left", "baseline", "--opponent", "baseline", "--record", str(mcap)),
         *("--steps", str(steps), "--seed", str(seed), "--log-dir", str(tmp_path / "runs")),
     )
-    reference = in_process_match("baseline", "baseline", steps, seed, monkeypatch)
-    assert summary["match_over"] and summary["steps"] == steps
+    reference, history = in_process_match("baseline", "baseline", steps, seed, monkeypatch)
+    assert summary["match_over"] and summary["steps"] == steps == len(history)
     for arm in ("left", "right"):
         ros, local = summary["arms"][arm], reference["arms"][arm]
         assert {k: ros[k] for k in COMPARED} == {k: local[k] for k in COMPARED}, arm
         assert ros["late_commands"] == 0 and ros["held_commands"] == 0
-    assert sum(reference["arms"][a]["goals"] for a in ("left", "right")) >= 1, (
-        "the seed no longer produces a goal: choose one that does, or the score check is empty"
-    )
+    recording = recorded_states(mcap)
+    for side in Side:
+        joints, pucks = recording[ifc.joint_states(side)], recording[ifc.puck(side)]
+        for k, observations in enumerate(history, start=1):
+            obs, ns = observations[side], k * STEP_NS
+            np.testing.assert_array_equal(joints[ns].position, obs.joint_positions, f"step {k}")
+            puck = [pucks[ns].position.x, pucks[ns].position.y]
+            np.testing.assert_array_equal(puck, obs.puck_position, f"step {k}")
+        travel = np.ptp([o[side].joint_positions for o in history], axis=0).max()
+        assert travel > 0.05, "the arms barely moved: the comparison would say little"
     for arm in ("left", "right"):
         latency = summary["latency"][arm]["observation_to_command"]
         assert latency["count"] == steps  # every answered observation was measured
@@ -156,7 +192,7 @@ def test_when_policy_node_is_killed_expect_ik_holding_match_going_on_and_restart
     )
     after = [c for c in commands.messages if stamp_ns(c) > killed_at]
     assert launcher.alive(), "the launcher must not end the match when an outside node dies"
-    assert game.messages[-1].step * 20_000_000 > killed_at  # the match went on
+    assert game.messages[-1].step * STEP_NS > killed_at  # the match went on
     assert any(s.status == SafetyStatus.STALE_TARGET for s in statuses.messages)
     assert max(abs(v) for v in after[-1].velocity) < 1e-2  # decelerated to a hold
     assert all(math.isfinite(p) for c in after for p in c.position)
@@ -203,7 +239,7 @@ def test_when_malformed_targets_are_published_expect_rejected_without_crash_and_
         return {}
 
     def answer(msg: JointState) -> None:
-        step = round(stamp_ns(msg) / 20_000_000)
+        step = round(stamp_ns(msg) / STEP_NS)
         if step in answered:
             return
         answered.append(step)
@@ -219,11 +255,11 @@ def test_when_malformed_targets_are_published_expect_rejected_without_crash_and_
     ros_probe.node.create_subscription(JointState, ifc.joint_states("left"), answer, DEEP)
     launcher = ros_processes.start_launcher("malformed", "--ready-timeout", "90", config_dir=config)
     ros_probe.spin_until(
-        lambda: any(stamp_ns(c) >= 60 * 20_000_000 for c in commands.messages),
+        lambda: any(stamp_ns(c) >= 60 * STEP_NS for c in commands.messages),
         180,
         "joint commands up to step 60",
     )
-    stamps = sorted({stamp_ns(c) // 20_000_000 for c in commands.messages})
+    stamps = sorted({stamp_ns(c) // STEP_NS for c in commands.messages})
     assert stamps[:61] == list(range(61))  # every joint state answered, bad targets included
     for command in commands.messages:
         assert list(command.name) == list(JOINT_NAMES)
