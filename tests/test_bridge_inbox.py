@@ -59,6 +59,7 @@ def test_when_lockstep_arm_is_silent_past_timeout_expect_step_with_that_arm_late
     assert inbox.ready(now=1.5)
     taken = inbox.take()
     assert taken.commands[R] is None and inbox.counters[R].late == 1
+    assert taken.late == (R,)
 
 
 def test_when_lockstep_arm_never_commanded_expect_wait_without_timeout():

@@ -73,7 +73,8 @@ def python_match(
 ) -> tuple[MatchEnv, list]:
     """The same match through the Python API: observations at steps 0..steps."""
     env = MatchEnv(MatchConfig(steps=steps), seed=seed)
-    history = [env.reset(seed=seed, **(reset or {}))]  # the bridge starts from reset(seed)
+    # the bridge starts from reset(seed); its reset service continues the random streams
+    history = [env.reset(**reset) if reset else env.reset(seed=seed)]
     for k in range(steps):
         q, qd = commander.scripted_command(k)
         command = ArmCommand(position=np.array(q), velocity=np.array(qd))

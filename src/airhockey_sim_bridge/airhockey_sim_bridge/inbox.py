@@ -74,6 +74,7 @@ class Taken:
 
     commands: dict[Side, ArmCommand | None]
     response: dict[Side, float | None]
+    late: tuple[Side, ...] = ()  # lockstep: controlled arms that did not answer in time
 
 
 class CommandInbox:
@@ -131,6 +132,7 @@ class CommandInbox:
         """The commands for the step about to run; each command is used once."""
         commands: dict[Side, ArmCommand | None] = {}
         response: dict[Side, float | None] = {}
+        late = []
         for side, slot in self._slots.items():
             counters = self.counters[side]
             if self._answered(side):
@@ -143,8 +145,9 @@ class CommandInbox:
                     counters.missing += 1
                 elif side in self.controlled:
                     counters.late += 1
+                    late.append(side)
             slot.fresh = False
-        return Taken(commands, response)
+        return Taken(commands, response, tuple(late))
 
     def forget(self) -> None:
         """Drop pending commands (after a reset: they answer observations of the old match)."""

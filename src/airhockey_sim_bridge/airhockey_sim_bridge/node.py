@@ -112,6 +112,8 @@ class SimBridgeNode(Node):
         self._record_offset_ns = 0  # keeps recording log times increasing across resets
         self._last_ns = 0
         self._republish_at = 0.0
+        self._match_started: float | None = None  # perf_counter at the match's first step
+        self._physics_s = 0.0  # wall time spent inside MatchEnv.step this match
 
         state, latched = interfaces.STATE_QOS, interfaces.LATCHED_QOS
         self._topics: dict[str, type] = {}
@@ -191,7 +193,7 @@ class SimBridgeNode(Node):
         self.inbox.put(side, checked, ns, now)
 
     def _reject(self, side: Side, rejection: Rejection, msg: JointCommand) -> None:
-        """Count and report every rejection; log each arm and kind at most once a second."""
+        """Count and report every rejection; log each arm, kind and joint at most once a second."""
         self.rejected[side] += 1
         self._faulted[side] = True
         ns = conv.from_time(msg.header.stamp)
@@ -209,11 +211,20 @@ class SimBridgeNode(Node):
 
     def _step(self) -> None:
         taken = self.inbox.take()
+        for side in taken.late:
+            self.get_logger().warning(
+                f"step {self.env.step_count}: no {side.value} command within "
+                f"{self.config.lockstep_timeout} s; holding ({self.inbox.counters[side].late} late)"
+            )
         times = None
         if not self.config.lockstep:  # realtime: a late answer is late in sim time too
             rtf = self.config.real_time_factor
             times = {s: r * rtf for s, r in taken.response.items() if r is not None}
+        started = time.perf_counter()
+        if self.env.step_count == 0:
+            self._match_started = started
         result = self.env.step(taken.commands, times)
+        self._physics_s += time.perf_counter() - started
         self._last = (result.observations, result.game)
         self._publish(*self._last)
         events = result.events
@@ -251,10 +262,14 @@ class SimBridgeNode(Node):
 
     def report(self) -> dict:
         report = self.env.report()
+        wall = 0.0 if self._match_started is None else time.perf_counter() - self._match_started
         report["bridge"] = {
             "mode": self.config.mode,
             "seed": self.config.seed,
             "pacing_resyncs": self.pacer.resyncs,
+            "wall_time_s": wall,  # first step to now (or to the end of the match)
+            "physics_time_s": self._physics_s,
+            "steps_per_wall_s": report["steps"] / wall if wall > 0 else 0.0,
             "arms": {
                 side.value: {"rejected_commands": self.rejected[side], **counters.summary()}
                 for side, counters in self.inbox.counters.items()
@@ -303,13 +318,16 @@ class SimBridgeNode(Node):
         self.env.last_reset_reason = ResetReason.REQUESTED
         self.inbox.forget()
         self._reported = False
+        self._match_started, self._physics_s = None, 0.0
         self._last = (observations, self.env.status())
         self._publish(*self._last)
         self.pacer.restart(time.monotonic())
         puck = self.env.puck_state().position
         response.success = True
-        response.message = f"match reset (seed {self.config.seed}), puck at ({puck[0]:.3f}, "
-        response.message += f"{puck[1]:.3f})"
+        response.message = (
+            f"match reset (random streams continue from seed {self.config.seed}), puck at "
+            f"({puck[0]:.3f}, {puck[1]:.3f})"
+        )
         self.get_logger().info(response.message)
         return response
 
@@ -338,9 +356,21 @@ class SimBridgeNode(Node):
         return response
 
 
+def make_executor() -> Any:
+    """rclpy's events executor where available: one spin costs ~0.1 ms instead of 1-2 ms with
+    the wait-set based SingleThreadedExecutor, which dominated the lockstep step time. Both run
+    every callback in this thread."""
+    try:
+        from rclpy.experimental import EventsExecutor
+    except ImportError:
+        from rclpy.executors import SingleThreadedExecutor
+
+        return SingleThreadedExecutor()
+    return EventsExecutor()
+
+
 def main(args: list[str] | None = None) -> None:
     import rclpy
-    from rclpy.executors import SingleThreadedExecutor
     from rclpy.signals import SignalHandlerOptions
 
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
@@ -353,7 +383,7 @@ def main(args: list[str] | None = None) -> None:
         print(f"sim_bridge: {exc}", file=sys.stderr, flush=True)
         rclpy.try_shutdown()
         sys.exit(EXIT_BAD_CONFIG)
-    executor = SingleThreadedExecutor()
+    executor = make_executor()
     executor.add_node(node)
     try:
         while not stop and not node.done:
