@@ -333,6 +333,7 @@ def trajectory_from_states(
     joints: dict[str, dict[int, np.ndarray]], pucks: dict[int, tuple[float, float, float]]
 ) -> np.ndarray:
     """Full qpos per step (arms, flat mallets, puck) rebuilt from the observed topics."""
+    import airhockey_sim_bridge.sim.render  # noqa: F401 (sets MUJOCO_GL before mujoco loads)
     import mujoco
     from airhockey_description.frames import BASE_FRAMES, Side
     from airhockey_sim_bridge.sim.control import mallet_flat_angles
@@ -580,8 +581,8 @@ def finish(
             what = write_match_video(args.video, qpos)
             summary["video"] = str(args.video)
             say(f"video: {args.video} ({what})")
-        except (ValueError, RuntimeError, OSError) as exc:
-            notes.append(f"no video: {exc}")
+        except Exception as exc:  # e.g. no offscreen GL: the match result still stands
+            notes.append(f"no video: {exc!r}")
             summary["video"] = None
     summary["notes"] = notes
     print_summary(summary)
