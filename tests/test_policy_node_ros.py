@@ -24,15 +24,16 @@ Q0 = np.array([0.0, -0.1961, 0.0, -1.8436, 0.0, 0.9704, 0.0])
 class Inputs:
     """Probe-side publishers of the three inputs of the node."""
 
-    def __init__(self, probe) -> None:
+    def __init__(self, probe, timeout: float = 30.0) -> None:
+        """`timeout`: s to wait for the node's subscriptions (it loads its policy first)."""
         self.probe = probe
         self.joints = probe.publisher(interfaces.joint_states(ARM), JointState)
         self.puck = probe.publisher(interfaces.puck(ARM), PuckState)
         self.opponent = probe.publisher(interfaces.opponent_mallet(ARM), PointStamped)
         self.targets = probe.subscribe(interfaces.mallet_target(ARM), MalletTarget)
         for pub in (self.joints, self.puck, self.opponent):
-            probe.wait_for_subscribers(pub, timeout=30.0)
-        probe.wait_for_publishers(interfaces.mallet_target(ARM), timeout=30.0)
+            probe.wait_for_subscribers(pub, timeout=timeout)
+        probe.wait_for_publishers(interfaces.mallet_target(ARM), timeout=timeout)
 
     @staticmethod
     def stamp(step: int) -> Time:
@@ -191,7 +192,7 @@ def test_when_ensemble_concedes_over_ros_expect_targets_switch_to_aggressive(
 ):
     ros_env["AIRHOCKEY_CHECKPOINTS"] = str(write_untrained_policies(tmp_path))
     _start(ros_processes, "ensemble", match_steps=3000)
-    inputs = Inputs(ros_probe)
+    inputs = Inputs(ros_probe, timeout=180.0)  # three models to load on a shared machine
     centre = 1.51  # robot-frame x of the centre line
     track = [(centre - 0.3, 0.0), (centre - 0.6, -2.0), (centre - 0.95, -2.0), (centre - 0.4, 0.0)]
     for step, (x, vx) in enumerate(track, start=1):
