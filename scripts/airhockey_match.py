@@ -537,6 +537,9 @@ def finish(
         status = EXIT_FAILED
     if observer.error:
         notes.append(observer.error)
+    run_json = run_dir / "run.json" if run_dir is not None else None
+    if status != EXIT_OK and run_json is not None and run_json.exists():
+        notes.append(f"launcher: {json.loads(run_json.read_text())['reason']}")
     summary: dict[str, Any] = {
         "left": opts.left,
         "right": opts.opponent,
