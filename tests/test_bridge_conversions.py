@@ -145,3 +145,22 @@ def test_when_parameter_is_bad_expect_one_line_config_error(overrides, words):
     with pytest.raises(ConfigError, match=words) as info:
         bridge_config(overrides)
     assert "\n" not in str(info.value)
+
+
+def test_when_a_message_is_reused_expect_every_field_rewritten_and_the_frame_kept():
+    env = MatchEnv(MatchConfig(steps=100), seed=4)
+    first = env.reset(puck_position=np.array([-0.4, 0.2]), puck_velocity=np.array([0.5, -0.3]))
+    second = env.reset(puck_position=np.array([0.3, -0.1]), puck_velocity=np.array([0.0, 0.0]))
+    for side in Side:
+        out = conv.puck_msg(first[side], side, conv.to_time(0))
+        again = conv.puck_msg(second[side], side, conv.to_time(20_000_000), out)
+        fresh = conv.puck_msg(second[side], side, conv.to_time(20_000_000))
+        assert again is out and again == fresh
+        joints = conv.joint_state_msg(first[side], conv.to_time(0))
+        assert conv.joint_state_msg(second[side], conv.to_time(5), joints) == (
+            conv.joint_state_msg(second[side], conv.to_time(5))
+        )
+        opp = conv.opponent_msg(first[side], side, conv.to_time(0))
+        assert conv.opponent_msg(second[side], side, conv.to_time(5), opp) == (
+            conv.opponent_msg(second[side], side, conv.to_time(5))
+        )

@@ -1,13 +1,16 @@
 """Messages <-> the simulation's plain types. Stamps are integer nanoseconds of sim time.
 
 Everything an arm receives is in its own robot frame (frame_id "<arm>/base"), stamped with the
-sim time of the measurement, exactly as MatchEnv reports it.
+sim time of the measurement, exactly as MatchEnv reports it. The per-step builders fill `out`
+when given: the node reuses one message per topic (publishing serialises at once), because
+constructing rclpy messages, with their nested headers, cost more than publishing them.
 """
 
 from __future__ import annotations
 
 import json
 import math
+from array import array
 
 import numpy as np
 from airhockey_description.frames import BASE_FRAMES, Side
@@ -15,7 +18,7 @@ from airhockey_description.geometry import TABLE
 from airhockey_description.limits import JOINT_NAMES
 from airhockey_description.types import ArmCommand, ArmObservation
 from builtin_interfaces.msg import Time
-from geometry_msgs.msg import Point, PointStamped, Vector3
+from geometry_msgs.msg import PointStamped
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Header
@@ -52,55 +55,62 @@ def from_time(stamp: Time) -> int:
     return stamp.sec * _NS + stamp.nanosec
 
 
-def clock_msg(ns: int) -> Clock:
-    return Clock(clock=to_time(ns))
+def clock_msg(stamp: Time, out: Clock | None = None) -> Clock:
+    out = out or Clock()
+    out.clock = stamp
+    return out
 
 
-def joint_state_msg(obs: ArmObservation, stamp: Time) -> JointState:
-    return JointState(
-        header=Header(stamp=stamp),
-        name=_JOINT_NAMES,
-        position=obs.joint_positions.tolist(),
-        velocity=obs.joint_velocities.tolist(),
-    )
+def joint_state_msg(obs: ArmObservation, stamp: Time, out: JointState | None = None) -> JointState:
+    if out is None:
+        out = JointState(name=_JOINT_NAMES)
+    out.header.stamp = stamp
+    out.position = array("d", obs.joint_positions)
+    out.velocity = array("d", obs.joint_velocities)
+    return out
 
 
-def puck_msg(obs: ArmObservation, side: Side, stamp: Time) -> PuckState:
-    x, y = obs.puck_position.tolist()
-    vx, vy, w = obs.puck_velocity.tolist()
-    return PuckState(
-        header=Header(stamp=stamp, frame_id=FRAMES[side]),
-        position=Point(x=x, y=y, z=TABLE_Z[side]),
-        yaw=float(obs.puck_yaw),
-        velocity=Vector3(x=vx, y=vy, z=0.0),
-        yaw_rate=w,
-        tracked=bool(obs.puck_tracked),
-    )
+def puck_msg(
+    obs: ArmObservation, side: Side, stamp: Time, out: PuckState | None = None
+) -> PuckState:
+    if out is None:
+        out = PuckState(header=Header(frame_id=FRAMES[side]))
+        out.position.z = TABLE_Z[side]
+    out.header.stamp = stamp
+    out.position.x, out.position.y = obs.puck_position.tolist()
+    out.velocity.x, out.velocity.y, out.yaw_rate = obs.puck_velocity.tolist()
+    out.yaw = float(obs.puck_yaw)
+    out.tracked = bool(obs.puck_tracked)
+    return out
 
 
-def opponent_msg(obs: ArmObservation, side: Side, stamp: Time) -> PointStamped:
-    x, y, z = obs.opponent_mallet.tolist()
-    return PointStamped(
-        header=Header(stamp=stamp, frame_id=FRAMES[side]), point=Point(x=x, y=y, z=z)
-    )
+def opponent_msg(
+    obs: ArmObservation, side: Side, stamp: Time, out: PointStamped | None = None
+) -> PointStamped:
+    if out is None:
+        out = PointStamped(header=Header(frame_id=FRAMES[side]))
+    out.header.stamp = stamp
+    out.point.x, out.point.y, out.point.z = obs.opponent_mallet.tolist()
+    return out
 
 
-def game_state_msg(status: GameStatus, stamp: Time) -> GameState:
+def game_state_msg(status: GameStatus, stamp: Time, out: GameState | None = None) -> GameState:
+    if out is None:
+        out = GameState(header=Header(frame_id=interfaces.WORLD_FRAME))
     side = status.fault_side
-    return GameState(
-        header=Header(stamp=stamp, frame_id=interfaces.WORLD_FRAME),
-        step=status.step,
-        score_left=status.score[Side.LEFT],
-        score_right=status.score[Side.RIGHT],
-        faults_left=status.faults[Side.LEFT],
-        faults_right=status.faults[Side.RIGHT],
-        fault_timer=float(status.fault_timer),
-        fault_side=GameState.SIDE_NONE if side is None else side.sign,
-        penalty_points_left=float(status.penalty_points[Side.LEFT]),
-        penalty_points_right=float(status.penalty_points[Side.RIGHT]),
-        match_over=status.match_over,
-        last_reset_reason=int(status.last_reset_reason),
-    )
+    out.header.stamp = stamp
+    out.step = status.step
+    out.score_left = status.score[Side.LEFT]
+    out.score_right = status.score[Side.RIGHT]
+    out.faults_left = status.faults[Side.LEFT]
+    out.faults_right = status.faults[Side.RIGHT]
+    out.fault_timer = float(status.fault_timer)
+    out.fault_side = GameState.SIDE_NONE if side is None else side.sign
+    out.penalty_points_left = float(status.penalty_points[Side.LEFT])
+    out.penalty_points_right = float(status.penalty_points[Side.RIGHT])
+    out.match_over = status.match_over
+    out.last_reset_reason = int(status.last_reset_reason)
+    return out
 
 
 def match_report_msg(report: dict, stamp: Time) -> MatchReport:

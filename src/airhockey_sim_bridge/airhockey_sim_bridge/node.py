@@ -112,6 +112,7 @@ class SimBridgeNode(Node):
         self._record_offset_ns = 0  # keeps recording log times increasing across resets
         self._last_ns = 0
         self._republish_at = 0.0
+        self._out: dict[object, Any] = {}  # one reused message per published topic
         self._match_started: float | None = None  # perf_counter at the match's first step
         self._physics_s = 0.0  # wall time spent inside MatchEnv.step this match
 
@@ -162,17 +163,25 @@ class SimBridgeNode(Node):
         if record and self.recorder is not None:
             self.recorder.write(pub.topic_name, msg, self._record_offset_ns + ns, ns)
 
+    def _fill(self, key: object, build: Any, *args: Any) -> Any:
+        """`build(*args, out)` into this topic's reused message (made on first use)."""
+        msg = self._out[key] = build(*args, self._out.get(key))
+        return msg
+
     def _publish(self, observations: dict[Side, ArmObservation], game: Any, record: bool = True):
         ns = conv.stamp_ns(observations[Side.LEFT].time)
         stamp = conv.to_time(ns)
         self._last_ns = ns
-        self._emit(self._clock, conv.clock_msg(ns), ns, record)
+        self._emit(self._clock, self._fill("clock", conv.clock_msg, stamp), ns, record)
         for side, (joints, puck, opponent) in self._arm_pubs.items():
             obs = observations[side]
-            self._emit(joints, conv.joint_state_msg(obs, stamp), ns, record)
-            self._emit(puck, conv.puck_msg(obs, side, stamp), ns, record)
-            self._emit(opponent, conv.opponent_msg(obs, side, stamp), ns, record)
-        self._emit(self._game, conv.game_state_msg(game, stamp), ns, record)
+            msg = self._fill((side, "joints"), conv.joint_state_msg, obs, stamp)
+            self._emit(joints, msg, ns, record)
+            msg = self._fill((side, "puck"), conv.puck_msg, obs, side, stamp)
+            self._emit(puck, msg, ns, record)
+            msg = self._fill((side, "opponent"), conv.opponent_msg, obs, side, stamp)
+            self._emit(opponent, msg, ns, record)
+        self._emit(self._game, self._fill("game", conv.game_state_msg, game, stamp), ns, record)
         now = time.monotonic()
         self.inbox.published(ns, now)
         self._republish_at = now + REOFFER_PERIOD
