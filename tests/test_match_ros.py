@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import json
 import math
+import os
+import re
 import signal
 import sys
 import types
@@ -272,3 +274,23 @@ def test_when_malformed_targets_are_published_expect_rejected_without_crash_and_
     (ik_log,) = (ros_log_dir / "runs").glob("*/left.ik_node.log")
     log = ik_log.read_text()
     assert "is not the arm's base frame" in log and "unknown strategy 42" in log
+
+
+def test_when_a_launched_node_dies_mid_match_expect_match_script_to_exit_non_zero(
+    ros_processes, ros_probe, tmp_path
+):
+    game = ros_probe.subscribe(ifc.GAME_STATE, GameState, DEEP_LATCHED)
+    runs = tmp_path / "runs"
+    args = ["--left", "baseline", "--steps", "3000", "--log-dir", str(runs)]
+    child = ros_processes.start("match", [sys.executable, str(MATCH), *args])
+    ros_probe.spin_until(
+        lambda: game.last is not None and game.last.step >= 20, 120, "20 steps played"
+    )
+    (launcher_log,) = runs.glob("*/launcher.log")
+    started = re.search(r"started right/policy_node \(pid (\d+)\)", launcher_log.read_text())
+    assert started is not None
+    os.killpg(int(started.group(1)), signal.SIGKILL)
+    assert child.popen.wait(timeout=120) == 1
+    summary = json.loads(child.log_path.read_text().strip().splitlines()[-1])
+    assert summary["exit_status"] == 1 and not summary.get("match_over", False)
+    assert any("right/policy_node exited unexpectedly" in note for note in summary["notes"])
