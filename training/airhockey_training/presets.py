@@ -29,6 +29,7 @@ def paper() -> TrainConfig:
             "replay_mem_gb": 32.0,
         },
         selfplay=SelfPlayConfig(snapshot_every_episodes=1000),
+        history_every_episodes=10_000,  # ~20 kept snapshots of ~120 MB over 100 M steps
         sync_every_updates=100,
     )
 
