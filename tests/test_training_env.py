@@ -1,0 +1,43 @@
+"""The training env: episodes end at puck resets, strategy rewards, learner-only noise."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from airhockey_description.types import Strategy
+from airhockey_policy.hold import HoldPolicy
+from airhockey_training.env import EnvConfig, TrainingEnv
+
+
+@pytest.mark.slow
+def test_when_puck_rests_until_a_foul_expect_terminal_episode_with_the_fouls_reward():
+    env = TrainingEnv(
+        EnvConfig(strategy=Strategy.BALANCED, match_steps=2000),
+        lambda: ("hold", HoldPolicy()),
+        seed=4,
+    )
+    obs = env.reset()
+    assert obs.shape == (40,) and np.all(np.abs(obs) <= 1.0)
+    side = env.side
+    # Only the learner's arm observes with noise / loss of tracking.
+    assert env._match.config.noise[side].enabled
+    assert not env._match.config.noise[side.other].enabled
+    out = None
+    for _ in range(1000):  # nobody touches the puck: a foul after 15 s (750 steps)
+        out = env.step(np.zeros(2))
+        if out.is_last:
+            break
+    assert out is not None and out.is_last and out.is_terminal
+    assert 740 <= out.episode_length <= 770
+    faults = env._match.status().faults
+    learner_fouled = faults[side] == 1
+    assert faults[side] + faults[side.other] == 1
+    assert out.reward == pytest.approx(-1 / 3 if learner_fouled else 0.0)
+    assert out.episode_reward == pytest.approx(out.reward)
+    assert out.opponent == "hold"
+    # The terminal view still shows the fouled puck (on its half); the next episode the new one.
+    fouled_half = -1.0 if learner_fouled else 1.0
+    assert np.sign(out.obs[26]) == fouled_half
+    first = env.reset()
+    assert first[0] == pytest.approx(0.0)  # fault timer restarts with the new puck
+    np.testing.assert_allclose(first[8:28].reshape(10, 2), np.tile(first[26:28], (10, 1)))
