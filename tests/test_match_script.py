@@ -138,3 +138,30 @@ def test_when_ensemble_is_not_shipped_expect_baseline_fallback_recording_and_vid
     assert summary["record"] == str(mcap) and mcap.stat().st_size > 0
     assert summary["video"] == str(gif) and gif.read_bytes()[:6] == b"GIF89a"
     assert summary["latency"]["left"]["observation_to_command"]["count"] == 60
+
+
+@pytest.mark.ros
+@pytest.mark.slow
+def test_when_ensemble_checkpoints_exist_expect_the_ensemble_to_play_the_match(
+    tmp_path, ros_env
+) -> None:
+    """The default agent once checkpoints ship (here: three tiny untrained models)."""
+    from airhockey_policy.agent.policy_files import write_policy_dir
+    from airhockey_policy.dreamer.agent import DreamerAgent
+    from airhockey_policy.dreamer.checkpoint import save_checkpoint
+    from airhockey_policy.dreamer.config import preset
+
+    tiny = {"deter": 32, "hidden": 8, "classes": 4, "stoch": 4, "units": 16, "blocks": 4}
+    root = tmp_path / "checkpoints"
+    for seed, strategy in enumerate(("balanced", "aggressive", "defensive")):
+        agent = DreamerAgent(preset("size1m", bins=15, **tiny), 40, 2, device="cpu", seed=seed)
+        write_policy_dir(root / strategy, strategy, lambda p, a=agent: save_checkpoint(p, a))
+    env = {**ros_env, "AIRHOCKEY_CHECKPOINTS": str(root)}
+    result = run(*("--steps", "100", "--log-dir", str(tmp_path / "runs")), env=env, timeout=300)
+    assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
+    assert "not shipped yet" not in result.stdout
+    summary = json.loads(result.stdout.strip().splitlines()[-1])
+    assert summary["left"] == "ensemble" and summary["match_over"] and summary["steps"] == 60
+    assert summary["latency"]["left"]["inference"]["count"] >= 60
+    (log,) = (tmp_path / "runs").glob("*/left.policy_node.log")
+    assert "policy=ensemble (EnsemblePolicy)" in log.read_text()
