@@ -7,9 +7,10 @@
   python training/baseline_check.py --shots 40                          # goals per shot vs hold
 
 Each arm runs its policy and its own CommandGuard, as in deployment; the compute time of a step
-is policy.act + guard.step, measured per arm; policy.act is also timed in thread CPU time,
-which excludes preemption by other processes on a shared machine. The last stdout line is one
-JSON object.
+is policy.act + guard.step, measured per arm in wall time and in thread CPU time. The match is
+given the CPU time (its rule holds a command that took over 20 ms): on a machine shared with
+other processes the wall time mostly measures preemption. The last stdout line is one JSON
+object.
 """
 
 from __future__ import annotations
@@ -75,8 +76,8 @@ def play_match(kinds: dict[Side, str], steps: int, seed: int) -> dict:
             policy_cpu[side].append(time.thread_time() - c0)
             policy_compute[side].append(time.perf_counter() - t0)
             result = p.guard.step(target.position, o.joint_positions, o.joint_velocities)
-            times[side] = time.perf_counter() - t0
-            compute[side].append(times[side])
+            compute[side].append(time.perf_counter() - t0)
+            times[side] = time.thread_time() - c0
             latched[side] += int(result.latched)
             commands[side] = result.command
         res = env.step(commands, compute_time=times)

@@ -2,9 +2,7 @@
 
 Per control step: track the puck (Kalman filter on the observed position), pick a tactic, rebuild
 the tactic's path every `replan_every` steps and return the path's next point as the mallet
-target. It sees only the agent's observation; the IK and command guard do the rest. Paths are
-planned for the mallet cylinder's centre; the target handed out is the ee point that puts the
-cylinder there.
+target. It sees only the agent's observation; the IK and command guard do the rest.
 """
 
 from __future__ import annotations
@@ -28,9 +26,6 @@ class BaselineConfig:
     tactics: TacticConfig = field(default_factory=TacticConfig)
     planner: PlannerConfig = field(default_factory=PlannerConfig)
     replan_every: int = 5  # control steps
-    # Measured in the simulation: the mallet hangs tilted ~3 deg outward, so its contact
-    # cylinder sits this far from the ee point, radially away from the base (robot frame).
-    mallet_radial_offset: float = 0.0026  # m
 
 
 class _Phase(Enum):
@@ -54,9 +49,8 @@ class BaselinePolicy:
         self.tracker = PuckTracker(self.config.tracker, predictor)
         self.machine = TacticMachine(self.config.tactics)
         self.planner = Planner(self.config.planner, self.config.model)
-        self._point = np.array(self.config.planner.ready_position, dtype=float)  # path space
-        self._target = self._ee_for(self._point)  # what act() last returned (ee point)
-        self._path = Path.hold(self._point)
+        self._target = np.array(self.config.planner.ready_position, dtype=float)
+        self._path = Path.hold(self._target)
         self._path_time = 0.0
         self._since_plan = 0
         self._phase = _Phase.FREE
@@ -77,9 +71,8 @@ class BaselinePolicy:
         self._slow_steps = 0
         mallet = self._mallet(obs)
         if mallet is not None:
-            self._point = mallet
-            self._target = self._ee_for(mallet)
-        self._path = Path.hold(self._point)
+            self._target = mallet
+        self._path = Path.hold(self._target)
         self._path_time = 0.0
         self._since_plan = self.config.replan_every  # plan at the first act()
         self._phase = _Phase.FREE
@@ -109,27 +102,16 @@ class BaselinePolicy:
         if self._phase is not _Phase.STRIKE and self._since_plan >= self.config.replan_every:
             self._replan(tactic, mallet, situation, opponent)
         self._path_time += CONTROL_DT
-        point = self._path.sample(self._path_time)
-        target = self.planner.clip(self._ee_for(point))
+        target = self.planner.clip(self._path.sample(self._path_time))
         if np.all(np.isfinite(target)):
-            self._point, self._target = point, target
+            self._target = target
         return MalletTargetCommand(self._target.copy(), self.strategy)
 
     def _mallet(self, obs: ArmObservation) -> np.ndarray | None:
         q = np.asarray(obs.joint_positions, dtype=float)
         if q.shape != (7,) or not np.all(np.isfinite(q)):
             return None
-        return self._contact_centre(self.kinematics.fk(q)[:2])
-
-    def _contact_centre(self, ee_xy: np.ndarray) -> np.ndarray:
-        """Where the mallet cylinder is, given the ee point."""
-        r = float(np.hypot(*ee_xy))
-        return ee_xy + self.config.mallet_radial_offset * ee_xy / max(r, 1e-6)
-
-    def _ee_for(self, centre_xy: np.ndarray) -> np.ndarray:
-        """The ee point that puts the mallet cylinder at `centre_xy` (inverse of the above)."""
-        r = float(np.hypot(*centre_xy))
-        return centre_xy - self.config.mallet_radial_offset * centre_xy / max(r, 1e-6)
+        return self.kinematics.fk(q)[:2]
 
     def _advance_phase(self, mallet: np.ndarray) -> None:
         """LINE_UP -> STRIKE once the mallet sits at the run-up point; STRIKE -> FREE at its end."""
@@ -150,7 +132,7 @@ class BaselinePolicy:
         self._since_plan = 0
         self._path_time = 0.0
         puck = situation.puck
-        start = self._point  # continue from the last commanded point: no jump in the target
+        start = self._target  # continue from the last commanded point: no jump in the target
         crossing = situation.crossing
         if tactic is Tactic.DEFEND and crossing is not None:
             self._path = self.planner.defend(

@@ -57,7 +57,7 @@ class PlannerConfig:
     # Hits leave the mallet at angle (1 + b) * t + a * sign(t) for a contact line at angle t
     # to the robot x axis; the contact line is pre-turned to cancel it. (a [rad], b) fitted in
     # the simulation: `python training/baseline_check.py --aim 20`.
-    aim_bias: tuple[float, float] = (0.00925, -0.115)
+    aim_bias: tuple[float, float] = (0.0098, -0.044)
 
 
 @dataclass(frozen=True)
