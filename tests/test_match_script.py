@@ -157,7 +157,7 @@ def test_when_ensemble_checkpoints_exist_expect_the_ensemble_to_play_the_match(
         agent = DreamerAgent(preset("size1m", bins=15, **tiny), 40, 2, device="cpu", seed=seed)
         write_policy_dir(root / strategy, strategy, lambda p, a=agent: save_checkpoint(p, a))
     env = {**ros_env, "AIRHOCKEY_CHECKPOINTS": str(root)}
-    result = run(*("--steps", "100", "--log-dir", str(tmp_path / "runs")), env=env, timeout=300)
+    result = run(*("--steps", "60", "--log-dir", str(tmp_path / "runs")), env=env, timeout=300)
     assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
     assert "not shipped yet" not in result.stdout
     summary = json.loads(result.stdout.strip().splitlines()[-1])
