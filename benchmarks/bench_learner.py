@@ -82,7 +82,10 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--updates", type=int, default=2, help="timed updates per config")
     parser.add_argument("--configs", default="size1m:15,size1m:50,size12m:15,size12m:50")
+    parser.add_argument("--threads", type=int, default=0, help="torch threads (0: default)")
     args = parser.parse_args()
+    if args.threads:
+        torch.set_num_threads(args.threads)
     threads = torch.get_num_threads()
     peak = matmul_peak(torch.float32)
     peak_bf16 = matmul_peak(torch.bfloat16, n=512, reps=2)
