@@ -162,6 +162,7 @@ def test_when_ensemble_checkpoints_exist_expect_the_ensemble_to_play_the_match(
     assert "not shipped yet" not in result.stdout
     summary = json.loads(result.stdout.strip().splitlines()[-1])
     assert summary["left"] == "ensemble" and summary["match_over"] and summary["steps"] == 60
-    assert summary["latency"]["left"]["inference"]["count"] >= 60
+    # every step answered by the ensemble (its inference report may be cut by a slow stop)
+    assert summary["latency"]["left"]["observation_to_target"]["count"] == 60
     (log,) = (tmp_path / "runs").glob("*/left.policy_node.log")
     assert "policy=ensemble (EnsemblePolicy)" in log.read_text()
