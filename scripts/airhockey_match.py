@@ -388,7 +388,11 @@ def build_parser() -> argparse.ArgumentParser:
             "Play one air hockey match over ROS 2 (`make run`): the sim bridge, per arm an IK "
             "node and a policy node, started by the launcher. Prints the score, goals, faults, "
             "penalty points, inference time and end-to-end latency (observation published -> "
-            "joint command stamped with it received, p50/p99); the last line is one JSON object."
+            "joint command stamped with it received, p50/p99); the last line is one JSON object. "
+            "By default the bridge runs in lockstep: each step waits for both arms, so the match "
+            "is reproducible and equals training/evaluate.py's for the same seed and agents. "
+            "Exit status 0 after a played match, 1 if a node died or the match did not finish, "
+            "2 for bad input."
         ),
         epilog=(
             "POLICY: ensemble | balanced | aggressive | defensive | <checkpoint directory> | "
@@ -398,7 +402,9 @@ def build_parser() -> argparse.ArgumentParser:
         ),
     )
     parser.add_argument("--steps", type=int, default=3000, help="control steps of 20 ms (3000)")
-    parser.add_argument("--left", default="ensemble", metavar="POLICY", help="the agent (left)")
+    parser.add_argument(
+        "--left", default="ensemble", metavar="POLICY", help="the agent, left arm (ensemble)"
+    )
     parser.add_argument(
         "--opponent", default="baseline", metavar="POLICY", help="the right arm (baseline)"
     )
@@ -411,9 +417,14 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument(
         "--rtf", type=float, default=1.0, help="with --realtime: sim seconds per wall second"
     )
-    parser.add_argument("--record", type=Path, help="write an MCAP recording of the match")
     parser.add_argument(
-        "--video", type=Path, help="render the match afterwards to a .gif (or .mp4 with ffmpeg)"
+        "--record", type=Path, metavar="PATH.mcap", help="write an MCAP recording of the match"
+    )
+    parser.add_argument(
+        "--video",
+        type=Path,
+        metavar="PATH.gif",
+        help="render the match afterwards to a .gif (or .mp4 with ffmpeg)",
     )
     parser.add_argument("--log-dir", type=Path, help="parent of the run folder (default runs/)")
     return parser
