@@ -161,7 +161,13 @@ def test_when_commands_are_malformed_expect_rejected_logged_and_the_match_going_
     reports = ros_probe.subscribe(MATCH_REPORT, MatchReport, LATCHED_QOS)
     start_commanders(ros_processes, {"left": "malformed", "right": "script"})
     report = json.loads(reports.wait(1, timeout=120)[0].report_json)
-    ros_probe.spin_until(lambda: len(statuses.messages) >= 10, 15, "ok/rejected statuses")
+
+    def bad_ones_then_ok() -> bool:
+        codes = [s.status for s in statuses.messages]
+        return len(codes) - codes.count(SafetyStatus.OK) >= 5 and codes[-1] == SafetyStatus.OK
+
+    # valid commands after the last bad one clear the status
+    ros_probe.spin_until(bad_ones_then_ok, 15, "5 rejections on bridge_status, then OK")
     assert ros_processes.stop(bridge) == 0
     left = report["bridge"]["arms"]["left"]
     assert left["rejected_commands"] == len(commander.MALFORMED)
@@ -175,7 +181,6 @@ def test_when_commands_are_malformed_expect_rejected_logged_and_the_match_going_
         SafetyStatus.JOINT_VELOCITY,
     ):
         assert code in codes
-    assert codes[-1] == SafetyStatus.OK  # valid commands after the last bad one clear it
     log = bridge.log_path.read_text()
     for words in ("is nan", "unknown joint name", "wrong lengths", "joint6 is", "joint7 is"):
         assert words in log

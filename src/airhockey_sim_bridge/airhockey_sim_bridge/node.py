@@ -149,6 +149,10 @@ class SimBridgeNode(Node):
         # The state MatchEnv(seed) starts in, as in the in-process evaluation (a second reset
         # without a seed would place a different first puck than `seed` does there).
         self._last = (self.env.reset(seed=cfg.seed), self.env.status())
+
+    def start(self) -> None:
+        """Publish the first state and start the clock; call once the node is in its executor,
+        so that no answer to this first observation can arrive before it listens."""
         self._publish(*self._last)
         self.pacer.restart(time.monotonic())
 
@@ -394,6 +398,7 @@ def main(args: list[str] | None = None) -> None:
         sys.exit(EXIT_BAD_CONFIG)
     executor = make_executor()
     executor.add_node(node)
+    node.start()
     try:
         while not stop and not node.done:
             executor.spin_once(timeout_sec=min(max(node.advance(), 0.0), IDLE_WAIT))
