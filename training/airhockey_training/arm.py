@@ -15,6 +15,11 @@ from airhockey_description.types import ArmCommand, ArmObservation, MalletTarget
 from airhockey_ik.guard import CommandGuard, GuardConfig
 from airhockey_ik.kinematics import ArmKinematics
 
+# Computation time is this thread's CPU time: torch runs one thread per process here, so it is
+# the agent's whole cost, and unlike wall time it does not charge the agent for preemption by
+# other processes on a shared machine (matches stay reproducible under load).
+_clock = time.thread_time
+
 
 class MalletPolicy(Protocol):
     def reset(self, obs: ArmObservation) -> None: ...
@@ -55,12 +60,12 @@ class GuardedPolicy:
 
     def command(self, obs: ArmObservation) -> tuple[ArmCommand, float]:
         """The guarded command and the seconds the policy + guard took."""
-        start = time.perf_counter()
+        start = _clock()
         try:
             target = self.policy.act(obs)
         except (ValueError, FloatingPointError):
             cmd = self.guard.decelerate().command  # a confused policy brakes to a hold
-            return cmd, time.perf_counter() - start
+            return cmd, _clock() - start
         self._use(target.strategy)
         cmd = self.guard.step(target.position, obs.joint_positions, obs.joint_velocities).command
-        return cmd, time.perf_counter() - start
+        return cmd, _clock() - start
