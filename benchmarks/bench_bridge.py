@@ -7,6 +7,7 @@ report: wall time from the first to the last step and the part of it spent in Ma
 For comparison it first runs the same echo match through the Python API in-process.
 
     python benchmarks/bench_bridge.py --steps 2000
+    python benchmarks/bench_bridge.py --steps 500 --realtime 1.0   # pacing accuracy instead
 
 Last stdout line: one JSON object.
 """
@@ -45,12 +46,13 @@ def in_process(steps: int) -> float:
     return steps / (time.perf_counter() - start)
 
 
-def over_ros(steps: int, domain: int, timeout: float, record: bool) -> dict:
+def over_ros(steps: int, domain: int, timeout: float, record: bool, rtf: float | None) -> dict:
     os.environ["ROS_DOMAIN_ID"] = str(domain)
     folder = Path(tempfile.mkdtemp(prefix="bench_bridge_"))
     report_path = folder / "report.json"
+    mode = ["mode:=lockstep"] if rtf is None else ["mode:=realtime", f"real_time_factor:={rtf}"]
     params = [
-        "mode:=lockstep",
+        *mode,
         f"match_steps:={steps}",
         "exit_on_match_end:=true",
         "lockstep_timeout:=5.0",
@@ -83,6 +85,9 @@ def main() -> None:
     )
     parser.add_argument("--timeout", type=float, default=600.0, help="s to wait for the match")
     parser.add_argument("--record", action="store_true", help="also record an MCAP file")
+    parser.add_argument(
+        "--realtime", type=float, metavar="RTF", help="realtime mode at this factor instead"
+    )
     args = parser.parse_args()
 
     python_rate = in_process(min(args.steps, 1000))
@@ -95,7 +100,7 @@ def main() -> None:
         lease = claim_domain()
     try:
         domain = args.domain if lease is None else lease.domain_id
-        report = over_ros(args.steps, domain, args.timeout, args.record)
+        report = over_ros(args.steps, domain, args.timeout, args.record, args.realtime)
     finally:
         if lease is not None:
             lease.release()
@@ -103,24 +108,33 @@ def main() -> None:
     steps, wall, physics = report["steps"], bridge["wall_time_s"], bridge["physics_time_s"]
     late = sum(a["late_commands"] for a in bridge["arms"].values())
     stale = sum(a["stale_commands"] for a in bridge["arms"].values())
+    held = sum(a["held_commands"] for a in report["arms"].values())  # steps an arm held
     response = {arm: a["response_time"]["mean_s"] * 1e3 for arm, a in bridge["arms"].items()}
     rate = steps / wall
-    print(f"over ROS, lockstep, 2 echo nodes: {rate:8.1f} steps/s ({rate * 0.02:.1f}x real time)")
+    mode = "lockstep" if args.realtime is None else f"realtime x{args.realtime:g}"
+    print(f"over ROS, {mode}, 2 echo nodes: {rate:8.1f} steps/s ({rate * 0.02:.2f}x real time)")
+    if args.realtime is not None:
+        print(f"  pacing re-syncs: {bridge['pacing_resyncs']}")
     print(f"  per step: {wall / steps * 1e3:.3f} ms wall, {physics / steps * 1e3:.3f} ms physics")
-    print(f"  mean command response (ms): {response}; late commands {late}, stale {stale}")
+    print(f"  mean command response (ms): {response}")
+    print(f"  late commands {late}, stale {stale}; held arm-steps {held}")
     print(
         json.dumps(
             {
                 "bench": "bridge",
                 "steps": steps,
+                "mode": mode,
                 "record_mcap": args.record,
+                "real_time_factor_achieved": round(rate * 0.02, 4),
+                "pacing_resyncs": bridge["pacing_resyncs"],
                 "python_api_steps_per_s": round(python_rate, 1),
-                "ros_lockstep_steps_per_s": round(rate, 1),
+                "ros_steps_per_s": round(rate, 1),
                 "wall_ms_per_step": round(wall / steps * 1e3, 4),
                 "physics_ms_per_step": round(physics / steps * 1e3, 4),
                 "mean_response_ms": {k: round(v, 4) for k, v in response.items()},
                 "late_commands": late,
                 "stale_commands": stale,
+                "held_steps": held,
                 "load_average_1min": round(os.getloadavg()[0], 2),
             }
         )
