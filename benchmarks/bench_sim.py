@@ -4,7 +4,10 @@ Cases (each on a fresh MatchEnv, same seed):
 - hold_bare: both arms holding, rules and monitor off (physics + low-level control only)
 - hold: both arms holding, rules and monitor on (the issue's target case: >= 2000 steps/s)
 - track: both arms following a 1 Hz joint-space sine at 60 % of the velocity limits, rules and
-  monitor on (IK tracking is added to this benchmark once the IK exists)
+  monitor on
+- ik_track: both arms tracking moving Cartesian targets (a 0.5 Hz ellipse over the balanced
+  workspace) through the IK and command guard, closed loop on the observations; rules and
+  monitor on. This is what a training or evaluation step costs without the policy.
 - hold_bouncing: as `hold` with random puck impulses (p = 0.1 per step, 1.5 m/s) keeping the
   puck moving into rims, mallets and goals (contacts and rule resets included)
 - hold_no_friction: as `hold` with the joints' frictionloss off (SceneOptions(joint_friction=False))
@@ -29,7 +32,10 @@ import time
 import numpy as np
 from airhockey_description.frames import Side
 from airhockey_description.limits import IIWA14
-from airhockey_description.types import ArmCommand
+from airhockey_description.types import ArmCommand, Strategy
+from airhockey_ik.guard import CommandGuard, GuardConfig
+from airhockey_ik.ik import WORKSPACES
+from airhockey_ik.kinematics import ArmKinematics
 from airhockey_sim_bridge.sim.match import MatchConfig, MatchEnv
 from airhockey_sim_bridge.sim.noise import DisturbanceConfig
 from airhockey_sim_bridge.sim.scene import SceneOptions
@@ -65,7 +71,41 @@ CASES = {
 }
 
 
+def run_ik_track(steps: int) -> dict:
+    """Closed loop through the guard: targets move on an ellipse inside the balanced box."""
+    env = MatchEnv(MatchConfig(), seed=0)
+    obs = env.reset()
+    box = WORKSPACES[Strategy.BALANCED]
+    centre = np.array([(box.x_min + box.x_max) / 2, 0.0])
+    radius = np.array([0.4 * (box.x_max - box.x_min), 0.8 * box.y_max])
+    guards = {
+        s: CommandGuard(ArmKinematics(), GuardConfig(strategy=Strategy.BALANCED)) for s in Side
+    }
+    for side, guard in guards.items():
+        guard.reset(obs[side].joint_positions)
+
+    def step(k: int) -> None:
+        nonlocal obs
+        phase = 2 * np.pi * 0.5 * 0.02 * k
+        target = centre + radius * np.array([np.cos(phase), np.sin(phase)])
+        commands = {
+            side: guard.step(target, obs[side].joint_positions, obs[side].joint_velocities).command
+            for side, guard in guards.items()
+        }
+        obs = env.step(commands).observations
+
+    for k in range(50):  # warm-up
+        step(k)
+    wall, cpu = time.perf_counter(), time.process_time()
+    for k in range(50, 50 + steps):
+        step(k)
+    wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
+    return {"steps_per_s_wall": steps / wall, "steps_per_s_cpu": steps / cpu}
+
+
 def run_case(name: str, steps: int) -> dict:
+    if name == "ik_track":
+        return run_ik_track(steps)
     overrides, policy = CASES[name]
     env = MatchEnv(MatchConfig(**overrides), seed=0)
     commands = [policy(env, k) for k in range(steps)]  # built outside the timed loop
@@ -81,7 +121,8 @@ def run_case(name: str, steps: int) -> dict:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--steps", type=int, default=2000)
-    parser.add_argument("--cases", nargs="*", default=list(CASES), choices=list(CASES))
+    names = [*CASES, "ik_track"]
+    parser.add_argument("--cases", nargs="*", default=names, choices=names)
     args = parser.parse_args()
     results = {}
     for name in args.cases:
