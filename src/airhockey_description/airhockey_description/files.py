@@ -1,0 +1,47 @@
+"""Atomic file writes: a reader sees the old file or the whole new one, never a partial one.
+
+Every writer of checkpoints, results, reports and logs goes through here so that the recipe
+(temporary file in the same folder, fsync, os.replace, clean-up on failure) lives in one place.
+"""
+
+import os
+import uuid
+from collections.abc import Iterator
+from contextlib import contextmanager
+from pathlib import Path
+
+
+@contextmanager
+def atomic_path(path: str | Path, suffix: str = ".tmp") -> Iterator[Path]:
+    """Yield an empty temporary file next to ``path``; on success it replaces ``path``.
+
+    The temporary file is created in the same folder (os.replace is atomic only within one file
+    system) and ends in ``suffix`` so that writers that pick a format from the name (matplotlib,
+    Pillow, ffmpeg, numpy) still work. On an exception it is removed and ``path`` is untouched.
+    """
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.parent / f".{path.name}.{uuid.uuid4().hex}{suffix}"
+    # O_EXCL: never clobber another writer's file; 0o666 so the umask decides, as for open().
+    os.close(os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666))
+    try:
+        yield tmp
+        fd = os.open(tmp, os.O_RDONLY)
+        try:
+            os.fsync(fd)
+        finally:
+            os.close(fd)
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
+
+
+def atomic_write_bytes(path: str | Path, data: bytes) -> None:
+    """Write ``data`` to ``path`` atomically."""
+    with atomic_path(path) as tmp:
+        tmp.write_bytes(data)
+
+
+def atomic_write_text(path: str | Path, text: str, encoding: str = "utf-8") -> None:
+    """Write ``text`` to ``path`` atomically."""
+    atomic_write_bytes(path, text.encode(encoding))
