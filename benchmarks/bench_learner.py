@@ -26,16 +26,18 @@ from torch.utils.flop_counter import FlopCounterMode
 OBS_DIM, ACT_DIM = 40, 2
 
 
-def matmul_peak(dtype: torch.dtype, n: int = 2048, reps: int = 5) -> float:
-    """Best-of-`reps` GFLOP/s of an n x n x n matmul."""
+def matmul_peak(dtype: torch.dtype, n: int = 2048, reps: int = 5) -> tuple[float, float]:
+    """Best-of-`reps` GFLOP/s of an n x n x n matmul per wall second and per CPU second (the
+    second is robust to other processes taking the cores, the first is not)."""
     a, b = torch.randn(n, n, dtype=dtype), torch.randn(n, n, dtype=dtype)
     a @ b
-    best = float("inf")
+    wall = cpu = float("inf")
     for _ in range(reps):
-        t0 = time.perf_counter()
+        w0, c0 = time.perf_counter(), time.process_time()
         a @ b
-        best = min(best, time.perf_counter() - t0)
-    return 2 * n**3 / best / 1e9
+        wall = min(wall, time.perf_counter() - w0)
+        cpu = min(cpu, time.process_time() - c0)
+    return 2 * n**3 / wall / 1e9, 2 * n**3 / cpu / 1e9
 
 
 def filled_replay(agent: DreamerAgent, seed: int = 0) -> Replay:
@@ -73,6 +75,7 @@ def bench(size: str, horizon: int, updates: int, bf16: bool) -> dict[str, float]
         "cpu_s_per_update": round(cpu, 3),
         "gflop_per_update": round(flops / 1e9, 2),
         "gflops": round(flops / wall / 1e9, 2),
+        "gflop_per_cpu_s": round(flops / cpu / 1e9, 2),
         "replay_bytes_per_step": replay.bytes_per_step,
         "params": agent.param_count(),
     }
@@ -87,11 +90,12 @@ def main() -> None:
     if args.threads:
         torch.set_num_threads(args.threads)
     threads = torch.get_num_threads()
-    peak = matmul_peak(torch.float32)
-    peak_bf16 = matmul_peak(torch.bfloat16, n=512, reps=2)
+    peak, peak_cpu = matmul_peak(torch.float32)
+    peak_bf16 = matmul_peak(torch.bfloat16, n=512, reps=2)[0]
     print(
         f"nproc {os.cpu_count()}, torch threads {threads}, load average "
-        f"{os.getloadavg()[0]:.1f}; dense matmul peak fp32 {peak:.1f} GFLOP/s, "
+        f"{os.getloadavg()[0]:.1f}; dense matmul peak fp32 {peak:.1f} GFLOP/s "
+        f"({peak_cpu:.1f} per CPU second), "
         f"bf16 {peak_bf16:.2f} GFLOP/s"
     )
     out: dict[str, object] = {
@@ -99,6 +103,7 @@ def main() -> None:
         "torch_threads": threads,
         "load_avg_1min": round(os.getloadavg()[0], 2),
         "peak_gflops_fp32": round(peak, 2),
+        "peak_gflop_per_cpu_s_fp32": round(peak_cpu, 2),
         "peak_gflops_bf16": round(peak_bf16, 2),
     }
     modes = [False] + ([True] if peak_bf16 > peak else [])
@@ -108,11 +113,13 @@ def main() -> None:
             key = f"{size}_h{horizon}_{'bf16' if bf16 else 'fp32'}"
             r = bench(size, int(horizon), args.updates, bf16)
             r["peak_fraction"] = round(r["gflops"] / peak, 3)
+            r["cpu_peak_fraction"] = round(r["gflop_per_cpu_s"] / peak_cpu, 3)
             out[key] = r
             print(
                 f"{key:18s} {r['updates_per_s']:.3f} updates/s ({r['cpu_s_per_update']:.2f} "
                 f"CPU s each), {r['gflop_per_update']:.1f} GFLOP/update, {r['gflops']:.1f} "
-                f"GFLOP/s = {100 * r['peak_fraction']:.1f} % of peak, replay "
+                f"GFLOP/s = {100 * r['peak_fraction']:.1f} % of peak (per CPU second "
+                f"{100 * r['cpu_peak_fraction']:.1f} %), replay "
                 f"{r['replay_bytes_per_step']} B/step",
                 flush=True,
             )
