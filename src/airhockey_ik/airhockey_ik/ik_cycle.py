@@ -12,7 +12,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
-from airhockey_description.limits import JOINT_NAMES, N_JOINTS
+from airhockey_description.joints import JointMismatch, match_by_name
 from airhockey_description.types import Strategy
 
 from airhockey_ik.guard import CommandGuard, GuardConfig, GuardResult, SafetyStatus
@@ -38,19 +38,10 @@ def match_joints(
 ) -> tuple[np.ndarray, np.ndarray]:
     """(q, qd) of the arm's 7 joints matched by name (extra joints ignored; an empty velocity
     list means zeros)."""
-    names = list(names)
-    if len(position) != len(names):
-        raise RejectedInput(f"joint state has {len(names)} names but {len(position)} positions")
-    if len(velocity) not in (0, len(names)):
-        raise RejectedInput(f"joint state has {len(names)} names but {len(velocity)} velocities")
-    if len(set(names)) != len(names):
-        raise RejectedInput(f"joint state has duplicate joint names {names}")
-    missing = [n for n in JOINT_NAMES if n not in names]
-    if missing:
-        raise RejectedInput(f"joint state lacks joints {missing}")
-    index = [names.index(n) for n in JOINT_NAMES]
-    q = np.asarray(position, dtype=float)[index]
-    qd = np.asarray(velocity, dtype=float)[index] if len(velocity) else np.zeros(N_JOINTS)
+    try:
+        q, qd = match_by_name(names, position, velocity, velocity_optional=True)
+    except JointMismatch as exc:
+        raise RejectedInput(str(exc)) from None
     if not (np.isfinite(q).all() and np.isfinite(qd).all()):
         raise RejectedInput(f"joint state is not finite: q={q.tolist()} qd={qd.tolist()}")
     return q, qd

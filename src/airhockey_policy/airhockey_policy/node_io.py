@@ -11,7 +11,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from airhockey_description.limits import JOINT_NAMES
+from airhockey_description.joints import JointMismatch, match_by_name
 from airhockey_description.types import ArmObservation, MalletTargetCommand, Strategy
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PointStamped
@@ -65,19 +65,12 @@ def _check_frame(what: str, frame_id: str, expected: str) -> None:
 
 def joints_from_msg(msg: JointState) -> Joints:
     """The arm's 7 joints, matched by name (extra joints are ignored)."""
-    names = list(msg.name)
-    if len(msg.position) != len(names):
-        raise Rejected(f"joint_states has {len(names)} names but {len(msg.position)} positions")
-    if len(msg.velocity) != len(names):
-        raise Rejected(f"joint_states has {len(names)} names but {len(msg.velocity)} velocities")
-    if len(set(names)) != len(names):
-        raise Rejected(f"joint_states has duplicate joint names {names}")
-    missing = [n for n in JOINT_NAMES if n not in names]
-    if missing:
-        raise Rejected(f"joint_states lacks joints {missing}")
-    index = [names.index(n) for n in JOINT_NAMES]
-    position = _finite("joint_states.position", np.asarray(msg.position, dtype=np.float64)[index])
-    velocity = _finite("joint_states.velocity", np.asarray(msg.velocity, dtype=np.float64)[index])
+    try:
+        q, qd = match_by_name(msg.name, msg.position, msg.velocity, what="joint_states")
+    except JointMismatch as exc:
+        raise Rejected(str(exc)) from None
+    position = _finite("joint_states.position", q)
+    velocity = _finite("joint_states.velocity", qd)
     return Joints(position=position, velocity=velocity, stamp=msg.header.stamp)
 
 
