@@ -25,7 +25,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 from airhockey_description.frames import BASE_FRAMES, Side
-from airhockey_description.types import Strategy
+from airhockey_description.types import ArmCommand, ArmObservation, Strategy
 from airhockey_ik.guard import CommandGuard, GuardConfig
 from airhockey_ik.kinematics import ArmKinematics
 from airhockey_policy.baseline.agent import BaselinePolicy
@@ -55,14 +55,31 @@ def _player(kind: str) -> ArmPlayer:
     return ArmPlayer(policy, CommandGuard(kin, GuardConfig(strategy=strategy)), kind)
 
 
+def _reset(players: dict[Side, ArmPlayer], obs: dict[Side, ArmObservation]) -> None:
+    """Each guard holds its arm's measured q; each policy starts from its observation."""
+    for side, p in players.items():
+        p.guard.reset(obs[side].joint_positions)
+        p.policy.reset(obs[side])
+
+
+def _guarded_commands(
+    players: dict[Side, ArmPlayer], obs: dict[Side, ArmObservation]
+) -> dict[Side, ArmCommand]:
+    """One untimed cycle of every arm: policy target through its guard."""
+    commands = {}
+    for side, p in players.items():
+        o = obs[side]
+        target = p.policy.act(o).position
+        commands[side] = p.guard.step(target, o.joint_positions, o.joint_velocities).command
+    return commands
+
+
 def play_match(kinds: dict[Side, str], steps: int, seed: int) -> dict:
     """One match; returns the MatchEnv report plus per-arm compute-time statistics."""
     env = MatchEnv(MatchConfig(steps=steps), seed=seed)
     obs = env.reset(seed=seed)
     players = {side: _player(kinds[side]) for side in Side}
-    for side, p in players.items():
-        p.guard.reset(obs[side].joint_positions)
-        p.policy.reset(obs[side])
+    _reset(players, obs)
     compute = {side: [] for side in Side}
     policy_compute = {side: [] for side in Side}
     policy_cpu = {side: [] for side in Side}
@@ -235,16 +252,10 @@ def measure_aim(n: int, seed: int) -> dict:
         planner = dataclasses.replace(base.config.planner, goal_aim_y=(0.0,), bank_shots=False)
         base = BaselinePolicy(base.kinematics, dataclasses.replace(base.config, planner=planner))
         players[Side.LEFT].policy = base
-        for side, p in players.items():
-            p.guard.reset(obs[side].joint_positions)
-            p.policy.reset(obs[side])
+        _reset(players, obs)
         shot = None
         for _ in range(300):
-            commands = {}
-            for side, p in players.items():
-                o = obs[side]
-                target = p.policy.act(o).position
-                commands[side] = p.guard.step(target, o.joint_positions, o.joint_velocities).command
+            commands = _guarded_commands(players, obs)
             shot = base._shot if shot is None and base._phase.value == "strike" else shot
             res = env.step(commands)
             obs = res.observations
@@ -278,16 +289,10 @@ def measure_conversion(n: int, seed: int) -> dict:
         env = MatchEnv(MatchConfig(steps=400), seed=seed + i)
         obs = env.reset(puck_position=frame.to_world(np.array([*puck, 0.0]))[:2])
         players = {Side.LEFT: _player("baseline"), Side.RIGHT: _player("hold")}
-        for side, p in players.items():
-            p.guard.reset(obs[side].joint_positions)
-            p.policy.reset(obs[side])
+        _reset(players, obs)
         scored = None
         for k in range(400):
-            commands = {}
-            for side, p in players.items():
-                o = obs[side]
-                target = p.policy.act(o).position
-                commands[side] = p.guard.step(target, o.joint_positions, o.joint_velocities).command
+            commands = _guarded_commands(players, obs)
             res = env.step(commands)
             obs = res.observations
             if res.events.reset_reason is not None and int(res.events.reset_reason) != 0:
