@@ -1,9 +1,15 @@
-"""Atomic writes: the old file survives a failed write and no temporary file is left behind."""
+"""Atomic writes: the old file (or folder) survives a failed write and no temporary is left."""
 
 from pathlib import Path
 
 import pytest
-from airhockey_description.files import atomic_path, atomic_write_bytes, atomic_write_text
+from airhockey_description.files import (
+    atomic_copy_tree,
+    atomic_dir,
+    atomic_path,
+    atomic_write_bytes,
+    atomic_write_text,
+)
 
 
 def test_when_text_is_written_expect_exact_content_and_only_that_file(tmp_path: Path) -> None:
@@ -51,3 +57,55 @@ def test_when_writer_picks_format_from_name_expect_suffix_on_temporary(tmp_path:
         tmp.write_bytes(b"GIF89a")
     assert target.read_bytes() == b"GIF89a"
     assert list(tmp_path.iterdir()) == [target]
+
+
+def _tree(root: Path) -> dict[str, bytes]:
+    return {str(p.relative_to(root)): p.read_bytes() for p in root.rglob("*") if p.is_file()}
+
+
+def test_when_folder_is_replaced_expect_only_new_files(tmp_path: Path) -> None:
+    dest = tmp_path / "policy"
+    (dest / "old").mkdir(parents=True)
+    (dest / "old" / "agent.pt").write_bytes(b"old weights")
+    with atomic_dir(dest) as tmp:
+        (tmp / "agent.json").write_text("{}")
+    assert _tree(dest) == {"agent.json": b"{}"}
+    assert list(tmp_path.iterdir()) == [dest]
+
+
+def test_when_folder_write_fails_expect_previous_folder_intact_and_no_temporary(
+    tmp_path: Path,
+) -> None:
+    dest = tmp_path / "policy"
+    dest.mkdir()
+    (dest / "agent.pt").write_bytes(b"old weights")
+    with pytest.raises(OSError, match="no space"), atomic_dir(dest) as tmp:
+        (tmp / "agent.pt").write_bytes(b"half")
+        raise OSError("no space")
+    assert _tree(dest) == {"agent.pt": b"old weights"}
+    assert list(tmp_path.iterdir()) == [dest]
+
+
+def test_when_tree_is_copied_over_an_old_one_expect_an_exact_copy(tmp_path: Path) -> None:
+    src = tmp_path / "export"
+    (src / "sub").mkdir(parents=True)
+    (src / "agent.pt").write_bytes(b"w")
+    (src / "sub" / "note.txt").write_text("n")
+    dest = tmp_path / "pool" / "balanced-0001"
+    dest.mkdir(parents=True)
+    (dest / "stale.txt").write_text("stale")
+    atomic_copy_tree(src, dest)
+    assert _tree(dest) == {"agent.pt": b"w", "sub/note.txt": b"n"}
+    assert sorted(p.name for p in dest.parent.iterdir()) == ["balanced-0001"]
+
+
+def test_when_copy_source_is_missing_expect_error_and_destination_untouched(
+    tmp_path: Path,
+) -> None:
+    dest = tmp_path / "ep00000010"
+    dest.mkdir()
+    (dest / "agent.pt").write_bytes(b"kept")
+    with pytest.raises(FileNotFoundError):
+        atomic_copy_tree(tmp_path / "missing", dest)
+    assert _tree(dest) == {"agent.pt": b"kept"}
+    assert list(tmp_path.iterdir()) == [dest]

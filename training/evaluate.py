@@ -14,7 +14,7 @@ import sys
 import time
 from pathlib import Path
 
-from airhockey_training.config import atomic_write_text
+from airhockey_description.files import atomic_write_text
 from airhockey_training.evaluation import plot_scores, run_matches, summarise
 from airhockey_training.workers import default_workers
 

@@ -8,13 +8,12 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import os
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import yaml
+from airhockey_description.files import atomic_write_text
 
 STRATEGIES = ("balanced", "aggressive", "defensive")
 BACKENDS = ("inline", "mp", "ray")
@@ -142,20 +141,6 @@ def apply_overrides(config: TrainConfig, overrides: list[str]) -> TrainConfig:
             value = int(value)
         target[leaf] = value
     return TrainConfig.from_dict(values)
-
-
-def atomic_write_text(path: Path, text: str) -> None:
-    """Write a file so that readers never see a partial one (tmp file + os.replace)."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w") as f:
-            f.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 def save_config(config: TrainConfig, path: Path) -> None:

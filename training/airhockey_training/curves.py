@@ -8,14 +8,15 @@ from __future__ import annotations
 
 import csv
 import io
-import os
-import tempfile
 from dataclasses import astuple, dataclass, fields
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
+from airhockey_description.files import atomic_path, atomic_write_text
 
-from airhockey_training.config import atomic_write_text
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 
 @dataclass(frozen=True)
@@ -87,13 +88,15 @@ def plot_curve(
     ax.set_title(title or "learning curve")
     ax.grid(alpha=0.3)
     fig.tight_layout()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".png")
-    os.close(fd)
+    save_png(fig, path)
+
+
+def save_png(fig: Figure, path: Path) -> None:
+    """Write a matplotlib figure to a PNG atomically and close it (also when writing fails)."""
+    import matplotlib.pyplot as plt
+
     try:
-        fig.savefig(tmp, format="png")
-        os.replace(tmp, path)
+        with atomic_path(path, suffix=".png") as tmp:
+            fig.savefig(tmp, format="png")
     finally:
         plt.close(fig)
-        Path(tmp).unlink(missing_ok=True)

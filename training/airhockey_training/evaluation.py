@@ -14,6 +14,8 @@ from pathlib import Path
 
 import numpy as np
 
+from airhockey_training.curves import save_png
+
 SIDES = ("left", "right")
 
 
@@ -114,9 +116,6 @@ def summarise(left: str, right: str, reports: list[dict]) -> dict:
 
 def plot_scores(reports: list[dict], summary: dict, path: Path) -> None:
     """Bar chart of each side's score per match."""
-    import os
-    import tempfile
-
     import matplotlib
 
     matplotlib.use("Agg")
@@ -134,13 +133,4 @@ def plot_scores(reports: list[dict], summary: dict, path: Path) -> None:
     ax.legend(fontsize=8)
     ax.set_title(f"{summary['matches']} matches, {summary['draws']} draws")
     fig.tight_layout()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".png")
-    os.close(fd)
-    try:
-        fig.savefig(tmp, format="png")
-        os.replace(tmp, path)
-    finally:
-        plt.close(fig)
-        Path(tmp).unlink(missing_ok=True)
+    save_png(fig, path)

@@ -13,13 +13,11 @@ from __future__ import annotations
 
 import json
 import shutil
-import uuid
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
-
-from airhockey_training.config import atomic_write_text
+from airhockey_description.files import atomic_copy_tree, atomic_write_text
 
 BASELINE = "baseline"
 POOL_FILE = "pool.json"
@@ -84,12 +82,7 @@ class OpponentPool:
         """Copy a policy directory into the pool; replace a random non-baseline entry if full."""
         self.added += 1
         name = f"{strategy}-{self.added:04d}"
-        dest = self.directory / name
-        tmp = self.directory / f".{name}.{uuid.uuid4().hex}.tmp"
-        shutil.copytree(policy_dir, tmp)
-        if dest.exists():
-            shutil.rmtree(dest)
-        tmp.rename(dest)
+        atomic_copy_tree(policy_dir, self.directory / name)
         entry = PoolEntry(name, "policy", strategy, name)
         removed = None
         if len(self.entries) >= self.capacity:

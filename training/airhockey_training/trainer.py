@@ -15,7 +15,6 @@ Run directory layout (everything a resumed run needs; each file written atomical
 from __future__ import annotations
 
 import json
-import shutil
 import signal
 import time
 from collections import deque
@@ -23,8 +22,9 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
+from airhockey_description.files import atomic_copy_tree, atomic_write_text
 
-from airhockey_training.config import TrainConfig, atomic_write_text, save_config
+from airhockey_training.config import TrainConfig, save_config
 from airhockey_training.curves import EpisodeRecord, plot_curve, read_csv, write_csv
 from airhockey_training.selfplay import OpponentPool
 from airhockey_training.workers import ACT_DIM, OBS_DIM, Chunk, make_pool
@@ -215,12 +215,7 @@ class Trainer:
         if snapshot:
             self.pool.add(policy, cfg.strategy)
         if history:
-            dest = self.paths.history / f"ep{n:08d}"
-            tmp = self.paths.history / f".ep{n:08d}.tmp"
-            shutil.rmtree(tmp, ignore_errors=True)
-            shutil.copytree(policy, tmp)
-            shutil.rmtree(dest, ignore_errors=True)
-            tmp.rename(dest)
+            atomic_copy_tree(policy, self.paths.history / f"ep{n:08d}")
 
     # -- main loop ----------------------------------------------------------------------------
 

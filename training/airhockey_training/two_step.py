@@ -12,13 +12,13 @@ Every sub-run lives in its own run directory and resumes on its own; finished on
 from __future__ import annotations
 
 import json
-import shutil
 from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
+from airhockey_description.files import atomic_copy_tree, atomic_write_text
 
-from airhockey_training.config import STRATEGIES, TrainConfig, apply_overrides, atomic_write_text
+from airhockey_training.config import STRATEGIES, TrainConfig, apply_overrides
 
 CHECKPOINTS_PER_STRATEGY = 8
 
@@ -37,14 +37,6 @@ def _finished(run_dir: Path, total_steps: int) -> bool:
     if not progress.exists():
         return False
     return json.loads(progress.read_text())["env_steps"] >= total_steps
-
-
-def _copy_policy(src: Path, dest: Path) -> None:
-    tmp = dest.parent / f".{dest.name}.tmp"
-    shutil.rmtree(tmp, ignore_errors=True)
-    shutil.copytree(src, tmp)
-    shutil.rmtree(dest, ignore_errors=True)
-    tmp.rename(dest)
 
 
 def run_two_step(
@@ -89,7 +81,7 @@ def run_two_step(
         "defensive": root / "step1" / "defensive" / "policy",
     }
     for strategy, src in members.items():
-        _copy_policy(src, root / "ensemble" / strategy)
+        atomic_copy_tree(src, root / "ensemble" / strategy)
     status["ensemble"] = str(root / "ensemble")
     atomic_write_text(root / "two_step.json", json.dumps(status, indent=1))
     return status

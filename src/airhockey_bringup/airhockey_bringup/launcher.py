@@ -26,6 +26,7 @@ from datetime import UTC, datetime
 from pathlib import Path
 
 import yaml
+from airhockey_description.files import atomic_write_text
 
 from airhockey_bringup import processes
 from airhockey_bringup.interfaces import ARMS
@@ -60,12 +61,6 @@ class LaunchOptions:
 
 def default_log_root() -> Path:
     return Path(os.environ.get("AIRHOCKEY_ROOT", ".")) / "runs"
-
-
-def write_atomic(path: Path, text: str) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(text)
-    os.replace(tmp, path)
 
 
 def make_run_dir(root: Path) -> Path:
@@ -110,7 +105,7 @@ class Launcher:
         if spec.params and run_dir is not None:
             path = run_dir / "params" / f"{spec.label.replace('/', '.')}.yaml"
             path.parent.mkdir(exist_ok=True)
-            write_atomic(path, yaml.safe_dump({"/**": {"ros__parameters": spec.params}}))
+            atomic_write_text(path, yaml.safe_dump({"/**": {"ros__parameters": spec.params}}))
             files.append(path)
         elif spec.params:
             files.append(Path(f"<params of {spec.label}>"))
@@ -266,7 +261,7 @@ class Launcher:
                 for _, c in self.children
             ],
         }
-        write_atomic(self.run_dir / "run.json", json.dumps(summary, indent=2) + "\n")
+        atomic_write_text(self.run_dir / "run.json", json.dumps(summary, indent=2) + "\n")
 
 
 # -- command line ------------------------------------------------------------------------------

@@ -16,15 +16,13 @@ from __future__ import annotations
 
 import json
 import math
-import os
 import signal
 import sys
-import tempfile
 import time
 from functools import partial
-from pathlib import Path
 from typing import Any
 
+from airhockey_description.files import atomic_write_text
 from airhockey_description.frames import Side
 from airhockey_description.types import ArmObservation
 from geometry_msgs.msg import PointStamped
@@ -73,15 +71,6 @@ def _descriptor(parameter: Parameter) -> ParameterDescriptor:
             float: ParameterType.PARAMETER_DOUBLE_ARRAY,
         }[type(value[0])]
     return ParameterDescriptor(type=kind, description=parameter.description, read_only=True)
-
-
-def write_json_atomic(path: Path, data: dict) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    with os.fdopen(fd, "w") as f:
-        json.dump(data, f, indent=2, sort_keys=True)
-        f.write("\n")
-    os.replace(tmp, path)
 
 
 class SimBridgeNode(Node):
@@ -293,7 +282,8 @@ class SimBridgeNode(Node):
     def _write_report(self, report: dict) -> None:
         self.get_logger().info("match report: " + json.dumps(report, sort_keys=True))
         if self.config.report_path:
-            write_json_atomic(Path(self.config.report_path), report)
+            text = json.dumps(report, indent=2, sort_keys=True) + "\n"
+            atomic_write_text(self.config.report_path, text)
 
     def _finish_match(self) -> None:
         report = self.report()

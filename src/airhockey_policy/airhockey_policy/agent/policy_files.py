@@ -11,13 +11,12 @@ half-written policy.
 from __future__ import annotations
 
 import json
-import shutil
-import uuid
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from airhockey_description.files import atomic_dir
 from airhockey_description.types import Strategy
 
 FORMAT = "airhockey-policy/1"
@@ -75,21 +74,8 @@ def write_policy_dir(
     if strategy not in LEARNED:
         raise ValueError(f"strategy {strategy!r} not in {list(LEARNED)}")
     directory = Path(directory)
-    directory.parent.mkdir(parents=True, exist_ok=True)
-    tmp = directory.parent / f".{directory.name}.{uuid.uuid4().hex}.tmp"
-    tmp.mkdir()
-    try:
+    with atomic_dir(directory) as tmp:
         save_weights(tmp / WEIGHTS_FILE)
         data = {"format": FORMAT, "strategy": strategy, **(meta or {})}
         (tmp / META_FILE).write_text(json.dumps(data, indent=1))
-        old = None
-        if directory.exists():
-            old = directory.parent / f".{directory.name}.{uuid.uuid4().hex}.old"
-            directory.rename(old)
-        tmp.rename(directory)
-        if old is not None:
-            shutil.rmtree(old, ignore_errors=True)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
     return directory

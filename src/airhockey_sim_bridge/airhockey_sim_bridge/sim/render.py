@@ -18,12 +18,12 @@ os.environ.setdefault("MUJOCO_GL", "egl")  # must precede the first `import mujo
 import argparse
 import shutil
 import subprocess
-import tempfile
 from collections.abc import Iterator, Sequence
 from pathlib import Path
 
 import mujoco
 import numpy as np
+from airhockey_description.files import atomic_path
 from airhockey_description.frames import Side
 from PIL import Image
 
@@ -36,9 +36,8 @@ def save_trajectory(path: str | Path, qpos: Sequence[np.ndarray]) -> None:
     """Write recorded qpos frames (one per control step) atomically to an .npz file."""
     path = Path(path)
     frames = np.asarray(qpos, dtype=float)
-    with tempfile.NamedTemporaryFile(dir=path.parent, suffix=".npz", delete=False) as tmp:
+    with atomic_path(path, suffix=".npz") as tmp:
         np.savez_compressed(tmp, qpos=frames, control_dt=CONTROL_DT)
-    os.replace(tmp.name, path)
 
 
 def load_trajectory(path: str | Path) -> np.ndarray:
@@ -82,16 +81,15 @@ def write_video(frames: Iterator[np.ndarray], path: str | Path, fps: float) -> i
     images = list(frames)
     if not images:
         raise ValueError("no frames to write")
-    tmp = path.with_name(f".{path.name}.tmp{suffix}")
-    if suffix == ".gif":
-        first, *rest = (Image.fromarray(img) for img in images)
-        first.save(tmp, save_all=True, append_images=rest, duration=round(1000 / fps), loop=0)
-    else:
-        h, w, _ = images[0].shape
-        cmd = ["ffmpeg", "-y", "-loglevel", "error", "-f", "rawvideo", "-pix_fmt", "rgb24"]
-        cmd += ["-s", f"{w}x{h}", "-r", str(fps), "-i", "-", "-pix_fmt", "yuv420p", str(tmp)]
-        subprocess.run(cmd, input=b"".join(img.tobytes() for img in images), check=True)
-    os.replace(tmp, path)
+    with atomic_path(path, suffix=suffix) as tmp:
+        if suffix == ".gif":
+            first, *rest = (Image.fromarray(img) for img in images)
+            first.save(tmp, save_all=True, append_images=rest, duration=round(1000 / fps), loop=0)
+        else:
+            h, w, _ = images[0].shape
+            cmd = ["ffmpeg", "-y", "-loglevel", "error", "-f", "rawvideo", "-pix_fmt", "rgb24"]
+            cmd += ["-s", f"{w}x{h}", "-r", str(fps), "-i", "-", "-pix_fmt", "yuv420p", str(tmp)]
+            subprocess.run(cmd, input=b"".join(img.tobytes() for img in images), check=True)
     return len(images)
 
 
