@@ -23,15 +23,13 @@ from pathlib import Path
 import numpy as np
 import torch
 from airhockey_description.frames import BASE_OFFSET_X
-from airhockey_description.limits import N_JOINTS
+from airhockey_description.limits import N_JOINTS, Q0
 from airhockey_description.types import ArmObservation
 from airhockey_policy.agent.policy_files import LEARNED, write_policy_dir
 from airhockey_policy.agent.registry import make_policy
 from airhockey_policy.dreamer.agent import DreamerAgent
 from airhockey_policy.dreamer.checkpoint import save_checkpoint
 from airhockey_policy.dreamer.config import preset
-
-Q0 = np.array([0.0, -0.1961, 0.0, -1.8436, 0.0, 0.9704, 0.0])
 
 
 def _observations(steps: int) -> list[ArmObservation]:

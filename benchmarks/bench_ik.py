@@ -28,14 +28,13 @@ from collections import Counter
 
 import mujoco
 import numpy as np
-from airhockey_description.limits import CARTESIAN, IIWA14
+from airhockey_description.limits import CARTESIAN, IIWA14, Q0
 from airhockey_description.paths import ARM_MJCF
 from airhockey_description.types import Strategy
 from airhockey_ik.guard import CommandGuard, GuardConfig
 from airhockey_ik.ik import WORKSPACES
 from airhockey_ik.kinematics import ArmKinematics
 
-Q0 = np.array([0.0, -0.1961, 0.0, -1.8436, 0.0, 0.9704, 0.0])
 STRATEGIES = (Strategy.BALANCED, Strategy.AGGRESSIVE, Strategy.DEFENSIVE)
 
 

@@ -25,8 +25,6 @@ from airhockey_bringup.resolve import find_executable
 
 from airhockey_bringup import interfaces, processes
 
-Q0 = (0.0, -0.1961, 0.0, -1.8436, 0.0, 0.9704, 0.0)
-
 
 def _puck_track(steps: int) -> np.ndarray:
     """A puck bouncing between the rims (robot frame), x in [0.7, 2.3], y in +-0.4."""
@@ -47,7 +45,7 @@ def main() -> None:
 
     os.environ["ROS_DOMAIN_ID"] = str(args.domain)
     import rclpy
-    from airhockey_description.limits import JOINT_NAMES
+    from airhockey_description.limits import JOINT_NAMES, Q0
     from geometry_msgs.msg import PointStamped
     from sensor_msgs.msg import JointState
 
@@ -87,7 +85,7 @@ def main() -> None:
             key = (ns // 1_000_000_000, ns % 1_000_000_000)
             puck = PuckState(tracked=True)
             opponent = PointStamped()
-            joints = JointState(name=list(JOINT_NAMES), position=list(Q0), velocity=[0.0] * 7)
+            joints = JointState(name=list(JOINT_NAMES), position=Q0.tolist(), velocity=[0.0] * 7)
             for msg in (puck, opponent, joints):
                 msg.header.stamp.sec, msg.header.stamp.nanosec = key
                 msg.header.frame_id = frame

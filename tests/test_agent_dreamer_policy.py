@@ -6,6 +6,7 @@ import dataclasses
 
 import numpy as np
 import pytest
+from airhockey_description.limits import Q0
 from airhockey_description.types import ArmObservation, Strategy
 from airhockey_ik.ik import WORKSPACES
 from airhockey_policy.agent.dreamer_policy import DreamerPolicy
@@ -30,7 +31,7 @@ def obs(puck=(1.0, 0.1), t=0.0, step=0, v=(0.5, 0.0)):
         puck_yaw=0.2,
         puck_velocity=np.array([v[0], v[1], 0.0]),
         puck_tracked=True,
-        joint_positions=np.array([0.0, -0.1961, 0.0, -1.8436, 0.0, 0.9704, 0.0]),
+        joint_positions=Q0.copy(),
         joint_velocities=np.zeros(7),
         opponent_mallet=np.array([2.3, 0.0, 0.1645]),
         time=t,

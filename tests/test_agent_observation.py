@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from airhockey_description.limits import Q0
 from airhockey_description.types import ArmObservation
 from airhockey_policy.agent.observation import (
     OBS_DIM,
@@ -145,7 +146,7 @@ def test_when_puck_moves_normally_or_tracking_resumes_expect_no_reset():
 def test_when_arm_is_at_q0_expect_own_mallet_from_real_forward_kinematics():
     from airhockey_ik.kinematics import ArmKinematics
 
-    q0 = [0.0, -0.1961, 0.0, -1.8436, 0.0, 0.9704, 0.0]
+    q0 = Q0.tolist()
     builder = ObservationBuilder(ArmKinematics())
     obs = make_obs(q=q0)
     builder.reset(obs)

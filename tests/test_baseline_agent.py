@@ -4,12 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from airhockey_description.limits import N_JOINTS
+from airhockey_description.limits import N_JOINTS, Q0
 from airhockey_description.types import ArmObservation
 from airhockey_ik.ik import WORKSPACES
 from airhockey_policy.baseline.agent import BaselinePolicy
 
-Q0 = np.array([0.0, -0.1961, 0.0, -1.8436, 0.0, 0.9704, 0.0])
 BOX = WORKSPACES[BaselinePolicy.strategy]
 
 

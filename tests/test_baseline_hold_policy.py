@@ -4,12 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from airhockey_description.limits import N_JOINTS
+from airhockey_description.limits import N_JOINTS, Q0
 from airhockey_description.types import ArmObservation, Strategy
 from airhockey_ik.kinematics import ArmKinematics
 from airhockey_policy.hold import HoldPolicy
-
-Q0 = np.array([0.0, -0.1961, 0.0, -1.8436, 0.0, 0.9704, 0.0])
 
 
 def _obs(q, puck=(1.0, 0.0)) -> ArmObservation:

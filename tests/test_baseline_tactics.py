@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from airhockey_description.frames import BASE_OFFSET_X
-from airhockey_description.limits import N_JOINTS
+from airhockey_description.limits import N_JOINTS, Q0
 from airhockey_description.types import ArmObservation, Strategy
 from airhockey_policy.baseline.agent import BaselinePolicy
 from airhockey_policy.baseline.predictor import CONTROL_DT, PuckPredictor, PuckState
@@ -19,7 +19,6 @@ from airhockey_policy.baseline.tactics import (
 
 CONFIG = TacticConfig()
 PREDICTOR = PuckPredictor()
-Q0 = np.array([0.0, -0.1961, 0.0, -1.8436, 0.0, 0.9704, 0.0])
 
 
 def _situation(x: float, y: float, vx: float = 0.0, vy: float = 0.0, slow_steps: int = 10):

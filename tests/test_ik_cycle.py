@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from airhockey_description.limits import JOINT_NAMES
+from airhockey_description.limits import JOINT_NAMES, Q0
 from airhockey_description.types import Strategy
 from airhockey_ik.guard import SafetyStatus
 from airhockey_ik.ik_cycle import (
@@ -16,7 +16,6 @@ from airhockey_ik.ik_cycle import (
 )
 from airhockey_ik.kinematics import ArmKinematics
 
-Q0 = np.array([0.0, -0.1961, 0.0, -1.8436, 0.0, 0.9704, 0.0])
 DT = 0.02
 
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from airhockey_description.limits import CARTESIAN, IIWA14
+from airhockey_description.limits import CARTESIAN, IIWA14, Q0
 from airhockey_description.types import ArmCommand, Strategy
 from airhockey_ik.guard import (
     POSITION_BOUND,
@@ -17,7 +17,6 @@ from airhockey_ik.guard import (
 from airhockey_ik.ik import MALLET_Z, WORKSPACES, ik_step, ik_velocity, pinv_apply
 from airhockey_ik.kinematics import ArmKinematics
 
-Q0 = np.array([0.0, -0.1961, 0.0, -1.8436, 0.0, 0.9704, 0.0])
 DT = 0.02
 STRATEGIES = [Strategy.BALANCED, Strategy.AGGRESSIVE, Strategy.DEFENSIVE]
 

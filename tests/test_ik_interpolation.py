@@ -4,10 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from airhockey_description.limits import Q0
 from airhockey_description.types import ArmCommand
 from airhockey_ik.interpolation import JerkLimitedInterpolator, JerkLimits, linear
-
-Q0 = np.array([0.0, -0.1961, 0.0, -1.8436, 0.0, 0.9704, 0.0])
 
 
 def test_when_interpolating_linearly_expect_both_ends_and_equal_increments() -> None:

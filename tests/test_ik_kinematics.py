@@ -6,11 +6,9 @@ import mujoco
 import numpy as np
 import pytest
 from airhockey_description.frames import BASE_FRAMES, Side
-from airhockey_description.limits import IIWA14
+from airhockey_description.limits import IIWA14, Q0
 from airhockey_description.paths import ARM_MJCF
 from airhockey_ik.kinematics import ArmKinematics
-
-Q0 = np.array([0.0, -0.1961, 0.0, -1.8436, 0.0, 0.9704, 0.0])
 
 
 @pytest.fixture(scope="module")

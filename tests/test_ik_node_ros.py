@@ -10,7 +10,7 @@ import time
 
 import numpy as np
 import pytest
-from airhockey_description.limits import JOINT_NAMES
+from airhockey_description.limits import JOINT_NAMES, Q0
 from airhockey_ik.kinematics import ArmKinematics
 from builtin_interfaces.msg import Time
 from sensor_msgs.msg import JointState
@@ -22,7 +22,6 @@ from airhockey_msgs.msg import JointCommand, MalletTarget, SafetyStatus
 pytestmark = pytest.mark.ros
 
 ARM = "left"
-Q0 = np.array([0.0, -0.1961, 0.0, -1.8436, 0.0, 0.9704, 0.0])
 CYCLE = 0.02
 # Slack for message delivery on a loaded 2-core test machine; the watchdog rule itself is
 # tested exactly (injected clock) in test_ik_cycle.py.

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from airhockey_description.limits import IIWA14
+from airhockey_description.limits import IIWA14, Q0
 from airhockey_description.types import Strategy
 from airhockey_ik.ik import (
     MALLET_Z,
@@ -17,8 +17,6 @@ from airhockey_ik.ik import (
     singular_value_weights,
 )
 from airhockey_ik.kinematics import ArmKinematics
-
-Q0 = np.array([0.0, -0.1961, 0.0, -1.8436, 0.0, 0.9704, 0.0])
 
 
 @pytest.fixture(scope="module")

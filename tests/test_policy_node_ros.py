@@ -4,7 +4,7 @@ import json
 
 import numpy as np
 import pytest
-from airhockey_description.limits import JOINT_NAMES
+from airhockey_description.limits import JOINT_NAMES, Q0
 from airhockey_ik.kinematics import ArmKinematics
 from builtin_interfaces.msg import Time
 from ensemble_fakes import write_untrained_policies
@@ -18,7 +18,6 @@ pytestmark = pytest.mark.ros
 
 ARM = "left"
 FRAME = interfaces.base_frame(ARM)
-Q0 = np.array([0.0, -0.1961, 0.0, -1.8436, 0.0, 0.9704, 0.0])
 
 
 class Inputs:

@@ -18,6 +18,7 @@ def smoke(steps: int, *extra: str):
 
 
 def observation():
+    from airhockey_description.limits import Q0
     from airhockey_description.types import ArmObservation
 
     return ArmObservation(
@@ -25,7 +26,7 @@ def observation():
         puck_yaw=0.0,
         puck_velocity=np.zeros(3),
         puck_tracked=True,
-        joint_positions=np.array([0.0, -0.1961, 0.0, -1.8436, 0.0, 0.9704, 0.0]),
+        joint_positions=Q0.copy(),
         joint_velocities=np.zeros(7),
         opponent_mallet=np.array([2.4, 0.0, 0.1645]),
         time=0.0,

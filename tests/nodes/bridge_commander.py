@@ -17,14 +17,14 @@ import sys
 
 import rclpy
 from airhockey_bringup.interfaces import STATE_QOS, joint_command, joint_states
-from airhockey_description.limits import IIWA14, JOINT_NAMES
+from airhockey_description.limits import IIWA14, JOINT_NAMES, Q0
 from rclpy.executors import ExternalShutdownException
 from sensor_msgs.msg import JointState
 
 from airhockey_msgs.msg import JointCommand
 
 STEP_NS = 20_000_000
-BASE = (0.0, -0.1961, 0.0, -1.8436, 0.0, 0.9704, 0.0)  # SPEC q0
+BASE = tuple(Q0.tolist())
 SWAY = {0: (0.35, 0.4), 1: (0.08, 0.7), 3: (0.1, 0.55)}  # joint index: (amplitude rad, Hz)
 # step -> kind of broken command the "malformed" mode sends instead (see malformed_command)
 MALFORMED = {

@@ -58,6 +58,10 @@ def _build() -> JointLimits:
 
 IIWA14 = _build()
 
+# Initial posture (SPEC section 2), before the sim refines it by IK to put the mallet at home.
+Q0 = np.array([0.0, -0.1961, 0.0, -1.8436, 0.0, 0.9704, 0.0])
+Q0.setflags(write=False)
+
 
 @dataclass(frozen=True)
 class CartesianConstraints:

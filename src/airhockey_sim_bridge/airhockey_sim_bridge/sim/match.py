@@ -21,7 +21,7 @@ import mujoco
 import numpy as np
 from airhockey_description.frames import BASE_FRAMES, Side
 from airhockey_description.geometry import TABLE
-from airhockey_description.limits import IIWA14, N_JOINTS
+from airhockey_description.limits import IIWA14, N_JOINTS, Q0
 from airhockey_description.types import ArmCommand, ArmObservation
 
 from .control import (
@@ -49,7 +49,6 @@ from .scene import (
     puck_indices,
 )
 
-Q0 = np.array([0.0, -0.1961, 0.0, -1.8436, 0.0, 0.9704, 0.0])
 EE_HOME = np.array([0.65, 0.0, 0.1645])  # robot frame
 VELOCITY_FILTER = 0.274  # qd_f = a qd + (1 - a) qd_f_prev per control step
 PUCK_HEIGHT = TABLE.puck_half_height  # world z of the puck centre
