@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from airhockey_description.frames import BASE_OFFSET_X
-from airhockey_description.limits import N_JOINTS, Q0
-from airhockey_description.types import ArmObservation, Strategy
+from airhockey_description.limits import N_JOINTS
+from airhockey_description.types import Strategy
 from airhockey_policy.baseline.agent import BaselinePolicy
 from airhockey_policy.baseline.predictor import CONTROL_DT, PuckPredictor, PuckState
 from airhockey_policy.baseline.tactics import (
@@ -16,6 +16,7 @@ from airhockey_policy.baseline.tactics import (
     assess,
     choose_tactic,
 )
+from arm_observations import still_puck_obs
 
 CONFIG = TacticConfig()
 PREDICTOR = PuckPredictor()
@@ -69,25 +70,11 @@ def test_when_situation_changes_expect_switch_only_after_min_dwell():
     assert steps + 1 == CONFIG.min_dwell_steps
 
 
-def _obs(puck_xy, step: int, q=Q0) -> ArmObservation:
-    return ArmObservation(
-        puck_position=np.asarray(puck_xy, dtype=float),
-        puck_yaw=0.0,
-        puck_velocity=np.zeros(3),
-        puck_tracked=True,
-        joint_positions=np.asarray(q, dtype=float),
-        joint_velocities=np.zeros(N_JOINTS),
-        opponent_mallet=np.array([2.37, 0.0, 0.1645]),
-        time=step * CONTROL_DT,
-        step=step,
-    )
-
-
 def _run(policy: BaselinePolicy, track) -> list[Tactic]:
-    policy.reset(_obs(track[0], 0))
+    policy.reset(still_puck_obs(track[0], 0))
     out = []
     for k, xy in enumerate(track):
-        cmd = policy.act(_obs(xy, k))
+        cmd = policy.act(still_puck_obs(xy, k))
         assert cmd.strategy is Strategy.BASELINE and np.all(np.isfinite(cmd.position))
         out.append(policy.tactic)
     return out
@@ -119,7 +106,7 @@ def test_when_observing_puck_at_wall_expect_policy_enters_prepare(policy):
 
 
 def test_when_joint_reading_is_nan_expect_last_target_is_kept(policy):
-    policy.reset(_obs((1.05, 0.0), 0))
-    first = policy.act(_obs((1.05, 0.0), 1)).position
-    held = policy.act(_obs((1.05, 0.0), 2, q=np.full(N_JOINTS, np.nan))).position
+    policy.reset(still_puck_obs((1.05, 0.0), 0))
+    first = policy.act(still_puck_obs((1.05, 0.0), 1)).position
+    held = policy.act(still_puck_obs((1.05, 0.0), 2, q=np.full(N_JOINTS, np.nan))).position
     np.testing.assert_array_equal(first, held)
