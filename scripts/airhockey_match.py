@@ -171,10 +171,15 @@ class ArmTrace:
     joints: dict[int, np.ndarray] = field(default_factory=dict)
 
     def latencies(self, arrivals: dict[int, float], steps: int) -> list[float]:
-        """Of the observations a step answered (not the final one, published after the end)."""
+        """Of the observations a step answered (not the final one, published after the end).
+
+        An answer that reached this observer before its observation did counts as 0 s: the
+        two travel on different topics, and the true latency is below what this node can see."""
         last = (steps - 1) * round(CONTROL_DT * 1e9)
         return [
-            t - self.observed[s] for s, t in arrivals.items() if s in self.observed and s <= last
+            max(0.0, t - self.observed[s])
+            for s, t in arrivals.items()
+            if s in self.observed and s <= last
         ]
 
 
@@ -237,8 +242,10 @@ class Observer:
         ns = stamp_ns(msg.header.stamp)
         if ns not in trace.commands:  # the latest offer before the answer (stamp 0 is re-offered)
             trace.observed[ns] = time.perf_counter()
-            if self.keep_states:
-                trace.joints[ns] = np.asarray(msg.position, dtype=float)
+        else:  # the answer overtook its observation on the way to this node (other topic)
+            trace.observed.setdefault(ns, time.perf_counter())
+        if self.keep_states:
+            trace.joints.setdefault(ns, np.asarray(msg.position, dtype=float))
 
     def _on_puck(self, msg: Any) -> None:
         self.pucks.setdefault(stamp_ns(msg.header.stamp), (msg.position.x, msg.position.y, msg.yaw))
