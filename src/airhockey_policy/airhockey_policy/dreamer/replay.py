@@ -3,11 +3,10 @@ stored latents written back after each update, capacity in steps and in bytes, s
 
 from __future__ import annotations
 
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
+from airhockey_description.files import atomic_path
 
 from .config import DreamerConfig
 
@@ -165,16 +164,9 @@ class Replay:
             idx = (self.head[e] - self.count[e] + np.arange(self.count[e])) % self.capacity_per_env
             for k in _FIELDS:
                 arrays[f"{k}_{e}"] = self.data[k][e, idx]
-        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-        try:
-            with os.fdopen(fd, "wb") as f:
-                np.savez(f, **arrays)
-                f.flush()
-                os.fsync(f.fileno())
-            os.replace(tmp, path)
-        except BaseException:
-            Path(tmp).unlink(missing_ok=True)
-            raise
+        # A file object, not a name: np.savez would append ".npz" to the temporary name.
+        with atomic_path(path) as tmp, open(tmp, "wb") as f:
+            np.savez(f, **arrays)
 
     def load(self, path: str | Path) -> None:
         """Replace the contents with a saved replay; shapes must match this replay's."""
