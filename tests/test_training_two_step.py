@@ -5,8 +5,9 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import pytest
 from airhockey_training.presets import make_preset
-from airhockey_training.two_step import pick_checkpoints, run_two_step
+from airhockey_training.two_step import Interrupted, pick_checkpoints, run_two_step
 
 
 def fake_policy(d: Path, strategy: str) -> None:
@@ -17,9 +18,10 @@ def fake_policy(d: Path, strategy: str) -> None:
 
 
 class Recorder:
-    def __init__(self, snapshots: int = 12) -> None:
+    def __init__(self, snapshots: int = 12, stop_after: int | None = None) -> None:
         self.calls: list[tuple[str, int, list[str], list[str]]] = []
         self.snapshots = snapshots
+        self.stop_after = stop_after  # env steps at which a SIGTERM'd sub-run returns early
 
     def __call__(self, config, run_dir: Path) -> None:
         sp = config.selfplay
@@ -27,7 +29,8 @@ class Recorder:
         for k in range(1, self.snapshots + 1):
             fake_policy(run_dir / "history" / f"ep{50 * k:08d}", config.strategy)
         fake_policy(run_dir / "policy", config.strategy)
-        progress = {"env_steps": config.total_steps}
+        steps = config.total_steps if self.stop_after is None else self.stop_after
+        progress = {"env_steps": steps}
         (run_dir / "progress.json").write_text(json.dumps(progress))
 
 
@@ -62,3 +65,13 @@ def test_when_history_is_short_expect_all_snapshots_picked(tmp_path):
     for k in range(3):
         fake_policy(tmp_path / f"ep{k:08d}", "aggressive")
     assert [p.name for p in pick_checkpoints(tmp_path)] == [f"ep{k:08d}" for k in range(3)]
+
+
+def test_when_a_sub_run_is_stopped_early_expect_two_step_stops_instead_of_moving_on(tmp_path):
+    stopped = Recorder(stop_after=40)
+    with pytest.raises(Interrupted, match="run again to resume"):
+        run_two_step(make_preset("smoke"), tmp_path, 100, 200, train=stopped)
+    assert [c[0] for c in stopped.calls] == ["balanced"]  # aggressive never started
+    resumed = Recorder()
+    run_two_step(make_preset("smoke"), tmp_path, 100, 200, train=resumed)
+    assert [c[0] for c in resumed.calls] == ["balanced", "aggressive", "defensive", "balanced"]

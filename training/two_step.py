@@ -14,7 +14,7 @@ from pathlib import Path
 
 from airhockey_training.config import apply_overrides
 from airhockey_training.presets import PRESETS, describe, make_preset
-from airhockey_training.two_step import run_two_step
+from airhockey_training.two_step import Interrupted, run_two_step
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -37,7 +37,11 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     step1 = args.step1_steps or base.total_steps // 3
     step2 = args.step2_steps or base.total_steps
-    status = run_two_step(base, args.root, step1, step2, args.overrides)
+    try:
+        status = run_two_step(base, args.root, step1, step2, args.overrides)
+    except Interrupted as exc:
+        print(f"two_step.py: {exc}", file=sys.stderr)
+        return 130
     print(json.dumps(status))
     return 0
 

@@ -32,6 +32,10 @@ def pick_checkpoints(history: Path, n: int = CHECKPOINTS_PER_STRATEGY) -> list[P
     return [snaps[i] for i in idx]
 
 
+class Interrupted(RuntimeError):
+    """A sub-run stopped before its step budget (SIGTERM): the procedure must not go on."""
+
+
 def _finished(run_dir: Path, total_steps: int) -> bool:
     progress = run_dir / "progress.json"
     if not progress.exists():
@@ -56,8 +60,7 @@ def run_two_step(
         cfg.total_steps = step1_steps
         cfg.seed = base.seed + i
         run_dir = root / "step1" / strategy
-        if not _finished(run_dir, step1_steps):
-            train(cfg, run_dir)
+        _run_to_completion(train, cfg, run_dir, step1_steps)
         status["step1"][strategy] = str(run_dir)
     prefill, kinds = [], []
     for strategy in STRATEGIES:
@@ -72,8 +75,7 @@ def run_two_step(
     cfg.selfplay.prefill, cfg.selfplay.prefill_strategies = prefill, kinds
     cfg.selfplay.capacity = max(cfg.selfplay.capacity, len(prefill) + 2)
     run_dir = root / "step2" / "balanced"
-    if not _finished(run_dir, step2_steps):
-        train(cfg, run_dir)
+    _run_to_completion(train, cfg, run_dir, step2_steps)
     status["step2"] = {"balanced": str(run_dir), "pool_prefill": len(prefill)}
     members = {
         "balanced": run_dir / "policy",
@@ -85,6 +87,18 @@ def run_two_step(
     status["ensemble"] = str(root / "ensemble")
     atomic_write_text(root / "two_step.json", json.dumps(status, indent=1))
     return status
+
+
+def _run_to_completion(
+    train: Callable[[TrainConfig, Path], None], cfg: TrainConfig, run_dir: Path, steps: int
+) -> None:
+    """Train (or resume) one sub-run; a sub-run that returns early was stopped, so stop too
+    rather than start the next one on an unfinished agent."""
+    if _finished(run_dir, steps):
+        return
+    train(cfg, run_dir)
+    if not _finished(run_dir, steps):
+        raise Interrupted(f"{run_dir} stopped before {steps} env steps; run again to resume")
 
 
 def _train(config: TrainConfig, run_dir: Path) -> None:
