@@ -98,7 +98,8 @@ def _first_output(child: processes.ChildProcess, timeout: float = 30.0) -> str:
 def test_when_stopped_expect_whole_process_group_ended_including_grandchildren(tmp_path):
     child = _start(tmp_path, PARENT)
     grandchild = int(_first_output(child))
-    processes.stop_all([child], StopPolicy(5.0, 5.0))
+    # A generous SIGINT wait: a loaded CI machine may take seconds to run the child's exit.
+    processes.stop_all([child], StopPolicy(30.0, 5.0))
     assert child.stopped_by == "SIGINT"
     deadline = time.monotonic() + 10
     while _running(grandchild):  # not ours to reap: wait until it is gone or a zombie

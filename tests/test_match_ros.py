@@ -14,7 +14,6 @@ import os
 import re
 import signal
 import sys
-import types
 from pathlib import Path
 
 import numpy as np
@@ -54,10 +53,8 @@ def in_process_match(left: str, right: str, steps: int, seed: int, monkeypatch) 
     """
     sys.path.insert(0, str(REPO / "training"))
     from airhockey_sim_bridge.sim.match import MatchEnv
-    from airhockey_training import arm
     from airhockey_training.evaluation import MatchSpec, play_match
 
-    monkeypatch.setattr(arm, "time", types.SimpleNamespace(perf_counter=lambda: 0.0))
     history: list[dict] = []
     step = MatchEnv.step
 
@@ -67,7 +64,8 @@ def in_process_match(left: str, right: str, steps: int, seed: int, monkeypatch) 
         return result
 
     monkeypatch.setattr(MatchEnv, "step", recording_step)
-    return play_match(MatchSpec(left, right, steps, seed, 0)), history
+    spec = MatchSpec(left, right, steps, seed, 0, enforce_compute_time=False)
+    return play_match(spec), history
 
 
 def recorded_states(path: Path) -> dict[str, dict[int, object]]:

@@ -308,6 +308,10 @@ def main(args: list[str] | None = None) -> None:
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except Exception:
+        if rclpy.ok():
+            raise
+        # SIGINT shut the context down while a callback was publishing: a clean stop.
     finally:
         node.destroy_node()
         rclpy.try_shutdown()
