@@ -70,6 +70,13 @@ def child_env(extra: Mapping[str, str] | None = None) -> dict[str, str]:
     return env
 
 
+def _default_sigint() -> None:
+    """In the child before exec: SIGINT back to its default. A launcher started in the
+    background by a non-interactive shell inherits SIGINT as ignored, and so would every node
+    (Python then installs no KeyboardInterrupt handler), making the SIGINT stop step a no-op."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def start(
     label: str, argv: Sequence[str], log_path: Path, env: Mapping[str, str] | None = None
 ) -> ChildProcess:
@@ -83,6 +90,7 @@ def start(
             stderr=subprocess.STDOUT,
             env=dict(env) if env is not None else child_env(),
             start_new_session=True,
+            preexec_fn=_default_sigint,
         )
     return ChildProcess(label=label, argv=list(argv), log_path=log_path, popen=popen)
 
