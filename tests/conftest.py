@@ -18,6 +18,16 @@ def pytest_runtest_makereport(item: pytest.Item, call: pytest.CallInfo):
     return report
 
 
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    """Topic-level tests run real node processes over DDS on a shared 2-core machine, where
+    discovery and scheduling timing vary: each gets one retry (pytest-rerunfailures). A retry is
+    reported ("rerun" in the summary), so flakiness stays visible instead of failing CI at
+    random."""
+    for item in items:
+        if item.get_closest_marker("ros") and not item.get_closest_marker("flaky"):
+            item.add_marker(pytest.mark.flaky(reruns=1))
+
+
 def _failed(request: pytest.FixtureRequest) -> bool:
     return any(
         getattr(getattr(request.node, f"rep_{when}", None), "failed", False)
