@@ -28,6 +28,7 @@ import argparse
 import json
 import os
 import time
+from collections.abc import Callable
 
 import numpy as np
 from airhockey_description.frames import Side
@@ -41,6 +42,7 @@ from airhockey_sim_bridge.sim.noise import DisturbanceConfig
 from airhockey_sim_bridge.sim.scene import SceneOptions
 
 TARGET = 2000.0
+WARMUP = 50  # untimed steps before each measurement
 
 
 def _hold(env: MatchEnv, k: int) -> dict[Side, ArmCommand]:
@@ -71,6 +73,17 @@ CASES = {
 }
 
 
+def measure(step: Callable[[int], object], steps: int) -> dict:
+    """Rates of `step(k)` over `steps` calls after WARMUP untimed ones (k counts on)."""
+    for k in range(WARMUP):
+        step(k)
+    wall, cpu = time.perf_counter(), time.process_time()
+    for k in range(WARMUP, WARMUP + steps):
+        step(k)
+    wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
+    return {"steps_per_s_wall": steps / wall, "steps_per_s_cpu": steps / cpu}
+
+
 def run_ik_track(steps: int) -> dict:
     """Closed loop through the guard: targets move on an ellipse inside the balanced box."""
     env = MatchEnv(MatchConfig(), seed=0)
@@ -94,13 +107,7 @@ def run_ik_track(steps: int) -> dict:
         }
         obs = env.step(commands).observations
 
-    for k in range(50):  # warm-up
-        step(k)
-    wall, cpu = time.perf_counter(), time.process_time()
-    for k in range(50, 50 + steps):
-        step(k)
-    wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
-    return {"steps_per_s_wall": steps / wall, "steps_per_s_cpu": steps / cpu}
+    return measure(step, steps)
 
 
 def run_case(name: str, steps: int) -> dict:
@@ -108,14 +115,8 @@ def run_case(name: str, steps: int) -> dict:
         return run_ik_track(steps)
     overrides, policy = CASES[name]
     env = MatchEnv(MatchConfig(**overrides), seed=0)
-    commands = [policy(env, k) for k in range(steps)]  # built outside the timed loop
-    for k in range(50):  # warm-up
-        env.step(commands[k])
-    wall, cpu = time.perf_counter(), time.process_time()
-    for command in commands:
-        env.step(command)
-    wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
-    return {"steps_per_s_wall": steps / wall, "steps_per_s_cpu": steps / cpu}
+    commands = [policy(env, k) for k in range(WARMUP + steps)]  # built outside the timed loop
+    return measure(lambda k: env.step(commands[k]), steps)
 
 
 def main() -> None:
