@@ -55,6 +55,7 @@ class TrainConfig:
     backend: str = "mp"  # inline | mp | ray
     torch_threads: int = 1  # intra-op threads of the learner process
     prefill_steps: int = 2_000  # env steps collected before the first update
+    demo_steps: int = 0  # the run's first env steps are played by the baseline demonstrator
     match_steps: int = 45_000  # a match restarts after this many control steps
     max_episode_steps: int = 3_000  # an episode without a puck reset is truncated here
     dreamer_size: str = "size1m"

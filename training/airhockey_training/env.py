@@ -93,6 +93,11 @@ class TrainingEnv:
         self._ep_length = 0
         self._truncated = False  # the last episode was cut mid-puck: keep the fault timer
 
+    @property
+    def learner_view(self) -> ArmObservation | None:
+        """What the learner's arm observes now (with its noise), as an ArmObservation."""
+        return self._learner_obs
+
     def _set_learner_noise(self) -> None:
         """Only the learner's arm observes with noise and loss of tracking (SPEC 6)."""
         self._match.config.noise = {

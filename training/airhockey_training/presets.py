@@ -37,9 +37,12 @@ def paper() -> TrainConfig:
 def cpu() -> TrainConfig:
     """Two CPU cores: size1m (~0.64 M params), cores - 1 env workers beside a 1-thread learner,
     train ratio 16 with batch 16 x 64 (one update per 64 env steps: the learner is the
-    bottleneck, so a low ratio buys more experience per update), horizon 15, replay 1e6 steps,
-    1 M env steps; self-play snapshots every 200 episodes and history every 50, so the pool
-    grows and two-step finds 8 checkpoints per strategy within hours."""
+    bottleneck, so a low ratio buys more experience per update), horizon 15 imagined from the
+    last 16 steps of each replayed chunk (2.4x faster updates), learning rate 1e-4 with a
+    200-update warm-up (a few thousand updates per hour, not the reference's millions), the
+    first 20,000 env steps played by the baseline demonstrator, replay 1e6 steps, 1 M env
+    steps; self-play snapshots every 200 episodes and history every 50, so the pool grows and
+    two-step finds 8 checkpoints per strategy within hours."""
     return TrainConfig(
         preset="cpu",
         device="cpu",
@@ -48,12 +51,16 @@ def cpu() -> TrainConfig:
         backend="mp",
         torch_threads=1,
         prefill_steps=5_000,
+        demo_steps=20_000,
         dreamer_size="size1m",
         dreamer={
             "train_ratio": 16.0,
             "batch_size": 16,
             "batch_length": 64,
             "imag_horizon": 15,
+            "imag_last": 16,
+            "lr": 1e-4,
+            "warmup": 200,
             "replay_capacity": 1_000_000,
             "replay_mem_gb": 2.0,
         },
@@ -69,6 +76,7 @@ def smoke() -> TrainConfig:
     config.preset = "smoke"
     config.total_steps = 400
     config.prefill_steps = 100
+    config.demo_steps = 100  # a few demonstration steps, then the learner's own policy
     config.match_steps = 300
     config.max_episode_steps = 50
     config.dreamer = {

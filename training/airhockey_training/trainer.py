@@ -173,7 +173,7 @@ class Trainer:
         write_policy_dir(
             self.paths.policy,
             self.config.strategy,
-            lambda p: save_checkpoint(p, self.agent),
+            lambda p: save_checkpoint(p, self.agent, optimizer=False),
             meta,
         )
         self.progress.policy_version += 1
@@ -253,7 +253,8 @@ class Trainer:
                     if due > backlog_limit:
                         break
                     n = min(chunk_steps, cfg.total_steps - prog.env_steps - queued)
-                    workers.request(w, n, prog.policy_version)
+                    demo = prog.env_steps + queued < cfg.demo_steps
+                    workers.request(w, n, prog.policy_version, demo)
                     in_flight[w] = n
                     queued += n
                 chunks = workers.poll(0.0 if due > 0 else 0.5)

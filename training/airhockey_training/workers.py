@@ -4,7 +4,10 @@ Pull model: the learner asks a worker for `n` environment steps with the current
 version; the worker plays them (loading the learner's newest exported policy at episode starts)
 and sends the steps back. The learner only asks for as many steps as the train ratio allows, so
 the ratio holds whatever the relative speed of acting and learning; while workers play, the
-learner trains on what already arrived (one request in flight per worker).
+learner trains on what already arrived (one request in flight per worker). A request can ask
+for demonstration steps: the scripted baseline then plays the learner's arm through the
+learner's own action pipeline, so the replay starts with steps in which the puck is hit and
+goals are scored (the rewards stay the sparse ones; only the behaviour differs).
 """
 
 from __future__ import annotations
@@ -25,6 +28,7 @@ from airhockey_training.config import TrainConfig
 from airhockey_training.selfplay import BASELINE, POOL_FILE, OpponentPool, PoolEntry
 
 OBS_DIM, ACT_DIM = 40, 2
+DEMO_TAG = "[demo]"  # appended to the opponent name of episodes the demonstrator played
 
 
 @dataclass
@@ -97,6 +101,8 @@ class EnvWorker:
         self.env = TrainingEnv(env_config, self._draw_opponent, seed=seed)
         self._actor: Any = None
         self._actor_version = -1
+        self._demonstrator = BaselineDemonstrator(self.env)
+        self._episode_demo = False  # the demonstrator plays the current episode
         self._seed = seed
         self.obs: np.ndarray | None = None
         self.first = True
@@ -172,7 +178,9 @@ class EnvWorker:
         if self._actor is None:
             self._actor = RandomActor(self.rng)
 
-    def collect(self, n_steps: int, version: int) -> Chunk:
+    def collect(self, n_steps: int, version: int, demo: bool = False) -> Chunk:
+        """Play `n_steps` with the policy of `version` (the demonstrator when `demo`; a
+        switch between the two waits for the next episode start)."""
         start = time.perf_counter()
         out = ChunkBuilder()
         played = 0
@@ -182,19 +190,41 @@ class EnvWorker:
         while played < n_steps:
             if self.first:
                 self._load_actor(version)
+                self._episode_demo = demo
+            actor = self._demonstrator if self._episode_demo else self._actor
             action = np.asarray(
-                self._actor.act(self.obs[None], np.array([self.first])), np.float32
+                actor.act(self.obs[None], np.array([self.first])), np.float32
             ).reshape(-1)[:ACT_DIM]
             out.add(self.obs, action, self.reward, self.first, False, False)
             step = self.env.step(action)
             played += 1
             if step.is_last:
                 out.add(step.obs, np.zeros(ACT_DIM), step.reward, False, True, step.is_terminal)
-                out.episodes.append((step.episode_reward, step.episode_length, step.opponent))
+                opponent = step.opponent + (DEMO_TAG if self._episode_demo else "")
+                out.episodes.append((step.episode_reward, step.episode_length, opponent))
                 self.obs, self.first, self.reward = self.env.reset(), True, 0.0
             else:
                 self.obs, self.first, self.reward = step.obs, False, step.reward
         return out.build(self.index, played, time.perf_counter() - start)
+
+
+class BaselineDemonstrator:
+    """The scripted baseline on the learner's arm, acting through the learner's EMA filter:
+    its mallet target becomes the raw action (`ActionFilter.invert`) that the learner's own
+    pipeline turns back into motion, so demonstration steps obey the learned dynamics."""
+
+    def __init__(self, env: Any) -> None:
+        from airhockey_policy.baseline.agent import BaselinePolicy
+
+        self.env = env
+        self.policy = BaselinePolicy(env.kin)
+
+    def act(self, obs: np.ndarray, is_first: np.ndarray) -> np.ndarray:
+        view = self.env.learner_view
+        if bool(is_first[0]):
+            self.policy.reset(view)
+        target = self.policy.act(view).position
+        return self.env.filter.invert(np.asarray(target)[:2]).astype(np.float32)[None]
 
 
 class RandomActor:
@@ -210,7 +240,7 @@ class RandomActor:
 class WorkerPool(Protocol):
     size: int
 
-    def request(self, worker: int, n_steps: int, version: int) -> None: ...
+    def request(self, worker: int, n_steps: int, version: int, demo: bool = False) -> None: ...
 
     def poll(self, timeout: float) -> list[Chunk]: ...
 
@@ -223,17 +253,17 @@ class InlinePool:
     def __init__(self, config: TrainConfig, run_dir: Path) -> None:
         self.size = 1
         self.worker = EnvWorker(config, run_dir, 0)
-        self._pending: tuple[int, int] | None = None
+        self._pending: tuple[int, int, bool] | None = None
 
-    def request(self, worker: int, n_steps: int, version: int) -> None:
-        self._pending = (n_steps, version)
+    def request(self, worker: int, n_steps: int, version: int, demo: bool = False) -> None:
+        self._pending = (n_steps, version, demo)
 
     def poll(self, timeout: float) -> list[Chunk]:
         if self._pending is None:
             return []
-        n, version = self._pending
+        n, version, demo = self._pending
         self._pending = None
-        return [self.worker.collect(n, version)]
+        return [self.worker.collect(n, version, demo)]
 
     def close(self) -> None:
         pass
@@ -256,8 +286,8 @@ def _worker_main(config_dict: dict, run_dir: str, index: int, conn: Any) -> None
             msg = conn.recv()
             if msg is None:
                 break
-            n, version = msg
-            conn.send(("ok", worker.collect(n, version)))
+            n, version, demo = msg
+            conn.send(("ok", worker.collect(n, version, demo)))
     except (EOFError, BrokenPipeError):
         pass
     except Exception:  # report the worker's crash to the learner instead of hanging it
@@ -285,8 +315,8 @@ class ProcessPool:
             self._conns.append(parent)
             self._procs.append(proc)
 
-    def request(self, worker: int, n_steps: int, version: int) -> None:
-        self._conns[worker].send((n_steps, version))
+    def request(self, worker: int, n_steps: int, version: int, demo: bool = False) -> None:
+        self._conns[worker].send((n_steps, version, demo))
 
     def poll(self, timeout: float) -> list[Chunk]:
         ready = mp.connection.wait(self._conns, timeout)
@@ -331,8 +361,8 @@ class RayPool:
         self._actors = [remote.remote(config, Path(run_dir), i) for i in range(self.size)]
         self._pending: dict[Any, int] = {}
 
-    def request(self, worker: int, n_steps: int, version: int) -> None:
-        self._pending[self._actors[worker].collect.remote(n_steps, version)] = worker
+    def request(self, worker: int, n_steps: int, version: int, demo: bool = False) -> None:
+        self._pending[self._actors[worker].collect.remote(n_steps, version, demo)] = worker
 
     def poll(self, timeout: float) -> list[Chunk]:
         if not self._pending:

@@ -66,6 +66,15 @@ class ActionFilter:
         self._prev = a if self._prev is None else self.keep * self._prev + (1 - self.keep) * a
         return self._prev.copy()
 
+    def invert(self, target_xy: np.ndarray) -> np.ndarray:
+        """The raw action whose smoothing moves the filter closest to `target_xy` (robot
+        frame), clipped to [-1, 1]: lets a scripted player (the baseline demonstrator) act
+        through the very pipeline a learned policy drives. Does not change the filter."""
+        goal = normalise(target_xy, self.strategy)
+        if self._prev is None:
+            return goal
+        return np.clip((goal - self.keep * self._prev) / (1.0 - self.keep), -1.0, 1.0)
+
     def __call__(self, action: np.ndarray) -> MalletTargetCommand:
         return MalletTargetCommand(
             position=denormalise(self.smooth(action), self.strategy), strategy=self.strategy

@@ -18,9 +18,10 @@ class CheckpointError(ValueError):
     """A checkpoint that is unreadable or does not match what the caller expects."""
 
 
-def save_checkpoint(path: str | Path, agent: DreamerAgent) -> None:
+def save_checkpoint(path: str | Path, agent: DreamerAgent, optimizer: bool = True) -> None:
     """Weights, optimiser and normaliser state, counters, `agent.extra` (the caller's own
-    counters, e.g. environment steps) and config in one file. Written to a
+    counters, e.g. environment steps) and config in one file; `optimizer=False` leaves out the
+    optimiser moments (a policy export: a third of the size, enough to act). Written to a
     temporary file in the same folder, fsynced, then os.replace()d: a kill at any moment leaves
     either the previous checkpoint or the new one, never a torn file."""
     path = Path(path)
@@ -32,10 +33,11 @@ def save_checkpoint(path: str | Path, agent: DreamerAgent) -> None:
         "seed": agent.seed,
         "updates": agent.updates,
         "modules": {k: m.state_dict() for k, m in agent.modules().items()},
-        "optimizer": agent.opt.state_dict(),
         "generator": agent.generator.get_state(),
         "extra": dict(agent.extra),
     }
+    if optimizer:
+        payload["optimizer"] = agent.opt.state_dict()
     path.parent.mkdir(parents=True, exist_ok=True)
     with atomic_path(path) as tmp:
         torch.save(payload, tmp)
@@ -71,7 +73,8 @@ def _load_into(agent: DreamerAgent, payload: dict[str, Any], path: Path) -> None
                     f"expected {tuple(own[key].shape)}"
                 )
         module.load_state_dict(state)
-    agent.opt.load_state_dict(payload["optimizer"])
+    if "optimizer" in payload:  # absent in policy exports: the optimiser starts fresh
+        agent.opt.load_state_dict(payload["optimizer"])
     agent.generator.set_state(payload["generator"])
     agent.updates = int(payload["updates"])
     agent.extra = dict(payload["extra"])
