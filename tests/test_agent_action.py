@@ -49,3 +49,23 @@ def test_when_action_is_nan_or_out_of_range_expect_hold_or_clip():
 def test_when_action_has_wrong_size_expect_clear_error():
     with pytest.raises(ValueError, match="2 values"):
         ActionFilter(Strategy.BALANCED).smooth([0.1, 0.2, 0.3])
+
+
+def test_when_target_is_reachable_in_one_step_expect_invert_lands_on_it():
+    f = ActionFilter(Strategy.BALANCED)
+    f.reset(np.array([0.8, 0.0]))
+    target = np.array([0.82, 0.05])  # close: the inverted raw action stays inside [-1, 1]
+    raw = f.invert(target)
+    assert np.all(np.abs(raw) < 1.0)
+    np.testing.assert_allclose(f(raw).position, target, atol=1e-12)
+
+
+def test_when_target_is_far_expect_invert_clipped_and_smoothing_moves_towards_it():
+    f = ActionFilter(Strategy.BALANCED)
+    f.reset(np.array([0.7, -0.3]))
+    target = np.array([1.3, 0.4])
+    before = np.linalg.norm(target - denormalise(f.smoothed, Strategy.BALANCED))
+    raw = f.invert(target)
+    np.testing.assert_allclose(raw, [1.0, 1.0])
+    after = np.linalg.norm(target - f(raw).position)
+    assert after < before

@@ -52,6 +52,16 @@ def test_when_saved_and_loaded_expect_same_weights_counters_and_next_update(tmp_
     assert m1 == m2
 
 
+def test_when_saved_without_optimizer_expect_smaller_file_with_same_weights(tmp_path):
+    agent = _trained_agent()
+    full, slim = tmp_path / "full.pt", tmp_path / "slim.pt"
+    save_checkpoint(full, agent)
+    save_checkpoint(slim, agent, optimizer=False)
+    assert slim.stat().st_size < 0.6 * full.stat().st_size
+    loaded = load_checkpoint(slim, expect_config=agent.config, expect_dims=(OBS, ACT))
+    assert _same_weights(agent, loaded) and loaded.updates == agent.updates
+
+
 def test_when_killed_during_write_expect_previous_checkpoint_still_loadable(tmp_path, monkeypatch):
     path = tmp_path / "agent.pt"
     first = _trained_agent()

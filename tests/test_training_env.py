@@ -41,3 +41,29 @@ def test_when_puck_rests_until_a_foul_expect_terminal_episode_with_the_fouls_rew
     first = env.reset()
     assert first[0] == pytest.approx(0.0)  # fault timer restarts with the new puck
     np.testing.assert_allclose(first[8:28].reshape(10, 2), np.tile(first[26:28], (10, 1)))
+
+
+@pytest.mark.slow
+def test_when_demonstrator_plays_the_learner_arm_expect_puck_returned_and_no_own_foul():
+    from airhockey_training.workers import BaselineDemonstrator
+
+    env = TrainingEnv(
+        EnvConfig(strategy=Strategy.BALANCED, match_steps=2000),
+        lambda: ("hold", HoldPolicy()),
+        seed=0,
+    )
+    demo = BaselineDemonstrator(env)
+    obs, first, rewards = env.reset(), True, []
+    for _ in range(1700):
+        action = demo.act(obs[None], np.array([first]))
+        assert action.shape == (1, 2) and np.all(np.abs(action) <= 1.0)
+        out = env.step(action[0])
+        first = out.is_last
+        if out.is_last:
+            rewards.append(out.episode_reward)
+        obs = env.reset() if out.is_last else out.obs
+    faults = env._match.status().faults
+    # The baseline, acting through the learner's EMA filter, keeps sending the puck over:
+    # the hold opponent fouls, the learner's side never does.
+    assert faults[env.side] == 0 and faults[env.side.other] >= 1
+    assert len(rewards) >= 1 and all(r == 0.0 for r in rewards)

@@ -43,7 +43,11 @@ def test_when_two_workers_train_a_few_hundred_steps_expect_checkpoint_curve_and_
     assert progress.env_steps >= 400 and progress.updates > 0 and progress.episodes >= 4
     assert (run / "learner.pt").stat().st_size > 0
     assert (run / "curve.png").stat().st_size > 1000
-    assert len(read_csv(run / "episodes.csv")) == progress.episodes
+    records = read_csv(run / "episodes.csv")
+    assert len(records) == progress.episodes
+    # The smoke preset's first 100 steps are demonstrations; later episodes are the learner's.
+    demo = [r.opponent.endswith("[demo]") for r in records]
+    assert demo[0] and not demo[-1]
     saved = json.loads((run / "progress.json").read_text())
     assert saved["env_steps"] == progress.env_steps
     pool = OpponentPool.open(run / "pool", capacity=25)
