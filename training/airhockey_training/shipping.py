@@ -1,0 +1,155 @@
+"""Ship a two-step run's agents into the package: policy directories, model cards, results.
+
+The shipped names are what `make_policy` and the policy node resolve: `balanced`, `aggressive`
+and `defensive` (the ensemble members: step-2 balanced once step 2 has run, else the step-1
+one) and `balanced_step1` (the step-1 balanced agent, kept for the self-play comparison).
+Each shipped directory gets a MODEL_CARD.md written from the run's own records (config,
+progress, episode log) and, when evaluated, its results against the baseline.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import platform
+from dataclasses import dataclass
+from pathlib import Path
+
+import yaml
+from airhockey_description.files import atomic_copy_tree, atomic_write_text
+
+from airhockey_training.config import STRATEGIES
+
+CARD_FILE = "MODEL_CARD.md"
+EVAL_FILE = "evaluation.json"
+
+
+@dataclass(frozen=True)
+class Member:
+    """One agent to ship: its shipped name and the run that produced it."""
+
+    name: str
+    run_dir: Path
+    step: int  # 1 or 2 of the two-step procedure
+
+    @property
+    def policy_dir(self) -> Path:
+        return self.run_dir / "policy"
+
+
+def _has_policy(run_dir: Path) -> bool:
+    return (run_dir / "policy" / "agent.json").is_file() and (
+        run_dir / "policy" / "agent.pt"
+    ).is_file()
+
+
+def plan(root: Path) -> list[Member]:
+    """The agents of a two-step root that can be shipped now (finished or not)."""
+    root = Path(root)
+    members: list[Member] = []
+    step2 = root / "step2" / "balanced"
+    step1 = {s: root / "step1" / s for s in STRATEGIES}
+    if _has_policy(step2):
+        members.append(Member("balanced", step2, 2))
+    elif _has_policy(step1["balanced"]):
+        members.append(Member("balanced", step1["balanced"], 1))
+    for strategy in ("aggressive", "defensive"):
+        if _has_policy(step1[strategy]):
+            members.append(Member(strategy, step1[strategy], 1))
+    if _has_policy(step1["balanced"]):
+        members.append(Member("balanced_step1", step1["balanced"], 1))
+    return members
+
+
+def machine() -> str:
+    """CPU model and core count of this machine, for the card."""
+    model = platform.processor() or "unknown CPU"
+    cpuinfo = Path("/proc/cpuinfo")
+    if cpuinfo.is_file():
+        for line in cpuinfo.read_text().splitlines():
+            if line.startswith("model name"):
+                model = line.split(":", 1)[1].strip()
+                break
+    return f"{model}, {os.cpu_count()} cores, {platform.system()} {platform.machine()}"
+
+
+def _episode_summary(run_dir: Path, last: int = 100) -> str:
+    from airhockey_training.curves import read_csv
+
+    file = run_dir / "episodes.csv"
+    if not file.is_file():
+        return "no episode log"
+    own = [r for r in read_csv(file) if not r.opponent.endswith("[demo]")]
+    if not own:
+        return "no episodes of its own yet"
+    tail = own[-last:]
+    mean = sum(r.reward for r in tail) / len(tail)
+    first = own[:last]
+    start = sum(r.reward for r in first) / len(first)
+    return (
+        f"mean episodic reward {start:+.3f} over its first {len(first)} episodes, "
+        f"{mean:+.3f} over its last {len(tail)} ({len(own)} episodes of its own)"
+    )
+
+
+def model_card(member: Member, evaluation: dict | None, command: str | None) -> str:
+    """Markdown card from the run's config.yaml, progress.json and episode log."""
+    run = member.run_dir
+    meta = json.loads((member.policy_dir / "agent.json").read_text())
+    progress = json.loads((run / "progress.json").read_text())
+    config = yaml.safe_load((run / "config.yaml").read_text())
+    dreamer = meta.get("dreamer", {})
+    keys = ("deter", "stoch", "classes", "units", "imag_horizon", "imag_last", "train_ratio")
+    keys += ("batch_size", "batch_length", "lr")
+    hyper = ", ".join(f"{k} {dreamer[k]}" for k in keys if k in dreamer)
+    opponents = "baseline + self-play snapshots"
+    if config.get("selfplay", {}).get("prefill"):
+        opponents += f" + {len(config['selfplay']['prefill'])} step-1 checkpoints"
+    lines = [
+        f"# {member.name}",
+        "",
+        f"- strategy: {meta['strategy']} (two-step procedure, step {member.step})",
+        f"- DreamerV3 {meta.get('dreamer_size', '?')}: {hyper}",
+        f"- preset: {config.get('preset')}; workers {config.get('workers')}; "
+        f"demonstration steps {config.get('demo_steps', 0)}; opponents: {opponents}",
+        f"- trained for {meta.get('env_steps', '?')} env steps, {meta.get('updates', '?')} "
+        f"updates, {meta.get('episodes', '?')} episodes (run total: {progress['env_steps']} env "
+        f"steps, {progress['wall_s'] / 3600:.2f} h of training wall time)",
+        f"- machine: {machine()}",
+        f"- learning: {_episode_summary(run)}",
+        f"- source run: `{run}` (full config in its config.yaml)",
+    ]
+    if evaluation is not None:
+        lines += ["", "## Evaluation", "", results_table([(member.name, evaluation)])]
+        if command:
+            lines += ["", f"Measured with `{command}`."]
+    return "\n".join(lines) + "\n"
+
+
+def results_table(rows: list[tuple[str, dict]]) -> str:
+    """Markdown table of evaluate.py summaries (left = the agent, right = its opponent)."""
+    head = (
+        "| agent | opponent | matches | W / D / L | score per match | goals per match | "
+        "faults per match | penalty max | inference p99 ms |\n|---|---|---|---|---|---|---|---|---|"
+    )
+    out = [head]
+    for name, s in rows:
+        left, right = s["left"], s["right"]
+        out.append(
+            f"| {name} | {right['agent']} | {s['matches']} | {left['wins']} / {s['draws']} / "
+            f"{right['wins']} | {left['score_per_match']:.2f} : {right['score_per_match']:.2f} | "
+            f"{left['goals_per_match']:.2f} : {right['goals_per_match']:.2f} | "
+            f"{left['faults_per_match']:.2f} : {right['faults_per_match']:.2f} | "
+            f"{left['penalty_points_max']:.1f} | {left['inference_ms_p99']:.2f} |"
+        )
+    return "\n".join(out)
+
+
+def ship(member: Member, dest: Path, evaluation: dict | None, command: str | None) -> Path:
+    """Copy the member's policy to dest/<name>/ (atomically) with its card and evaluation."""
+    target = Path(dest) / member.name
+    atomic_copy_tree(member.policy_dir, target)
+    if evaluation is not None:
+        atomic_write_text(target / EVAL_FILE, json.dumps(evaluation, indent=1))
+    atomic_write_text(target / CARD_FILE, model_card(member, evaluation, command))
+    return target
