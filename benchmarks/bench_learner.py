@@ -1,6 +1,7 @@
 """DreamerV3 learner speed: updates per second, replay bytes per step and the achieved FLOP
 rate as a fraction of this machine's dense fp32 matmul peak (measured in the same run), for
-size1m and size12m at batch 16 x 64 with imagination horizons 15 and 50. bf16 autocast is
+size1m and size12m at batch 16 x 64 with imagination horizons 15 and 50 (and size1m at 15
+imagined from the last 16 steps of each chunk, as the cpu training preset). bf16 autocast is
 timed only where this CPU's bf16 matmul is faster than fp32. Targets (issue 6): size12m >= 60 %
 of the peak; size1m at horizon 15 >= 3 updates/s on the 2 cores.
 
@@ -57,8 +58,10 @@ def filled_replay(agent: DreamerAgent, seed: int = 0) -> Replay:
     return replay
 
 
-def bench(size: str, horizon: int, updates: int, bf16: bool) -> dict[str, float]:
-    cfg = preset(size, imag_horizon=horizon, batch_size=16, batch_length=64, bf16=bf16)
+def bench(size: str, horizon: int, updates: int, bf16: bool, last: int = 0) -> dict[str, float]:
+    cfg = preset(
+        size, imag_horizon=horizon, imag_last=last, batch_size=16, batch_length=64, bf16=bf16
+    )
     agent = DreamerAgent(cfg, OBS_DIM, ACT_DIM, seed=0)
     replay = filled_replay(agent)
     with FlopCounterMode(display=False) as counter:
@@ -84,7 +87,11 @@ def bench(size: str, horizon: int, updates: int, bf16: bool) -> dict[str, float]
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--updates", type=int, default=2, help="timed updates per config")
-    parser.add_argument("--configs", default="size1m:15,size1m:50,size12m:15,size12m:50")
+    parser.add_argument(
+        "--configs",
+        default="size1m:15,size1m:15:16,size1m:50,size12m:15,size12m:50",
+        help="size:horizon[:imag_last] list (imag_last 16 = the cpu training preset)",
+    )
     parser.add_argument("--threads", type=int, default=0, help="torch threads (0: default)")
     args = parser.parse_args()
     if args.threads:
@@ -108,10 +115,12 @@ def main() -> None:
     }
     modes = [False] + ([True] if peak_bf16 > peak else [])
     for spec in args.configs.split(","):
-        size, horizon = spec.split(":")
+        size, horizon, *rest = spec.split(":")
+        last = int(rest[0]) if rest else 0
         for bf16 in modes:
-            key = f"{size}_h{horizon}_{'bf16' if bf16 else 'fp32'}"
-            r = bench(size, int(horizon), args.updates, bf16)
+            tail = f"_last{last}" if last else ""
+            key = f"{size}_h{horizon}{tail}_{'bf16' if bf16 else 'fp32'}"
+            r = bench(size, int(horizon), args.updates, bf16, last)
             r["peak_fraction"] = round(r["gflops"] / peak, 3)
             r["cpu_peak_fraction"] = round(r["gflop_per_cpu_s"] / peak_cpu, 3)
             out[key] = r
