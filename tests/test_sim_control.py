@@ -162,7 +162,8 @@ def test_when_using_the_closed_form_affine_cycle_expect_the_general_path_values(
         qd0, qd1 = rng.normal(size=(2, 7)) * 0.3
         a = rng.normal(size=(7, 7))
         mass, bias = a @ a.T + np.eye(7), rng.normal(size=7)
-        result = affine_cycle(mode, q0, qd0, q1, qd1, mass, bias, kp, kd, limiter)
+        start, end = np.stack((q0, qd0)), np.stack((q1, qd1))
+        result = affine_cycle(mode, start, end, mass, bias, kp, kd, limiter)
         q, qd, qdd = interpolate(mode, q0, qd0, q1, qd1)
         act = activations(q, qd, np.broadcast_to(qdd, q.shape), mass, bias, kp, kd)
         assert result is not None
@@ -174,10 +175,8 @@ def test_when_using_the_closed_form_affine_cycle_expect_the_general_path_values(
     assert (
         affine_cycle(
             mode,
-            near_limit,
-            np.zeros(7),
-            near_limit + 0.02,
-            np.ones(7),
+            np.stack((near_limit, np.zeros(7))),
+            np.stack((near_limit + 0.02, np.ones(7))),
             mass,
             bias,
             kp,

@@ -15,6 +15,7 @@ every substep. The PD terms, the interpolation, the limiter and the torque clipp
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable, Sequence
 from enum import Enum
 
 import numpy as np
@@ -87,6 +88,8 @@ class JointLimiter:
         safe = self.position - self.velocity / k
         v = self.velocity
         self._fast_bounds = np.concatenate((safe, safe, safe, v, v, v))
+        free = np.full_like(v, np.inf)
+        self._stacked_bounds = np.array([safe, free, safe, v, safe, v, v, free]).reshape(4, 2, -1)
 
     def passes(self, q: np.ndarray, qd: np.ndarray, prev: np.ndarray) -> bool:
         """True when no set point row (q[i], qd[i]) after prev[i] would be clipped."""
@@ -98,7 +101,16 @@ class JointLimiter:
     def passes_fast(self, *rows: np.ndarray) -> bool:
         """Sufficient check: positions (the first three rows) clear of the narrowing zone,
         velocities (the last three) within +-v."""
-        return bool((np.abs(np.concatenate(rows)) <= self._fast_bounds).all())
+        bounds = self._fast_bounds
+        # count_nonzero rather than .all(): a third of the time; NaN fails either way
+        return np.count_nonzero(np.abs(np.concatenate(rows)) <= bounds) == bounds.size
+
+    def passes_fast_stacked(self, cycle: np.ndarray) -> bool:
+        """passes_fast for the (4, 2, n) rows affine_cycle builds: (start, first substep, end)
+        set points, (dq, dqd) / T. Rows outside the check (start and rate of qd) get an
+        infinite bound, which any finite number passes."""
+        bounds = self._stacked_bounds
+        return np.count_nonzero(np.abs(cycle) <= bounds) == bounds.size
 
     def passes_affine(self, q_ends: np.ndarray, qd_ends: np.ndarray, q_start: np.ndarray) -> bool:
         """Exact check for an affine cycle from its first and last rows: every bound is affine,
@@ -153,10 +165,8 @@ def activations(
 
 def affine_cycle(
     mode: Interpolation,
-    q0: np.ndarray,
-    qd0: np.ndarray,
-    q1: np.ndarray,
-    qd1: np.ndarray,
+    start: np.ndarray,
+    end: np.ndarray,
     mass_matrix: np.ndarray,
     bias: np.ndarray,
     kp: np.ndarray,
@@ -166,23 +176,34 @@ def affine_cycle(
     """Closed form of interpolate + activations for the affine modes: the activation at the
     first substep, its slope per second and the set point velocity at the cycle end, or None
     when the limiter may clip (then the full cycle must be computed). Same values as the
-    general path with a fraction of the numpy calls (this runs at every control step)."""
-    dq = q1 - q0
+    general path with a fraction of the numpy calls (this runs at every control step).
+
+    start = (q0, qd0) and end = (q1, qd1) as (2, n) rows, finite: position and velocity are
+    differenced and ramped in one numpy call each (the same elementwise values)."""
     if mode is Interpolation.LINEAR:
-        dqd = qd1 - qd0
-        qd_first = qd0 + dqd / SUBSTEPS
-        tau_ff = mass_matrix @ (dqd / _T) + bias
-        slope = (dq + kd / kp * dqd) / _T
+        cycle = np.empty((4, *start.shape))  # start, first substep, end, rate (dq, dqd) / T
+        cycle[0], cycle[2] = start, end
+        delta = end - start  # dq, dqd
+        np.add(start, delta / SUBSTEPS, out=cycle[1])
+        np.divide(delta, _T, out=cycle[3])
+        q_first, qd_first = cycle[1]
+        tau_ff = mass_matrix @ cycle[3, 1] + bias
+        slope = (delta[0] + kd / kp * delta[1]) / _T
+        qd1 = end[1]
+        passes = limiter.passes_fast_stacked(cycle)
     elif mode is Interpolation.Q_LINEAR:
+        q0, q1 = start[0], end[0]
+        dq = q1 - q0
         qd_first = qd1 = dq / _T
         tau_ff = bias
         slope = dq / _T
+        q_first = q0 + dq / SUBSTEPS
+        passes = limiter.passes_fast(q0, q_first, q1, qd_first, qd1, dq / _T)
     else:
         raise ValueError(f"{mode} is not affine")
-    q_first = q0 + dq / SUBSTEPS
-    if not limiter.passes_fast(q0, q_first, q1, qd_first, qd1, dq / _T):
-        ends = np.vstack((q_first, q1))
-        if not limiter.passes_affine(ends, np.vstack((qd_first, qd1)), q0):
+    if not passes:
+        ends = np.vstack((q_first, end[0]))
+        if not limiter.passes_affine(ends, np.vstack((qd_first, qd1)), start[0]):
             return None
     return q_first + (kd * qd_first + tau_ff) / kp, slope, qd1
 
@@ -212,8 +233,13 @@ def mallet_flat_angles(link7_rotations: np.ndarray) -> list[float]:
     Rx(a) Ry(b) e_z = R7^T (0, 0, -1) = r, so b = asin(r_x), a = atan2(-r_y, r_z).
     Returns [a0, b0, a1, b1, ...] (plain floats: k is 2, numpy would be slower).
     """
+    return mallet_angles_from_rows(link7_rotations[:, 6:9].tolist())
+
+
+def mallet_angles_from_rows(third_rows: Iterable[Sequence[float]]) -> list[float]:
+    """mallet_flat_angles from the third rows (R7[2, 0], R7[2, 1], R7[2, 2]) alone."""
     angles = []
-    for r20, r21, r22 in link7_rotations[:, 6:9].tolist():
+    for r20, r21, r22 in third_rows:
         # r = R7^T (0, 0, -1) = -(R7[2, 0], R7[2, 1], R7[2, 2])
         angles += [math.atan2(r21, -r22), math.asin(max(-1.0, min(1.0, -r20)))]
     return angles

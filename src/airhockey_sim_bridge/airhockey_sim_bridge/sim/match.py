@@ -30,6 +30,7 @@ from .control import (
     activations,
     affine_cycle,
     interpolate,
+    mallet_angles_from_rows,
     mallet_flat_angles,
     pd_torque,
 )
@@ -59,6 +60,7 @@ _KD14 = np.tile(KD, 2)
 _TORQUE14 = np.tile(IIWA14.torque, 2)
 _ZERO7 = np.zeros(N_JOINTS)
 _ZERO7.setflags(write=False)
+_MALLET_LEAD = MALLET_KD / MALLET_KP  # s: the velocity reference's share of the mallet set point
 
 
 @dataclass
@@ -189,14 +191,30 @@ class MatchEnv:
         dof0 = int(order[0].dof[0])
         self._qd_view = self.data.qvel[dof0 : dof0 + 18].reshape(2, 9)[:, :N_JOINTS]
         self._limiter = JointLimiter(np.tile(IIWA14.position, 2), np.tile(IIWA14.velocity, 2))
-        self._set_q = np.zeros(2 * N_JOINTS)  # limited set point at the end of the last cycle
-        self._set_qd = np.zeros(2 * N_JOINTS)
-        self._q_cmd = np.zeros(2 * N_JOINTS)
-        self._qd_cmd = np.zeros(2 * N_JOINTS)
+        # (q, qd) rows, both arms stacked: the limited set point at the end of the last cycle
+        # and this cycle's command (rows of one array, as affine_cycle takes them)
+        self._set = np.zeros((2, 2 * N_JOINTS))
+        self._set_q, self._set_qd = self._set
+        self._cmd = np.zeros((2, 2 * N_JOINTS))
+        self._q_cmd, self._qd_cmd = self._cmd
         self._ee_sites = np.array([a.ee_site for a in order])
-        self._puck_q, self._puck_v = self.puck.qpos, self.puck.dof
         self._wrists = np.array([a.wrist_body for a in order])
         self._links = np.array([b for a in order for b in (a.elbow_body, a.wrist_body)])
+        # Views of the MjData buffers the step loop reads and writes (they never move), so
+        # that a step does no attribute lookups or 2-D fancy indexing on MjData: rows as
+        # views, gathers as 1-D indices into flat views (the cheapest numpy gather).
+        d = self.data
+        self._act_arm, self._ctrl_arm = d.act[self._act14], d.ctrl[self._act14]
+        self._act_mallet = d.act[self._mallet_acts]
+        self._ctrl_mallet = d.ctrl[self._mallet_acts]
+        self._mass_flat = self._mass.reshape(-1)
+        self._mass_ix14 = (self._dof14[:, None] * m.nv + self._dof14[None, :]).ravel()
+        self._bias_all = d.qfrc_bias
+        self._wrist_rows = [d.xmat[b, 6:9] for b in self._wrists]  # link7 rotations, 3rd row
+        self._ee_rows = [d.site_xpos[s] for s in self._ee_sites]
+        self._link_z = d.xpos.reshape(-1), self._links * 3 + 2  # elbow, wrist heights
+        puck_q, puck_v = _block(self.puck.qpos), _block(self.puck.dof)
+        self._puck_qpos, self._puck_qvel = d.qpos[puck_q], d.qvel[puck_v]
         self._mallet_target = [0.0] * 4
         self._qd_f = np.zeros((2, N_JOINTS))  # low-pass filtered joint velocities
         frames = [BASE_FRAMES[s] for s in SIDES]
@@ -267,6 +285,7 @@ class MatchEnv:
                 monitor=ConstraintMonitor(),
                 noise=ObservationNoise(self.config.noise[side], self._noise_rngs[i]),
             )
+        self._arm_list = [self._arms[s] for s in SIDES]
         mujoco.mj_kinematics(m, d)
         target = mallet_flat_angles(d.xmat[self._wrists])
         for i, a in enumerate(self.arm[s] for s in SIDES):
@@ -314,10 +333,10 @@ class MatchEnv:
 
     # ------------------------------------------------------------------ step
     def _command(
-        self, side: Side, command: ArmCommand | None, late: bool
+        self, i: int, command: ArmCommand | None, late: bool
     ) -> tuple[np.ndarray, np.ndarray, bool]:
-        """(q, qd) to track this cycle; holds (previous position, zero velocity) when needed."""
-        arm = self._arms[side]
+        """(q, qd) for arm i (SIDES order) to track this cycle; holds (previous position, zero
+        velocity) when needed."""
         if command is not None and not late:
             try:
                 q = np.asarray(command.position, float)
@@ -331,9 +350,8 @@ class MatchEnv:
                 and math.isfinite(q.dot(q) + qd.dot(qd))
             ):
                 return q, qd, False
-            arm.invalid_commands += 1
-        arm.held_commands += 1
-        i = SIDES.index(side)
+            self._arm_list[i].invalid_commands += 1
+        self._arm_list[i].held_commands += 1
         return self._set_q[i * N_JOINTS : (i + 1) * N_JOINTS], _ZERO7, True
 
     def step(
@@ -353,24 +371,22 @@ class MatchEnv:
                 s: t for s, t in times.items() if t is not None and math.isfinite(t) and t >= 0
             }
         for i, side in enumerate(SIDES):
-            t = times.get(side)
+            t = times.get(side) if times else None
             late = t is not None and t > CONTROL_BUDGET
-            q, qd, held = self._command(side, commands.get(side), late)
+            q, qd, held = self._command(i, commands.get(side), late)
             q_cmd[i * N_JOINTS : (i + 1) * N_JOINTS] = q
             qd_cmd[i * N_JOINTS : (i + 1) * N_JOINTS] = qd
             events.held[side] = held
         mujoco.mj_fullM(m, d, self._mass)
-        mass = self._mass[self._ix14]
-        bias = d.qfrc_bias[self._dof14]
+        mass = self._mass_flat[self._mass_ix14].reshape(2 * N_JOINTS, 2 * N_JOINTS)
+        bias = self._bias_all[self._dof14]
         set_q, set_qd = self._set_q, self._set_qd
         mode = self.interpolation
         ramp = None
         if mode.affine and not self._exact:
-            ramp = affine_cycle(
-                mode, set_q, set_qd, q_cmd, qd_cmd, mass, bias, _KP14, _KD14, self._limiter
-            )
+            ramp = affine_cycle(mode, self._set, self._cmd, mass, bias, _KP14, _KD14, self._limiter)
             if ramp is not None:
-                self._set_q, self._set_qd = q_cmd.copy(), ramp[2].copy()
+                set_q[:], set_qd[:] = q_cmd, ramp[2]
         if ramp is None:
             q, qd, qdd = interpolate(mode, set_q, set_qd, q_cmd, qd_cmd)
             q_free = q
@@ -380,12 +396,12 @@ class MatchEnv:
                     cols = slice(i * N_JOINTS, (i + 1) * N_JOINTS)
                     if not np.array_equal(q[:, cols], q_free[:, cols]):
                         self._arms[side].limiter_cycles += 1
-            self._set_q, self._set_qd = q[-1].copy(), qd[-1].copy()
+            set_q[:], set_qd[:] = q[-1], qd[-1]
         self._ramp_mallets()
         self._disturb()
         if ramp is not None:
-            d.act[self._act14] = ramp[0]
-            d.ctrl[self._act14] = ramp[1]
+            self._act_arm[:] = ramp[0]
+            self._ctrl_arm[:] = ramp[1]
             mujoco.mj_step(m, d, SUBSTEPS)
         elif self._exact:
             self._substeps_exact(q, qd, np.broadcast_to(qdd, q.shape))
@@ -428,12 +444,12 @@ class MatchEnv:
     def _ramp_mallets(self) -> None:
         """Mallet PD set points: the flat angles now, ramped (and fed forward as a velocity
         reference) at the rate of the last cycle, so the mallet stays flat while the arm moves."""
-        d = self.data
-        target = mallet_flat_angles(d.xmat[self._wrists])
-        rate = [(t - p) / CONTROL_DT for t, p in zip(target, self._mallet_target, strict=True)]
-        lead = MALLET_KD / MALLET_KP
-        d.act[self._mallet_acts] = [t + lead * r for t, r in zip(target, rate, strict=True)]
-        d.ctrl[self._mallet_acts] = rate
+        target = mallet_angles_from_rows([row.tolist() for row in self._wrist_rows])
+        act, ctrl, previous = self._act_mallet, self._ctrl_mallet, self._mallet_target
+        for k, t in enumerate(target):
+            rate = (t - previous[k]) / CONTROL_DT
+            act[k] = t + _MALLET_LEAD * rate
+            ctrl[k] = rate
         self._mallet_target = target
 
     def _disturb(self) -> None:
@@ -442,28 +458,29 @@ class MatchEnv:
             self.data.qvel[self.puck.dof[:2]] += self._disturb_rng.normal(0.0, dist.impulse_std, 2)
 
     def puck_state(self) -> PuckWorldState:
-        d = self.data
-        x, y, yaw = d.qpos[self._puck_q].tolist()
+        x, y, yaw = self._puck_qpos.tolist()
         return PuckWorldState(
             position=np.array([x, y, PUCK_HEIGHT]),
             yaw=math.atan2(math.sin(yaw), math.cos(yaw)),
-            velocity=d.qvel[self._puck_v],
+            velocity=self._puck_qvel.copy(),
         )
 
     def _after_physics(self, events: StepEvents, times: dict[Side, float]) -> StepResult:
         d = self.data
         self._qd_f = VELOCITY_FILTER * self._qd_view + (1 - VELOCITY_FILTER) * self._qd_f
-        ee_world = d.site_xpos[self._ee_sites].tolist()
+        ee_world = [row.tolist() for row in self._ee_rows]
         if self.config.monitor_enabled:
             ee = [self._to_robot(i, p) for i, p in enumerate(ee_world)]
-            heights = d.xpos[self._links, 2].tolist()  # elbow, wrist of each arm
+            flat, index = self._link_z
+            heights = flat[index].tolist()  # elbow, wrist of each arm
             link_z = [
                 (heights[2 * i] - tz, heights[2 * i + 1] - tz)
                 for i, (_, _, tz) in enumerate(self._base_list)
             ]
             found = violations(self._q_view, self._qd_f, ee, link_z)
             for i, side in enumerate(SIDES):
-                self._arms[side].monitor.record(found[i], times.get(side))
+                t = times.get(side) if times else None
+                self._arm_list[i].monitor.record(found[i], t)
         puck = self.puck_state()
         if self.config.rules_enabled:
             event = self.rules.update(puck.position, puck.velocity, CONTROL_DT)
@@ -497,26 +514,31 @@ class MatchEnv:
         self, puck: PuckWorldState | None = None, ee_world: list[list[float]] | None = None
     ) -> dict[Side, ArmObservation]:
         """Each arm's observation; `ee_world` is both arms' ee points (world), if known."""
-        d = self.data
         puck = puck or self.puck_state()
         if ee_world is None:
-            ee_world = d.site_xpos[self._ee_sites].tolist()
+            ee_world = [row.tolist() for row in self._ee_rows]
         q = self._q_view.copy()
         qd = self._qd_f.copy()  # the filter state itself must not leak out
         px, py, pz = puck.position.tolist()
         vx, vy, w = puck.velocity.tolist()
-        obs = {}
-        for i, side in enumerate(SIDES):
-            c = self._sign[i]
-            yaw = puck.yaw - self._yaw[i]
-            noise = self._arms[side].noise
+        # Both arms' frame changes in Python floats, then one array whose row slices are
+        # handed out: per arm puck (x, y), puck velocity (3), opponent's mallet point (3).
+        rows = []
+        for i, c in enumerate(self._sign):
             x, y, _ = self._to_robot(i, (px, py, pz))
-            opponent = self._to_robot(i, ee_world[1 - i])
+            rows.append((x, y, c * vx, c * vy, w, *self._to_robot(i, ee_world[1 - i])))
+        values = np.array(rows)
+        obs = {}
+        time = self.data.time
+        for i, side in enumerate(SIDES):
+            row = values[i]
+            yaw = puck.yaw - self._yaw[i]
+            noise = self._arm_list[i].noise
             reading, tracked = noise.puck(
                 PuckReading(
-                    position=np.array([x, y]),
+                    position=row[:2],
                     yaw=math.atan2(math.sin(yaw), math.cos(yaw)),
-                    velocity=np.array([c * vx, c * vy, w]),
+                    velocity=row[2:5],
                 )
             )
             obs[side] = ArmObservation(  # fresh arrays: callers may keep or modify them
@@ -527,8 +549,8 @@ class MatchEnv:
                 puck_tracked=tracked,
                 joint_positions=q[i],
                 joint_velocities=qd[i],
-                opponent_mallet=noise.opponent(np.array(opponent)),
-                time=d.time,
+                opponent_mallet=noise.opponent(row[5:8]),
+                time=time,
                 step=self.step_count,
             )
         return obs
@@ -583,7 +605,7 @@ def _block(indices: np.ndarray) -> slice:
     """The contiguous index range `indices` spans (the scene builder guarantees contiguity)."""
     lo, hi = int(indices[0]), int(indices[-1]) + 1
     if not np.array_equal(indices, np.arange(lo, hi)):
-        raise RuntimeError("actuators are not laid out as the scene builder promises")
+        raise RuntimeError(f"model elements {indices.tolist()} are not laid out contiguously")
     return slice(lo, hi)
 
 

@@ -58,13 +58,17 @@ def violations(
     """State constraints broken by k arms' measurements: q, qd (k, 7) arrays; ee (k, 3) and
     link_z (k, 2) (elbow, wrist height) as arrays or nested lists; robot frames, metres.
 
-    Joints are checked in numpy, the dozen Cartesian numbers in plain Python (faster for k = 2).
+    Joints are checked in numpy, the dozen Cartesian numbers in plain Python (faster for k = 2);
+    the per-arm breakdown of the joint check only runs when something is out of bounds.
     """
     c = CARTESIAN
     joints = np.abs(np.concatenate((q, qd), axis=1)) > _JOINT_BOUNDS
-    n = q.shape[1]
-    joint_pos = joints[:, :n].any(axis=1).tolist()
-    joint_vel = joints[:, n:].any(axis=1).tolist()
+    if np.count_nonzero(joints):
+        n = q.shape[1]
+        joint_pos = joints[:, :n].any(axis=1).tolist()
+        joint_vel = joints[:, n:].any(axis=1).tolist()
+    else:
+        joint_pos = joint_vel = [False] * q.shape[0]
     found = []
     for i in range(q.shape[0]):
         x, y, z = ee[i]
