@@ -27,7 +27,6 @@ from torch import Tensor, nn
 from .actor_critic import Actor
 from .agent import DreamerAgent
 from .checkpoint import load_checkpoint
-from .nets import BlockLinear
 from .world_model import WorldModel
 
 BACKENDS = ("torch", "onnx")
@@ -42,34 +41,63 @@ def _norm_act(x: Tensor, scale: Tensor, eps: float) -> Tensor:
     return F.silu(x * torch.rsqrt(x.pow(2).mean(-1, keepdim=True) + eps) * scale)
 
 
-def _block_linear(x: Tensor, layer: BlockLinear) -> Tensor:
-    b = x.shape[0]
-    y = torch.bmm(x.view(b, layer.blocks, -1).transpose(0, 1), layer.weight)
-    y = y.transpose(0, 1).reshape(b, -1)
-    return y if layer.bias is None else y + layer.bias
-
-
 class PolicyStep(nn.Module):
     """One acting step as a pure function of (obs, state, noise): the unit that is traced,
-    compiled or exported. Noise is passed in so that the module holds no RNG."""
+    compiled or exported. Noise is passed in so that the module holds no RNG. It registers only
+    the tensors that acting reads (the agent's own Parameter objects, so training updates are
+    seen), which keeps tracing cheap: no decoder, reward, continue or prior modules."""
 
     def __init__(self, wm: WorldModel, actor: Actor, deterministic: bool) -> None:
         super().__init__()
-        self.wm, self.actor = wm, actor
+        cfg, r = wm.cfg, wm.rssm
         self.deterministic = deterministic
-        cfg = wm.cfg
         self.eps, self.classes, self.unimix = cfg.norm_eps, cfg.classes, cfg.unimix
         self.minstd, self.maxstd = cfg.minstd, cfg.maxstd
+        self.encoder = self._share_mlp("enc", wm.encoder.net)
+        for name in ("dynin0", "dynin1", "dynin2"):
+            self._share(name, getattr(r, name), getattr(r, f"{name}_norm"))
+        self._share("hid_deter", r.hid_deter, r.hid_norm)
+        self._share("hid_shared", r.hid_shared)
+        self.extra = tuple(self._share(f"extra{i}", *layer) for i, layer in enumerate(r.extra))
+        self._share("gru", r.gru)
+        self._share("post_deter", r.post_deter, r.post_norm)
+        self._share("post_embed", r.post_embed)
+        self.post_mlp = self._share_mlp("post_mlp", r.post_mlp.net)
+        self._share("post_out", r.post_out)
+        self.actor_trunk = self._share_mlp("actor", actor.net.trunk.net)
+        self._share("actor_out", actor.net.out)
 
-    def _mlp(self, x: Tensor, layers: nn.Sequential) -> Tensor:
+    def _share(self, name: str, layer: nn.Module, norm: nn.Module | None = None) -> str:
+        """Register a Linear/BlockLinear layer's weight and bias, and the scale of the NormAct
+        that follows it, as `name`_weight/_bias/_scale (None where absent)."""
+        self.register_parameter(f"{name}_weight", layer.weight)
+        self.register_parameter(f"{name}_bias", layer.bias)
+        self.register_parameter(f"{name}_scale", None if norm is None else norm.scale)
+        return name
+
+    def _share_mlp(self, name: str, layers: nn.Sequential) -> tuple[str, ...]:
         """nets.MLP: alternating Linear and NormAct modules."""
-        for i in range(0, len(layers), 2):
-            lin, norm = layers[i], layers[i + 1]
-            x = _norm_act(F.linear(x, lin.weight, lin.bias), norm.scale, self.eps)
-        return x
+        pairs = zip(layers[0::2], layers[1::2], strict=True)
+        return tuple(self._share(f"{name}{i}", lin, norm) for i, (lin, norm) in enumerate(pairs))
 
-    def _dense_norm(self, x: Tensor, lin: nn.Linear, norm: nn.Module) -> Tensor:
-        return _norm_act(F.linear(x, lin.weight, lin.bias), norm.scale, self.eps)
+    def _norm(self, x: Tensor, name: str) -> Tensor:
+        return _norm_act(x, getattr(self, f"{name}_scale"), self.eps)
+
+    def _dense(self, x: Tensor, name: str) -> Tensor:
+        return F.linear(x, getattr(self, f"{name}_weight"), getattr(self, f"{name}_bias"))
+
+    def _block(self, x: Tensor, name: str) -> Tensor:
+        """nets.BlockLinear: one batched matmul over the diagonal blocks."""
+        weight, bias = getattr(self, f"{name}_weight"), getattr(self, f"{name}_bias")
+        b = x.shape[0]
+        y = torch.bmm(x.view(b, weight.shape[0], -1).transpose(0, 1), weight)
+        y = y.transpose(0, 1).reshape(b, -1)
+        return y if bias is None else y + bias
+
+    def _mlp(self, x: Tensor, names: tuple[str, ...]) -> Tensor:
+        for name in names:
+            x = self._norm(self._dense(x, name), name)
+        return x
 
     def forward(
         self,
@@ -82,33 +110,28 @@ class PolicyStep(nn.Module):
         action_noise: Tensor,
     ) -> tuple[Tensor, Tensor, Tensor]:
         """keep (N, 1) is 0 where an episode starts. Returns (action, deter, stoch)."""
-        r, b = self.wm.rssm, obs.shape[0]
-        embed = self._mlp(torch.sign(obs) * torch.log1p(torch.abs(obs)), self.wm.encoder.net)
+        b = obs.shape[0]
+        embed = self._mlp(torch.sign(obs) * torch.log1p(torch.abs(obs)), self.encoder)
         # RSSM.core on the reset-masked state; actions are divided by max(1, |a|).
         deter, stoch, action = deter * keep, stoch * keep, prev_action * keep
         action = action / torch.clamp(action.abs(), min=1.0)
-        x = torch.cat(
-            [
-                self._dense_norm(deter, r.dynin0, r.dynin0_norm),
-                self._dense_norm(stoch, r.dynin1, r.dynin1_norm),
-                self._dense_norm(action, r.dynin2, r.dynin2_norm),
-            ],
-            -1,
+        x0 = self._mlp(deter, ("dynin0",))
+        x1 = self._mlp(stoch, ("dynin1",))
+        x = torch.cat([x0, x1, self._mlp(action, ("dynin2",))], -1)
+        hid = self._norm(
+            self._block(deter, "hid_deter") + self._dense(x, "hid_shared"), "hid_deter"
         )
-        shared = F.linear(x, r.hid_shared.weight)
-        hid = _norm_act(_block_linear(deter, r.hid_deter) + shared, r.hid_norm.scale, self.eps)
-        for block, norm in r.extra:
-            hid = _norm_act(_block_linear(hid, block), norm.scale, self.eps)
-        gates = _block_linear(hid, r.gru).view(b, r.cfg.blocks, 3, -1)
+        for name in self.extra:
+            hid = self._norm(self._block(hid, name), name)
+        gates = self._block(hid, "gru").view(b, self.gru_weight.shape[0], 3, -1)
         reset = torch.sigmoid(gates[:, :, 0].reshape(b, -1))
         cand = torch.tanh(reset * gates[:, :, 1].reshape(b, -1))
         update = torch.sigmoid(gates[:, :, 2].reshape(b, -1) - 1.0)
         deter = torch.lerp(deter, cand, update)
         # RSSM.post_logprobs: unimix categorical log-probabilities.
-        post = F.linear(deter, r.post_deter.weight, r.post_deter.bias)
-        h = _norm_act(post + F.linear(embed, r.post_embed.weight), r.post_norm.scale, self.eps)
-        h = self._mlp(h, r.post_mlp.net)
-        logits = F.linear(h, r.post_out.weight, r.post_out.bias).view(b, -1, self.classes)
+        h = self._dense(deter, "post_deter") + self._dense(embed, "post_embed")
+        h = self._mlp(self._norm(h, "post_deter"), self.post_mlp)
+        logits = self._dense(h, "post_out").view(b, -1, self.classes)
         probs = torch.softmax(logits, -1)
         if self.unimix > 0:
             probs = (1.0 - self.unimix) * probs + self.unimix / self.classes
@@ -117,14 +140,26 @@ class PolicyStep(nn.Module):
             logp = logp + -torch.log(-torch.log(latent_u.clamp_min(1e-20)))
         stoch = F.one_hot(logp.argmax(-1), self.classes).to(logp.dtype).reshape(b, -1)
         # Actor: BoundedNormal(tanh mean, std in [minstd, maxstd]) on feat = [deter, stoch].
-        head = self.actor.net
-        h = self._mlp(torch.cat([deter, stoch], -1), head.trunk.net)
-        mean, std = F.linear(h, head.out.weight, head.out.bias).chunk(2, -1)
+        h = self._mlp(torch.cat([deter, stoch], -1), self.actor_trunk)
+        mean, std = self._dense(h, "actor_out").chunk(2, -1)
         action = torch.tanh(mean)
         if not self.deterministic:
             std = (self.maxstd - self.minstd) * torch.sigmoid(std + 2.0) + self.minstd
             action = action + std * action_noise
         return action.clamp(-1.0, 1.0), deter, stoch
+
+
+class _TracedStep:
+    """The traced step run by the plain TorchScript interpreter: the profiling executor's
+    optimisation passes cost ~30 ms over the first two calls and gained nothing measurable here
+    (no CPU fuser; size12m steady 2.81 vs 2.80 ms), and workers rebuild policies often."""
+
+    def __init__(self, module: torch.jit.ScriptModule) -> None:
+        self.module = module
+
+    def __call__(self, *args: Tensor) -> tuple[Tensor, ...]:
+        with torch.jit.optimized_execution(False):  # thread-local switch
+            return self.module(*args)
 
 
 class _OnnxStep:
@@ -175,7 +210,7 @@ class Policy:
         if backend == "onnx" and (compile or self.device.type != "cpu"):
             raise ValueError("the onnx backend runs on the CPU and cannot be combined with compile")
         self.obs_dim, self.act_dim, self.n_envs = agent.obs_dim, agent.act_dim, n_envs
-        cfg = agent.config
+        cfg = self.config = agent.config
         self._latent_shape = (n_envs, cfg.stoch, cfg.classes)
         self.obs_clip = obs_clip
         self.deterministic = deterministic
@@ -187,7 +222,7 @@ class Policy:
         elif backend == "onnx":
             self._step = _OnnxStep(self._onnx_bytes(), torch.get_num_threads())
         else:
-            self._step = self._trace()
+            self._step = _TracedStep(self._trace())
         self.generator = torch.Generator(self.device).manual_seed(seed)
         self.deter = torch.zeros(n_envs, cfg.deter, device=self.device)
         self.stoch = torch.zeros(n_envs, cfg.stoch_flat, device=self.device)
@@ -197,8 +232,7 @@ class Policy:
 
     def _example(self) -> tuple[Tensor, ...]:
         """Step inputs of the right shapes (batch n_envs) for tracing and export."""
-        cfg = self.step_module.wm.cfg
-        n, dev = self.n_envs, self.device
+        cfg, n, dev = self.config, self.n_envs, self.device
         return (
             torch.zeros(n, self.obs_dim, device=dev),
             torch.zeros(n, cfg.deter, device=dev),
