@@ -172,6 +172,9 @@ class _OnnxStep:
         options.intra_op_num_threads = threads
         options.inter_op_num_threads = 1
         options.graph_optimization_level = ort.GraphOptimizationLevel.ORT_ENABLE_ALL
+        # Spinning helper threads doubled the CPU used at 2 threads for no latency gain (the
+        # batch-1 step is memory-bound); they would take cores from the sim and IK nodes.
+        options.add_session_config_entry("session.intra_op.allow_spinning", "0")
         self.session = ort.InferenceSession(model, options, providers=["CPUExecutionProvider"])
         self.inputs = [i.name for i in self.session.get_inputs()]  # unused inputs are pruned
 
