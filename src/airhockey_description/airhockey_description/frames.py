@@ -16,6 +16,10 @@ class Side(Enum):
     LEFT = "left"
     RIGHT = "right"
 
+    # Identity hash (members are singletons and compare by identity): C-level, unlike Enum's
+    # hash of the name, and Side keys every per-arm dict, looked up several times per step.
+    __hash__ = object.__hash__
+
     @property
     def sign(self) -> int:
         """-1 for the left arm (home half x < 0), +1 for the right arm."""

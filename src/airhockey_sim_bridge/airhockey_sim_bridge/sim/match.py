@@ -147,6 +147,7 @@ class MatchEnv:
         if self.config.control not in ("fast", "exact"):
             raise ValueError(f"control must be 'fast' or 'exact', not {self.config.control!r}")
         self._exact = self.config.control == "exact"
+        self._affine = self.interpolation.affine and not self._exact  # one mj_step per cycle
         self.model = build_model(self.config.scene)
         self.data = mujoco.MjData(self.model)
         self.arm = {side: arm_indices(self.model, side) for side in Side}
@@ -363,27 +364,27 @@ class MatchEnv:
         if self.match_over:
             raise RuntimeError("the match is over; call reset() to start a new one")
         m, d = self.model, self.data
-        events = StepEvents()
         times = compute_time or {}
         q_cmd, qd_cmd = self._q_cmd, self._qd_cmd
         if times:
             times = {
                 s: t for s, t in times.items() if t is not None and math.isfinite(t) and t >= 0
             }
+        held = {}
         for i, side in enumerate(SIDES):
             t = times.get(side) if times else None
             late = t is not None and t > CONTROL_BUDGET
-            q, qd, held = self._command(i, commands.get(side), late)
+            q, qd, held[side] = self._command(i, commands.get(side), late)
             q_cmd[i * N_JOINTS : (i + 1) * N_JOINTS] = q
             qd_cmd[i * N_JOINTS : (i + 1) * N_JOINTS] = qd
-            events.held[side] = held
+        events = StepEvents(held=held)
         mujoco.mj_fullM(m, d, self._mass)
         mass = self._mass_flat[self._mass_ix14].reshape(2 * N_JOINTS, 2 * N_JOINTS)
         bias = self._bias_all[self._dof14]
         set_q, set_qd = self._set_q, self._set_qd
         mode = self.interpolation
         ramp = None
-        if mode.affine and not self._exact:
+        if self._affine:
             ramp = affine_cycle(mode, self._set, self._cmd, mass, bias, _KP14, _KD14, self._limiter)
             if ramp is not None:
                 set_q[:], set_qd[:] = q_cmd, ramp[2]
@@ -398,7 +399,8 @@ class MatchEnv:
                         self._arms[side].limiter_cycles += 1
             set_q[:], set_qd[:] = q[-1], qd[-1]
         self._ramp_mallets()
-        self._disturb()
+        if self.config.disturbance.impulse_probability > 0:
+            self._disturb()
         if ramp is not None:
             self._act_arm[:] = ramp[0]
             self._ctrl_arm[:] = ramp[1]
@@ -454,7 +456,7 @@ class MatchEnv:
 
     def _disturb(self) -> None:
         dist = self.config.disturbance
-        if dist.impulse_probability > 0 and self._disturb_rng.random() < dist.impulse_probability:
+        if self._disturb_rng.random() < dist.impulse_probability:
             self.data.qvel[self.puck.dof[:2]] += self._disturb_rng.normal(0.0, dist.impulse_std, 2)
 
     def puck_state(self) -> PuckWorldState:
@@ -533,19 +535,18 @@ class MatchEnv:
         for i, side in enumerate(SIDES):
             row = values[i]
             yaw = puck.yaw - self._yaw[i]
+            yaw = math.atan2(math.sin(yaw), math.cos(yaw))
+            position, velocity, tracked = row[:2], row[2:5], True
             noise = self._arm_list[i].noise
-            reading, tracked = noise.puck(
-                PuckReading(
-                    position=row[:2],
-                    yaw=math.atan2(math.sin(yaw), math.cos(yaw)),
-                    velocity=row[2:5],
-                )
-            )
-            obs[side] = ArmObservation(  # fresh arrays: callers may keep or modify them
+            if noise.enabled:  # (disabled noise hands the true reading through)
+                reading, tracked = noise.puck(PuckReading(position, yaw, velocity))
                 # a delayed or held reading is shared with the noise buffer: hand out copies
-                puck_position=reading.position.copy() if noise.enabled else reading.position,
-                puck_yaw=reading.yaw,
-                puck_velocity=reading.velocity.copy() if noise.enabled else reading.velocity,
+                position, velocity = reading.position.copy(), reading.velocity.copy()
+                yaw = reading.yaw
+            obs[side] = ArmObservation(  # fresh arrays: callers may keep or modify them
+                puck_position=position,
+                puck_yaw=yaw,
+                puck_velocity=velocity,
                 puck_tracked=tracked,
                 joint_positions=q[i],
                 joint_velocities=qd[i],

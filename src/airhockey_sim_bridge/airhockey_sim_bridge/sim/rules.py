@@ -57,12 +57,15 @@ def half_of(x: float) -> Side | None:
     return None
 
 
-@dataclass
+@dataclass(frozen=True)
 class RuleEvent:
     goal_by: Side | None = None
     foul_by: Side | None = None
     reset_reason: ResetReason | None = None
     next_start: Side | None = None  # where the next puck starts (None: drawn at random)
+
+
+_NOTHING = RuleEvent()  # the every-step answer (frozen, so it can be shared)
 
 
 @dataclass
@@ -134,7 +137,7 @@ class Rules:
             )
         if abs(x) < cfg.centre_zone and abs(vx) < cfg.stuck_speed:
             return RuleEvent(reset_reason=ResetReason.STUCK)
-        return RuleEvent()
+        return _NOTHING
 
     def winner(self, penalty_points: dict[Side, float]) -> Side | None:
         """Higher score and own penalty points within the limit wins; otherwise a draw (None)."""
