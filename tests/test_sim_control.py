@@ -8,10 +8,10 @@ from airhockey_description.frames import Side
 from airhockey_description.limits import IIWA14
 from airhockey_description.types import ArmCommand
 from airhockey_sim_bridge.sim.control import (
+    AffineCycle,
     Interpolation,
     JointLimiter,
     activations,
-    affine_cycle,
     interpolate,
 )
 from airhockey_sim_bridge.sim.match import VELOCITY_FILTER, MatchConfig, MatchEnv
@@ -156,6 +156,7 @@ def test_when_using_the_closed_form_affine_cycle_expect_the_general_path_values(
     limiter = JointLimiter(IIWA14.position, IIWA14.velocity)
     rng = np.random.default_rng(RNG_SEED)
     kp, kd = rng.uniform(100, 1000, 7), rng.uniform(1, 50, 7)
+    cycle = AffineCycle(kp, kd, limiter)
     for _ in range(50):
         q0 = rng.uniform(-0.5, 0.5, 7)
         q1 = q0 + rng.normal(size=7) * 0.005
@@ -163,7 +164,7 @@ def test_when_using_the_closed_form_affine_cycle_expect_the_general_path_values(
         a = rng.normal(size=(7, 7))
         mass, bias = a @ a.T + np.eye(7), rng.normal(size=7)
         start, end = np.stack((q0, qd0)), np.stack((q1, qd1))
-        result = affine_cycle(mode, start, end, mass, bias, kp, kd, limiter)
+        result = cycle(mode, start, end, mass, bias)
         q, qd, qdd = interpolate(mode, q0, qd0, q1, qd1)
         act = activations(q, qd, np.broadcast_to(qdd, q.shape), mass, bias, kp, kd)
         assert result is not None
@@ -172,19 +173,8 @@ def test_when_using_the_closed_form_affine_cycle_expect_the_general_path_values(
         np.testing.assert_allclose(first + slope * 0.019, act[-1], rtol=1e-9, atol=1e-9)
         np.testing.assert_allclose(qd_end, qd[-1], atol=1e-12)
     near_limit = IIWA14.position - 0.01
-    assert (
-        affine_cycle(
-            mode,
-            np.stack((near_limit, np.zeros(7))),
-            np.stack((near_limit + 0.02, np.ones(7))),
-            mass,
-            bias,
-            kp,
-            kd,
-            limiter,
-        )
-        is None
-    )
+    start, end = np.stack((near_limit, np.zeros(7))), np.stack((near_limit + 0.02, np.ones(7)))
+    assert cycle(mode, start, end, mass, bias) is None
 
 
 def test_when_commanded_beyond_a_joint_limit_expect_the_arm_to_stop_inside_it():

@@ -36,7 +36,11 @@ class Interpolation(Enum):
         return self is not Interpolation.CUBIC
 
 
+_LINEAR, _Q_LINEAR = Interpolation.LINEAR, Interpolation.Q_LINEAR  # (enum lookups are slow)
+
+
 _T = SUBSTEPS * PHYSICS_DT
+_SUBSTEPS = float(SUBSTEPS)  # (numpy would convert the int at every division)
 _S_ALL = (np.arange(1, SUBSTEPS + 1) / SUBSTEPS)[:, None]  # (20, 1) fraction of the cycle
 
 
@@ -163,49 +167,56 @@ def activations(
     return q + (kd * qd + tau_ff) / kp
 
 
-def affine_cycle(
-    mode: Interpolation,
-    start: np.ndarray,
-    end: np.ndarray,
-    mass_matrix: np.ndarray,
-    bias: np.ndarray,
-    kp: np.ndarray,
-    kd: np.ndarray,
-    limiter: JointLimiter,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
-    """Closed form of interpolate + activations for the affine modes: the activation at the
-    first substep, its slope per second and the set point velocity at the cycle end, or None
-    when the limiter may clip (then the full cycle must be computed). Same values as the
-    general path with a fraction of the numpy calls (this runs at every control step).
+class AffineCycle:
+    """Closed form of interpolate + activations for the affine modes, for n stacked joints with
+    fixed gains: the activation at the first substep, its slope per second and the set point
+    velocity at the cycle end, or None when the limiter may clip (then the full cycle must be
+    computed). Same values as the general path with a fraction of the numpy calls (this runs
+    at every control step)."""
 
-    start = (q0, qd0) and end = (q1, qd1) as (2, n) rows, finite: position and velocity are
-    differenced and ramped in one numpy call each (the same elementwise values)."""
-    if mode is Interpolation.LINEAR:
-        cycle = np.empty((4, *start.shape))  # start, first substep, end, rate (dq, dqd) / T
-        cycle[0], cycle[2] = start, end
-        delta = end - start  # dq, dqd
-        np.add(start, delta / SUBSTEPS, out=cycle[1])
-        np.divide(delta, _T, out=cycle[3])
-        q_first, qd_first = cycle[1]
-        tau_ff = mass_matrix @ cycle[3, 1] + bias
-        slope = (delta[0] + kd / kp * delta[1]) / _T
-        qd1 = end[1]
-        passes = limiter.passes_fast_stacked(cycle)
-    elif mode is Interpolation.Q_LINEAR:
-        q0, q1 = start[0], end[0]
-        dq = q1 - q0
-        qd_first = qd1 = dq / _T
-        tau_ff = bias
-        slope = dq / _T
-        q_first = q0 + dq / SUBSTEPS
-        passes = limiter.passes_fast(q0, q_first, q1, qd_first, qd1, dq / _T)
-    else:
-        raise ValueError(f"{mode} is not affine")
-    if not passes:
-        ends = np.vstack((q_first, end[0]))
-        if not limiter.passes_affine(ends, np.vstack((qd_first, qd1)), start[0]):
-            return None
-    return q_first + (kd * qd_first + tau_ff) / kp, slope, qd1
+    def __init__(self, kp: np.ndarray, kd: np.ndarray, limiter: JointLimiter) -> None:
+        self.kp = np.asarray(kp, float)
+        self.kd = np.asarray(kd, float)
+        self.limiter = limiter
+        self._kd_over_kp = self.kd / self.kp  # the quotient the slope takes, once
+
+    def __call__(
+        self,
+        mode: Interpolation,
+        start: np.ndarray,
+        end: np.ndarray,
+        mass_matrix: np.ndarray,
+        bias: np.ndarray,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+        """start = (q0, qd0) and end = (q1, qd1) as (2, n) rows, finite: position and velocity
+        are differenced and ramped in one numpy call each (the same elementwise values)."""
+        kp, kd = self.kp, self.kd
+        if mode is _LINEAR:
+            cycle = np.empty((4, *start.shape))  # start, first substep, end, rate (dq, dqd) / T
+            cycle[0] = start
+            cycle[2] = end
+            delta = end - start  # dq, dqd
+            first = np.add(start, delta / _SUBSTEPS, out=cycle[1])
+            rate = np.divide(delta, _T, out=cycle[3])
+            q_first, qd_first, qd1 = first[0], first[1], end[1]
+            tau_ff = mass_matrix @ rate[1] + bias
+            slope = (delta[0] + self._kd_over_kp * delta[1]) / _T
+            passes = self.limiter.passes_fast_stacked(cycle)
+        elif mode is _Q_LINEAR:
+            q0, q1 = start[0], end[0]
+            dq = q1 - q0
+            qd_first = qd1 = dq / _T
+            tau_ff = bias
+            slope = dq / _T
+            q_first = q0 + dq / _SUBSTEPS
+            passes = self.limiter.passes_fast(q0, q_first, q1, qd_first, qd1, dq / _T)
+        else:
+            raise ValueError(f"{mode} is not affine")
+        if not passes:
+            ends = np.vstack((q_first, end[0]))
+            if not self.limiter.passes_affine(ends, np.vstack((qd_first, qd1)), start[0]):
+                return None
+        return q_first + (kd * qd_first + tau_ff) / kp, slope, qd1
 
 
 def pd_torque(

@@ -25,10 +25,10 @@ from airhockey_description.limits import IIWA14, N_JOINTS, Q0
 from airhockey_description.types import ArmCommand, ArmObservation
 
 from .control import (
+    AffineCycle,
     Interpolation,
     JointLimiter,
     activations,
-    affine_cycle,
     interpolate,
     mallet_angles_from_rows,
     mallet_flat_angles,
@@ -192,8 +192,9 @@ class MatchEnv:
         dof0 = int(order[0].dof[0])
         self._qd_view = self.data.qvel[dof0 : dof0 + 18].reshape(2, 9)[:, :N_JOINTS]
         self._limiter = JointLimiter(np.tile(IIWA14.position, 2), np.tile(IIWA14.velocity, 2))
+        self._affine_cycle = AffineCycle(_KP14, _KD14, self._limiter)
         # (q, qd) rows, both arms stacked: the limited set point at the end of the last cycle
-        # and this cycle's command (rows of one array, as affine_cycle takes them)
+        # and this cycle's command (rows of one array, as AffineCycle takes them)
         self._set = np.zeros((2, 2 * N_JOINTS))
         self._set_q, self._set_qd = self._set
         self._cmd = np.zeros((2, 2 * N_JOINTS))
@@ -385,7 +386,7 @@ class MatchEnv:
         mode = self.interpolation
         ramp = None
         if self._affine:
-            ramp = affine_cycle(mode, self._set, self._cmd, mass, bias, _KP14, _KD14, self._limiter)
+            ramp = self._affine_cycle(mode, self._set, self._cmd, mass, bias)
             if ramp is not None:
                 set_q[:], set_qd[:] = q_cmd, ramp[2]
         if ramp is None:
