@@ -62,6 +62,7 @@ class ArmKinematics:
         self._ee = self.model.getFrameId(EE_FRAME)
         self._elbow = self.model.getJointId(ELBOW_JOINT)
         self._wrist = self.model.getJointId(WRIST_JOINT)
+        self._oMi = self.data.oMi  # joint placements (a view of the data, held: lookups are slow)
 
     @staticmethod
     def _config(q: np.ndarray) -> np.ndarray:
@@ -109,7 +110,8 @@ class ArmKinematics:
         return BASE_FRAMES[side].to_world(self.fk(q))
 
     def _heights(self) -> tuple[float, float]:
+        placements = self._oMi
         return (
-            float(self.data.oMi[self._elbow].translation[2]),
-            float(self.data.oMi[self._wrist].translation[2]),
+            float(placements[self._elbow].translation[2]),
+            float(placements[self._wrist].translation[2]),
         )
