@@ -134,6 +134,9 @@ def test_when_exported_to_onnx_expect_the_file_to_reproduce_the_torch_step(tmp_p
         want = policy.step_module(*args)
     for g_out, w_out in zip(got, want, strict=True):
         assert np.allclose(g_out, w_out.numpy(), atol=1e-4)
+    Policy(agent, n_envs=2, deterministic=True).export_onnx(path)  # replaces the file
+    session = ort.InferenceSession(str(path), providers=["CPUExecutionProvider"])
+    assert [i.name for i in session.get_inputs()] == list(STEP_INPUTS[:5])  # no noise inputs
 
 
 def test_when_backend_is_unknown_or_onnx_is_compiled_expect_clear_error():
