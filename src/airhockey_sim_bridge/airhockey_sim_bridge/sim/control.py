@@ -179,6 +179,9 @@ class AffineCycle:
         self.kd = np.asarray(kd, float)
         self.limiter = limiter
         self._kd_over_kp = self.kd / self.kp  # the quotient the slope takes, once
+        # scalar operands as arrays (numpy converts a Python scalar at every call)
+        self._substeps = np.full((2, self.kp.size), _SUBSTEPS)
+        self._period = np.full((2, self.kp.size), _T)
 
     def __call__(
         self,
@@ -196,11 +199,11 @@ class AffineCycle:
             cycle[0] = start
             cycle[2] = end
             delta = end - start  # dq, dqd
-            first = np.add(start, delta / _SUBSTEPS, out=cycle[1])
-            rate = np.divide(delta, _T, out=cycle[3])
+            first = np.add(start, delta / self._substeps, out=cycle[1])
+            rate = np.divide(delta, self._period, out=cycle[3])
             q_first, qd_first, qd1 = first[0], first[1], end[1]
             tau_ff = mass_matrix @ rate[1] + bias
-            slope = (delta[0] + self._kd_over_kp * delta[1]) / _T
+            slope = (delta[0] + self._kd_over_kp * delta[1]) / self._period[0]
             passes = self.limiter.passes_fast_stacked(cycle)
         elif mode is _Q_LINEAR:
             q0, q1 = start[0], end[0]

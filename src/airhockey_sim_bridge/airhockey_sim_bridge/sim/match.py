@@ -219,6 +219,9 @@ class MatchEnv:
         self._puck_qpos, self._puck_qvel = d.qpos[puck_q], d.qvel[puck_v]
         self._mallet_target = [0.0] * 4
         self._qd_f = np.zeros((2, N_JOINTS))  # low-pass filtered joint velocities
+        # its factors as arrays (numpy converts a Python scalar operand at every call)
+        self._filter_gain = np.full((2, N_JOINTS), VELOCITY_FILTER)
+        self._filter_keep = np.full((2, N_JOINTS), 1 - VELOCITY_FILTER)
         frames = [BASE_FRAMES[s] for s in SIDES]
         for f in frames:  # the SPEC's bases: yaw 0 or pi, so robot = sign * (world - t) in x, y
             assert np.allclose(np.abs(np.diag(f.rotation)), 1.0)
@@ -470,7 +473,7 @@ class MatchEnv:
 
     def _after_physics(self, events: StepEvents, times: dict[Side, float]) -> StepResult:
         d = self.data
-        self._qd_f = VELOCITY_FILTER * self._qd_view + (1 - VELOCITY_FILTER) * self._qd_f
+        self._qd_f = self._filter_gain * self._qd_view + self._filter_keep * self._qd_f
         ee_world = [row.tolist() for row in self._ee_rows]
         if self.config.monitor_enabled:
             ee = [self._to_robot(i, p) for i, p in enumerate(ee_world)]

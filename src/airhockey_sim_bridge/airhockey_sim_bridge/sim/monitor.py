@@ -11,6 +11,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from enum import Enum
+from operator import gt
 
 import numpy as np
 from airhockey_description.limits import CARTESIAN, IIWA14
@@ -49,7 +50,8 @@ def computation_time_points(times: list[float]) -> float:
     return 0.0
 
 
-_JOINT_BOUNDS = np.concatenate((IIWA14.position_constraint, IIWA14.velocity_constraint))
+_POSITION_BOUNDS = IIWA14.position_constraint.tolist()
+_VELOCITY_BOUNDS = IIWA14.velocity_constraint.tolist()
 
 
 def violations(
@@ -58,24 +60,18 @@ def violations(
     """State constraints broken by k arms' measurements: q, qd (k, 7) arrays; ee (k, 3) and
     link_z (k, 2) (elbow, wrist height) as arrays or nested lists; robot frames, metres.
 
-    Joints are checked in numpy, the dozen Cartesian numbers in plain Python (faster for k = 2);
-    the per-arm breakdown of the joint check only runs when something is out of bounds.
+    All in plain Python floats (for k = 2 a fraction of numpy's per-call cost); a joint breaks
+    its bound when |value| > bound, so NaN breaks none, as numpy's comparison would have it.
     """
     c = CARTESIAN
-    joints = np.abs(np.concatenate((q, qd), axis=1)) > _JOINT_BOUNDS
-    if np.count_nonzero(joints):
-        n = q.shape[1]
-        joint_pos = joints[:, :n].any(axis=1).tolist()
-        joint_vel = joints[:, n:].any(axis=1).tolist()
-    else:
-        joint_pos = joint_vel = [False] * q.shape[0]
     found = []
-    for i in range(q.shape[0]):
+    q, qd = np.asarray(q, float).tolist(), np.asarray(qd, float).tolist()
+    for i in range(len(q)):
         x, y, z = ee[i]
         row = []
-        if joint_pos[i]:
+        if any(map(gt, map(abs, q[i]), _POSITION_BOUNDS)):
             row.append(Violation.JOINT_POSITION)
-        if joint_vel[i]:
+        if any(map(gt, map(abs, qd[i]), _VELOCITY_BOUNDS)):
             row.append(Violation.JOINT_VELOCITY)
         if not (x > c.ee_x_min and abs(y) < c.ee_y_abs_max and c.ee_z_min < z < c.ee_z_max):
             row.append(Violation.END_EFFECTOR)
