@@ -7,7 +7,7 @@ bounds, fouls), held / invalid / late commands, and the IK + guard closed loop. 
 observations, events, true puck state, game status and the raw MuJoCo state are hashed, then the
 final report.
 
-    python benchmarks/sim_fingerprint.py [--steps 2000]
+    python tests/sim_fingerprint.py [--steps 2000]
 
 Last stdout line: one JSON object (per-scenario SHA-256 and a combined one).
 """
