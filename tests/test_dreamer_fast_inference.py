@@ -139,6 +139,16 @@ def test_when_exported_to_onnx_expect_the_file_to_reproduce_the_torch_step(tmp_p
     assert [i.name for i in session.get_inputs()] == list(STEP_INPUTS[:5])  # no noise inputs
 
 
+@pytest.mark.parametrize("backend", ["torch", "onnx"])
+def test_when_policy_is_built_expect_the_global_torch_rng_untouched(backend):
+    agent = _agent(CONFIGS["tiny"])
+    torch.manual_seed(123)
+    Policy(agent, n_envs=2, backend=backend)
+    after_build = torch.rand(4)
+    torch.manual_seed(123)
+    assert torch.equal(after_build, torch.rand(4))  # callers' random streams stay as they were
+
+
 def test_when_backend_is_unknown_or_onnx_is_compiled_expect_clear_error():
     agent = _agent(CONFIGS["tiny"])
     with pytest.raises(ValueError, match="backend must be one of"):

@@ -242,7 +242,7 @@ class Policy:
             torch.zeros(n, cfg.stoch_flat, device=dev),
             torch.zeros(n, self.act_dim, device=dev),
             torch.ones(n, 1, device=dev),
-            torch.rand(self._latent_shape, device=dev),
+            torch.full(self._latent_shape, 0.5, device=dev),  # no draw from the global RNG
             torch.zeros(n, self.act_dim, device=dev),
         )
 
