@@ -210,7 +210,7 @@ class MatchEnv:
         self._act_mallet = d.act[self._mallet_acts]
         self._ctrl_mallet = d.ctrl[self._mallet_acts]
         self._mass_flat = self._mass.reshape(-1)
-        self._mass_ix14 = (self._dof14[:, None] * m.nv + self._dof14[None, :]).ravel()
+        self._mass_ix14 = self._dof14[:, None] * m.nv + self._dof14[None, :]
         self._bias_all = d.qfrc_bias
         self._wrist_rows = [d.xmat[b, 6:9] for b in self._wrists]  # link7 rotations, 3rd row
         self._ee_rows = [d.site_xpos[s] for s in self._ee_sites]
@@ -383,7 +383,7 @@ class MatchEnv:
             qd_cmd[i * N_JOINTS : (i + 1) * N_JOINTS] = qd
         events = StepEvents(held=held)
         mujoco.mj_fullM(m, d, self._mass)
-        mass = self._mass_flat[self._mass_ix14].reshape(2 * N_JOINTS, 2 * N_JOINTS)
+        mass = self._mass_flat[self._mass_ix14]  # (14, 14)
         bias = self._bias_all[self._dof14]
         set_q, set_qd = self._set_q, self._set_qd
         mode = self.interpolation
@@ -525,22 +525,23 @@ class MatchEnv:
             ee_world = [row.tolist() for row in self._ee_rows]
         q = self._q_view.copy()
         qd = self._qd_f.copy()  # the filter state itself must not leak out
-        px, py, pz = puck.position.tolist()
+        px, py, _ = puck.position.tolist()
         vx, vy, w = puck.velocity.tolist()
-        # Both arms' frame changes in Python floats, then one array whose row slices are
-        # handed out: per arm puck (x, y), puck velocity (3), opponent's mallet point (3).
-        rows = []
+        # Both arms' frame changes (as _to_robot) in Python floats, then one array whose slices
+        # are handed out: per arm puck (x, y), puck velocity (3), opponent's mallet point (3).
+        flat: list[float] = []
         for i, c in enumerate(self._sign):
-            x, y, _ = self._to_robot(i, (px, py, pz))
-            rows.append((x, y, c * vx, c * vy, w, *self._to_robot(i, ee_world[1 - i])))
-        values = np.array(rows)
+            (tx, ty, tz), (ox, oy, oz) = self._base_list[i], ee_world[1 - i]
+            flat += (c * (px - tx), c * (py - ty), c * vx, c * vy, w)
+            flat += (c * (ox - tx), c * (oy - ty), oz - tz)
+        values = np.array(flat)
         obs = {}
         time = self.data.time
         for i, side in enumerate(SIDES):
-            row = values[i]
+            row = 8 * i
             yaw = puck.yaw - self._yaw[i]
             yaw = math.atan2(math.sin(yaw), math.cos(yaw))
-            position, velocity, tracked = row[:2], row[2:5], True
+            position, velocity, tracked = values[row : row + 2], values[row + 2 : row + 5], True
             noise = self._arm_list[i].noise
             if noise.enabled:  # (disabled noise hands the true reading through)
                 reading, tracked = noise.puck(PuckReading(position, yaw, velocity))
@@ -554,7 +555,7 @@ class MatchEnv:
                 puck_tracked=tracked,
                 joint_positions=q[i],
                 joint_velocities=qd[i],
-                opponent_mallet=noise.opponent(row[5:8]),
+                opponent_mallet=noise.opponent(values[row + 5 : row + 8]),
                 time=time,
                 step=self.step_count,
             )
