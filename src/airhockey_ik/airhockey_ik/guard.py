@@ -22,6 +22,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from enum import IntEnum
+from operator import le, mul
 from typing import NamedTuple
 
 import numpy as np
@@ -141,6 +142,8 @@ def check_command(kin: ArmKinematics, command: ArmCommand) -> Violation | None:
         (SafetyStatus.JOINT_POSITION, q, _P, "rad"),
         (SafetyStatus.JOINT_VELOCITY, qd, _V, "rad/s"),
     ):
+        if all(map(le, map(abs, values), bounds)):  # |v| <= b: the loop's test (NaN fails both)
+            continue
         for i in range(N_JOINTS):
             value, bound = values[i], bounds[i]
             if not -bound <= value <= bound:  # NaN fails too
@@ -194,6 +197,7 @@ class CommandGuard:
         self._config = config
         vmax = np.minimum(config.velocity_scale * IIWA14.velocity, VELOCITY_BOUND)
         self._inv_vmax = 1.0 / vmax
+        self._inv_vmax_list = self._inv_vmax.tolist()
         self._dv = (config.acceleration * config.dt).tolist()
 
     @property
@@ -273,9 +277,14 @@ class CommandGuard:
         #    joint under min(strategy scale x limit, 95 % constraint), direction unchanged.
         ee, jac, xdot = task_velocity(self.kin, q, np.array([*xy, MALLET_Z]), dt, cfg.weights)
         qd_arr = pinv_apply(jac, xdot)
-        ratio = float((np.abs(qd_arr) * self._inv_vmax).max())
+        qd = qd_arr.tolist()
+        if math.isfinite(sum(qd)):  # then max in floats equals numpy's, at a third of the cost
+            ratio = max(map(mul, map(abs, qd), self._inv_vmax_list))
+        else:  # (numpy's max propagates NaN: no scaling)
+            ratio = float((np.abs(qd_arr) * self._inv_vmax).max())
         if ratio > 1.0:
             qd_arr, xdot = qd_arr / ratio, xdot / ratio
+            qd = qd_arr.tolist()
         # Stages 4-6 work per joint on plain floats (7 elements: far cheaper than numpy calls).
         # 4. Soft velocity limits near the position limits (from q clipped into the bounds).
         #    Joints that would pass them are held at their bound and the task is re-solved
@@ -287,7 +296,6 @@ class CommandGuard:
             q = prev.position
             message = message or "measured mallet outside the box: integrating from the command"
         q_ref, lo, hi = [], [], []
-        qd = qd_arr.tolist()
         saturated = False
         for x, p, v, d in zip(q.tolist(), _P, _V, qd, strict=True):
             x = p if x > p else (-p if x < -p else x)
