@@ -240,7 +240,7 @@ class CommandGuard:
             return self._latched_result()
         if self._hold_xy is None:
             ee = self.kin.fk(prev.position)
-            self._hold_xy = self.config.target_box.clamp(ee[:2]).tolist()
+            self._hold_xy = self.config.target_box.clamp_floats(ee[:2])
         return self._plan(self._hold_xy, prev.position, status, message)
 
     def step(
@@ -263,7 +263,7 @@ class CommandGuard:
             self.reset(q)
         self._hold_xy = None
         # 2. Clamp the target to the workspace (within the box margin); z at the mallet height.
-        return self._plan(self.config.target_box.clamp(target).tolist(), q, SafetyStatus.OK, "")
+        return self._plan(self.config.target_box.clamp_floats(target), q, SafetyStatus.OK, "")
 
     def _plan(
         self, xy: list[float], q: np.ndarray, status: SafetyStatus, message: str
@@ -366,7 +366,7 @@ class CommandGuard:
         if box.x_min <= x <= box.x_max and abs(y) <= box.y_max and abs(z - MALLET_Z) <= Z_TOLERANCE:
             return qd
         px, py, pz = (self.kin.fk(q_ref) + dt * (jac @ qd)).tolist()
-        px, py = box.clamp((px, py)).tolist()
+        px, py = box.clamp_floats((px, py))
         correction = pinv_apply(jac, np.array([px - x, py - y, pz - z])) / dt
         return np.minimum(np.maximum(qd + correction, lo), hi)
 

@@ -9,6 +9,7 @@ command is q + dt * qdot with qdot. Safety is not this module's job: see `guard.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cache
 
 import numpy as np
 from airhockey_description.frames import BASE_HEIGHT
@@ -34,9 +35,12 @@ class Workspace:
 
     def clamp(self, xy: np.ndarray) -> np.ndarray:
         """Nearest point of the box (non-finite input is the caller's to reject)."""
-        return np.array(
-            [min(max(xy[0], self.x_min), self.x_max), min(max(xy[1], -self.y_max), self.y_max)]
-        )
+        return np.array(self.clamp_floats(xy))
+
+    def clamp_floats(self, xy: np.ndarray) -> list[float]:
+        """`clamp` as plain floats (for the guard's float stages: no array round trip)."""
+        x = min(max(xy[0], self.x_min), self.x_max)
+        return [float(x), float(min(max(xy[1], -self.y_max), self.y_max))]
 
     def denormalise(self, action_xy: np.ndarray) -> np.ndarray:
         """Map an action in [-1, 1]^2 (clipped) linearly onto the box."""
@@ -106,6 +110,14 @@ def pinv_apply(jacobian: np.ndarray, v: np.ndarray) -> np.ndarray:
     return (y / det) @ jacobian
 
 
+@cache
+def _weights_array(weights: tuple[float, float, float]) -> np.ndarray:
+    """Fixed weights as a (read-only) array, built once per tuple rather than every cycle."""
+    w = np.asarray(weights, dtype=float)
+    w.setflags(write=False)
+    return w
+
+
 def task_velocity(
     kin: ArmKinematics,
     q: np.ndarray,
@@ -119,7 +131,7 @@ def task_velocity(
     if target.shape == (2,):
         target = np.array([target[0], target[1], MALLET_Z])
     ee, jac = kin.ee_jacobian(q)
-    w = singular_value_weights(jac) if weights is None else np.asarray(weights)
+    w = singular_value_weights(jac) if weights is None else _weights_array(tuple(weights))
     return ee, jac, w * (target - ee) / dt
 
 
