@@ -179,9 +179,14 @@ class AffineCycle:
         self.kd = np.asarray(kd, float)
         self.limiter = limiter
         self._kd_over_kp = self.kd / self.kp  # the quotient the slope takes, once
+        n = self.kp.size
         # scalar operands as arrays (numpy converts a Python scalar at every call)
-        self._substeps = np.full((2, self.kp.size), _SUBSTEPS)
-        self._period = np.full((2, self.kp.size), _T)
+        self._substeps = np.full((2, n), _SUBSTEPS)
+        self._period = np.full((2, n), _T)
+        # work rows (start, first substep, end, rate (dq, dqd) / T), reused: nothing returned
+        # is a view of them
+        self._cycle = np.empty((4, 2, n))
+        self._first, self._rate = self._cycle[1], self._cycle[3]
 
     def __call__(
         self,
@@ -195,14 +200,14 @@ class AffineCycle:
         are differenced and ramped in one numpy call each (the same elementwise values)."""
         kp, kd = self.kp, self.kd
         if mode is _LINEAR:
-            cycle = np.empty((4, *start.shape))  # start, first substep, end, rate (dq, dqd) / T
+            cycle = self._cycle
             cycle[0] = start
             cycle[2] = end
             delta = end - start  # dq, dqd
-            first = np.add(start, delta / self._substeps, out=cycle[1])
-            rate = np.divide(delta, self._period, out=cycle[3])
+            first = np.add(start, delta / self._substeps, out=self._first)
+            rate = np.divide(delta, self._period, out=self._rate)
             q_first, qd_first, qd1 = first[0], first[1], end[1]
-            tau_ff = mass_matrix @ rate[1] + bias
+            tau_ff = np.dot(mass_matrix, rate[1]) + bias
             slope = (delta[0] + self._kd_over_kp * delta[1]) / self._period[0]
             passes = self.limiter.passes_fast_stacked(cycle)
         elif mode is _Q_LINEAR:
