@@ -9,7 +9,7 @@ command is q + dt * qdot with qdot. Safety is not this module's job: see `guard.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import cache
+from functools import lru_cache
 
 import numpy as np
 from airhockey_description.frames import BASE_HEIGHT
@@ -110,7 +110,7 @@ def pinv_apply(jacobian: np.ndarray, v: np.ndarray) -> np.ndarray:
     return (y / det) @ jacobian
 
 
-@cache
+@lru_cache(maxsize=8)
 def _weights_array(weights: tuple[float, float, float]) -> np.ndarray:
     """Fixed weights as a (read-only) array, built once per tuple rather than every cycle."""
     w = np.asarray(weights, dtype=float)
