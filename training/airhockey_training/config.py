@@ -56,6 +56,7 @@ class TrainConfig:
     torch_threads: int = 1  # intra-op threads of the learner process
     prefill_steps: int = 2_000  # env steps collected before the first update
     demo_steps: int = 0  # the run's first env steps are played by the baseline demonstrator
+    reward_shaping: float = 0.0  # potential-based shaping scale (shaping.py); 0 = sparse only
     match_steps: int = 45_000  # a match restarts after this many control steps
     max_episode_steps: int = 3_000  # an episode without a puck reset is truncated here
     dreamer_size: str = "size1m"

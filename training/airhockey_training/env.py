@@ -30,6 +30,7 @@ from airhockey_sim_bridge.sim.noise import NoiseConfig as SimNoiseConfig
 from airhockey_training.arm import GuardedPolicy, MalletPolicy
 from airhockey_training.config import NoiseConfig
 from airhockey_training.noise import AgentNoise, sim_noise
+from airhockey_training.shaping import Shaping
 
 OpponentDraw = Callable[[], tuple[str, MalletPolicy]]
 
@@ -40,15 +41,16 @@ class EnvConfig:
     match_steps: int = 45_000
     max_episode_steps: int = 3_000  # 60 s without a puck reset: truncate the episode
     noise: NoiseConfig = field(default_factory=NoiseConfig)
+    shaping: Shaping = field(default_factory=Shaping)  # off: the sparse rewards only
 
 
 @dataclass
 class StepOutput:
     obs: np.ndarray  # (40,) the learner's next observation
-    reward: float
+    reward: float  # what the learner trains on: the sparse reward plus any shaping term
     is_last: bool  # the episode ended (terminal or truncated)
     is_terminal: bool  # it ended at a puck reset (a true end of the game state)
-    episode_reward: float
+    episode_reward: float  # the sparse rewards of the episode so far (no shaping)
     episode_length: int
     opponent: str
 
@@ -92,6 +94,7 @@ class TrainingEnv:
         self._ep_reward = 0.0
         self._ep_length = 0
         self._truncated = False  # the last episode was cut mid-puck: keep the fault timer
+        self._last_obs: np.ndarray | None = None  # the learner's previous observation vector
 
     @property
     def learner_view(self) -> ArmObservation | None:
@@ -124,7 +127,8 @@ class TrainingEnv:
             self._guard.clear_fault()
         self._ep_reward = 0.0
         self._ep_length = 0
-        return self.builder.build(learner, self.noise.own_mallet_offset())
+        self._last_obs = self.builder.build(learner, self.noise.own_mallet_offset())
+        return self._last_obs
 
     def _new_match(self) -> None:
         self.side = Side.LEFT if self._rng.random() < 0.5 else Side.RIGHT
@@ -160,9 +164,12 @@ class TrainingEnv:
         if terminal and events.puck_at_event is not None:
             seen = self._terminal_view(seen, events.puck_at_event)
         obs = self.builder.build(seen, self.noise.own_mallet_offset())
+        assert self._last_obs is not None
+        shaped = r + self.config.shaping.reward(self._last_obs, obs, terminal)
+        self._last_obs = obs
         return StepOutput(
             obs=obs,
-            reward=r,
+            reward=shaped,
             is_last=terminal or truncated,
             is_terminal=terminal,
             episode_reward=self._ep_reward,

@@ -80,8 +80,10 @@ class EnvWorker:
     def __init__(self, config: TrainConfig, run_dir: Path, index: int) -> None:
         from airhockey_description.types import Strategy
         from airhockey_ik.kinematics import ArmKinematics
+        from airhockey_policy.dreamer.config import preset
 
         from airhockey_training.env import EnvConfig, TrainingEnv
+        from airhockey_training.shaping import Shaping
 
         self.config = config
         self.run_dir = Path(run_dir)
@@ -97,6 +99,10 @@ class EnvWorker:
             match_steps=config.match_steps,
             max_episode_steps=config.max_episode_steps,
             noise=config.noise,
+            shaping=Shaping(
+                config.reward_shaping,
+                1.0 - 1.0 / preset(config.dreamer_size, **config.dreamer).discount_horizon,
+            ),
         )
         self.env = TrainingEnv(env_config, self._draw_opponent, seed=seed)
         self._actor: Any = None
