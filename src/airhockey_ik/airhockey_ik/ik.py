@@ -88,7 +88,7 @@ def singular_value_weights(jacobian: np.ndarray, z_emphasis: float = 2.0) -> np.
 
 def pinv_apply(jacobian: np.ndarray, v: np.ndarray) -> np.ndarray:
     """J+ v for a full-row-rank 3 x 7 J via the 3 x 3 normal equations (far cheaper than SVD)."""
-    a = (jacobian @ jacobian.T).tolist()
+    a = np.dot(jacobian, jacobian.T).tolist()  # np.dot: the same BLAS call as @, less overhead
     (a00, a01, a02), (_, a11, a12), (_, _, a22) = a
     c00 = a11 * a22 - a12 * a12
     c01 = a02 * a12 - a01 * a22
@@ -107,7 +107,7 @@ def pinv_apply(jacobian: np.ndarray, v: np.ndarray) -> np.ndarray:
             c02 * x0 + c12 * x1 + c22 * x2,
         ]
     )
-    return (y / det) @ jacobian
+    return np.dot(y / det, jacobian)
 
 
 @lru_cache(maxsize=8)
