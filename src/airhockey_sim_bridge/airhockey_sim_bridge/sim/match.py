@@ -8,7 +8,10 @@ Speed: for the affine interpolations ("linear", "q_linear") without limiter clip
 substeps are a single `mj_step(nstep=20)` call (the integrator actuators ramp their set points
 in C). Cubic interpolation or a clipped cycle steps substep by substep from Python with exact
 per-substep set points. `MatchConfig(control="exact")` recomputes the challenge's torque from
-the state at every substep: the reference the fast path is tested against.
+the state at every substep: the reference the fast path is tested against. Around mj_step (about
+two thirds of a step) the Python per step is kept small: MjData views and flat gathers cached at
+construction, few numpy calls on small arrays, plain floats where numpy's per-call cost would
+dominate. Any such change must keep seeded runs bit-identical: tests/test_sim_fingerprint.py.
 """
 
 from __future__ import annotations
