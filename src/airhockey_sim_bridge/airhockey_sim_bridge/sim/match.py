@@ -17,7 +17,6 @@ dominate. Any such change must keep seeded runs bit-identical: tests/test_sim_fi
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import mujoco
@@ -479,13 +478,14 @@ class MatchEnv:
         self._qd_f = self._filter_gain * self._qd_view + self._filter_keep * self._qd_f
         ee_world = [row.tolist() for row in self._ee_rows]
         if self.config.monitor_enabled:
-            ee = [self._to_robot(i, p) for i, p in enumerate(ee_world)]
             flat, index = self._link_z
             heights = flat[index].tolist()  # elbow, wrist of each arm
-            link_z = [
-                (heights[2 * i] - tz, heights[2 * i + 1] - tz)
-                for i, (_, _, tz) in enumerate(self._base_list)
-            ]
+            ee, link_z = [], []  # own mallet point and link heights, robot frame
+            for i, ((tx, ty, tz), c, (x, y, z)) in enumerate(
+                zip(self._base_list, self._sign, ee_world, strict=True)
+            ):
+                ee.append((c * (x - tx), c * (y - ty), z - tz))
+                link_z.append((heights[2 * i] - tz, heights[2 * i + 1] - tz))
             found = violations(self._q_view, self._qd_f, ee, link_z)
             for i, side in enumerate(SIDES):
                 t = times.get(side) if times else None
@@ -514,11 +514,6 @@ class MatchEnv:
         )
 
     # ------------------------------------------------------------------ views
-    def _to_robot(self, i: int, p: Sequence[float]) -> tuple[float, float, float]:
-        """World point -> arm i's robot frame (bases are yawed 0 or pi: a sign flip in x, y)."""
-        (tx, ty, tz), c = self._base_list[i], self._sign[i]
-        return c * (p[0] - tx), c * (p[1] - ty), p[2] - tz
-
     def _observe(
         self, puck: PuckWorldState | None = None, ee_world: list[list[float]] | None = None
     ) -> dict[Side, ArmObservation]:
@@ -530,8 +525,9 @@ class MatchEnv:
         qd = self._qd_f.copy()  # the filter state itself must not leak out
         px, py, _ = puck.position.tolist()
         vx, vy, w = puck.velocity.tolist()
-        # Both arms' frame changes (as _to_robot) in Python floats, then one array whose slices
-        # are handed out: per arm puck (x, y), puck velocity (3), opponent's mallet point (3).
+        # Both arms' frame changes (robot = sign * (world - t) in x, y; z - t_z) in Python
+        # floats, then one array whose slices are handed out: per arm puck (x, y), puck
+        # velocity (3), opponent's mallet point (3).
         flat: list[float] = []
         for i, c in enumerate(self._sign):
             (tx, ty, tz), (ox, oy, oz) = self._base_list[i], ee_world[1 - i]
