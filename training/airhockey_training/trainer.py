@@ -302,6 +302,14 @@ class Trainer:
                             score=f"{score:+.3f}",
                             pool=len(self.pool),
                         )
+                    else:  # --no-progress (logs to a file): one plain line per log interval
+                        print(
+                            f"{cfg.strategy}: {prog.env_steps}/{cfg.total_steps} env steps, "
+                            f"{env_rate:.0f} steps/s, {upd_rate:.2f} updates/s, {prog.updates} "
+                            f"updates, {prog.episodes} episodes, recent score {score:+.3f}, "
+                            f"pool {len(self.pool)}",
+                            flush=True,
+                        )
                     last_log_step, last_log_time = prog.env_steps, now
                     last_log_updates = prog.updates
                 if now - last_ckpt >= cfg.checkpoint_every_s:
