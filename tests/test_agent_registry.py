@@ -55,3 +55,23 @@ def test_when_policy_dir_is_broken_expect_clear_errors(tmp_path):
         read_policy_dir(d)
     with pytest.raises(ValueError, match="strategy"):
         write_policy_dir(tmp_path / "q", "baseline", lambda p: None)
+
+
+def test_when_backend_is_onnx_expect_the_same_targets_as_torch(tmp_path):
+    import numpy as np
+    from airhockey_policy.dreamer.agent import DreamerAgent
+    from airhockey_policy.dreamer.checkpoint import save_checkpoint
+    from airhockey_policy.dreamer.config import preset
+    from arm_observations import still_puck_obs
+
+    tiny = {"deter": 32, "hidden": 8, "classes": 4, "stoch": 4, "units": 16, "blocks": 4}
+    agent = DreamerAgent(preset("size1m", bins=15, **tiny), 40, 2, device="cpu", seed=3)
+    write_policy_dir(tmp_path / "p", "balanced", lambda p: save_checkpoint(p, agent))
+    torch_policy = make_policy(str(tmp_path / "p"), seed=1)
+    onnx_policy = make_policy(str(tmp_path / "p"), seed=1, backend="onnx")
+    obs = still_puck_obs()
+    torch_policy.reset(obs)
+    onnx_policy.reset(obs)
+    for _ in range(5):
+        a, b = torch_policy.act(obs).position, onnx_policy.act(obs).position
+        np.testing.assert_allclose(a, b, atol=1e-4)

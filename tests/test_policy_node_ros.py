@@ -167,6 +167,13 @@ def test_when_checkpoint_is_missing_expect_exit_2_with_one_clear_line(ros_proces
     assert "cannot load policy" in line and str(missing) in line
 
 
+def test_when_inference_backend_is_unknown_expect_exit_2_naming_the_choices(ros_processes):
+    child = _start(ros_processes, "hold", inference_backend="tensorrt")
+    assert child.popen.wait(timeout=60) == 2
+    lines = [line for line in child.log_tail(20000).splitlines() if "policy_node:" in line]
+    assert len(lines) == 1 and "inference_backend must be one of" in lines[0], child.log_tail()
+
+
 def test_when_checkpoint_is_corrupt_expect_exit_2_with_one_clear_line(ros_processes, tmp_path):
     policy_dir = tmp_path / "corrupt"
     policy_dir.mkdir()

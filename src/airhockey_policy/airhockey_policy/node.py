@@ -77,11 +77,20 @@ class Step:
     stamp: Time  # of the joint state
 
 
-def load_policy(spec: str, match_steps: int, seed: int) -> Policy:
+def load_policy(
+    spec: str, match_steps: int, seed: int, backend: str = "torch", threads: int = 1
+) -> Policy:
     """Resolve the `policy` parameter through the shared registry (same as evaluation)."""
     from airhockey_policy.agent.registry import make_policy
+    from airhockey_policy.dreamer.inference import BACKENDS
 
-    return make_policy(spec, seed=seed, match_steps=match_steps)
+    if backend not in BACKENDS:
+        raise ValueError(f"inference_backend must be one of {list(BACKENDS)}, not {backend!r}")
+    if backend == "onnx":
+        import torch  # noqa: F401 (the ONNX session takes torch's thread count when built)
+
+        limit_torch_threads(threads)
+    return make_policy(spec, seed=seed, match_steps=match_steps, backend=backend)
 
 
 def limit_torch_threads(threads: int) -> None:
@@ -147,6 +156,12 @@ class PolicyNode(Node):
         torch_threads = self._param(
             "torch_threads", 1, integer, "intra-op threads of a torch policy (0: torch default)"
         )
+        backend = self._param(
+            "inference_backend",
+            "torch",
+            string,
+            "torch | onnx: how a learned policy runs its step (same actions; onnx: ONNX Runtime)",
+        )
 
         self.arm = arm or self.get_namespace().strip("/")
         if self.arm not in interfaces.ARMS:
@@ -158,7 +173,7 @@ class PolicyNode(Node):
             raise PolicyLoadError(f"match_steps must be positive, got {match_steps}")
         self.frame = interfaces.base_frame(self.arm)
         try:
-            self.policy = load_policy(spec, match_steps, seed)
+            self.policy = load_policy(spec, match_steps, seed, backend, torch_threads)
         except Exception as exc:  # any load failure ends the start with its reason
             raise PolicyLoadError(f"cannot load policy {spec!r}: {exc}") from exc
         limit_torch_threads(torch_threads)
@@ -166,7 +181,8 @@ class PolicyNode(Node):
         self.get_logger().info(
             f"arm={self.arm} policy={spec} ({type(self.policy).__name__}) "
             f"match_steps={match_steps} seed={seed} max_input_age={self._max_age} "
-            f"stats_period={stats_period} torch_threads={torch_threads}"
+            f"stats_period={stats_period} torch_threads={torch_threads} "
+            f"inference_backend={backend}"
         )
 
         self._joints: Joints | None = None  # newest joint state not yet stepped

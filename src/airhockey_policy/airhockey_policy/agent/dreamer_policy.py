@@ -36,6 +36,7 @@ class DreamerPolicy:
         deterministic: bool = True,
         detect_resets: bool = True,
         device: str = "cpu",
+        backend: str = "torch",
     ) -> None:
         from airhockey_policy.dreamer.inference import Policy
 
@@ -58,7 +59,12 @@ class DreamerPolicy:
             kinematics = ArmKinematics()
         self.kinematics = kinematics
         self.network = Policy(
-            agent_or_ckpt, n_envs=1, seed=seed, deterministic=deterministic, device=device
+            agent_or_ckpt,
+            n_envs=1,
+            seed=seed,
+            deterministic=deterministic,
+            device=device,
+            backend=backend,
         )
         self.builder = ObservationBuilder(kinematics)
         self.filter = ActionFilter(self.strategy)

@@ -55,8 +55,10 @@ def make_policy(
     deterministic: bool = True,
     checkpoints: Path | str | None = None,
     device: str = "cpu",
+    backend: str = "torch",
 ) -> MalletPolicy:
-    """Build the policy named by `spec` (see the module docstring)."""
+    """Build the policy named by `spec` (see the module docstring); `backend` picks how a
+    learned policy runs its step (`torch` or `onnx`, see `dreamer.inference.BACKENDS`)."""
     if kinematics is None:
         from airhockey_ik.kinematics import ArmKinematics
 
@@ -78,6 +80,7 @@ def make_policy(
             seed=member_seed,
             deterministic=deterministic,
             device=device,
+            backend=backend,
         )
 
     if spec == "ensemble" or spec.startswith("ensemble:"):
