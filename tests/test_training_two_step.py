@@ -75,3 +75,33 @@ def test_when_a_sub_run_is_stopped_early_expect_two_step_stops_instead_of_moving
     resumed = Recorder()
     run_two_step(make_preset("smoke"), tmp_path, 100, 200, train=resumed)
     assert [c[0] for c in resumed.calls] == ["balanced", "aggressive", "defensive", "balanced"]
+
+
+def file_recorder(config, run_dir: Path) -> None:
+    """A picklable stand-in trainer for the side-by-side processes: it leaves what a finished
+    sub-run leaves, plus its process id."""
+    import os
+
+    fake_policy(run_dir / "policy", config.strategy)
+    fake_policy(run_dir / "history" / "ep00000050", config.strategy)
+    (run_dir / "pid").write_text(str(os.getpid()))
+    (run_dir / "progress.json").write_text(json.dumps({"env_steps": config.total_steps}))
+
+
+def test_when_step1_runs_side_by_side_expect_three_processes_then_step2(tmp_path):
+    import os
+
+    calls = []
+
+    def step2(config, run_dir: Path) -> None:
+        calls.append(config.strategy)
+        file_recorder(config, run_dir)
+
+    status = run_two_step(
+        make_preset("smoke"), tmp_path, 100, 200, train=file_recorder, parallel_step1=True
+    )
+    pids = {(tmp_path / "step1" / s / "pid").read_text() for s in status["step1"]}
+    assert len(pids) == 3 and str(os.getpid()) not in pids
+    assert status["step2"]["pool_prefill"] == 3
+    run_two_step(make_preset("smoke"), tmp_path, 100, 300, train=step2, parallel_step1=True)
+    assert calls == ["balanced"]  # step 1 finished: only step 2 (longer now) runs again

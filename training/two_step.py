@@ -28,6 +28,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--step1-steps", type=int, help="env steps per step-1 agent")
     parser.add_argument("--step2-steps", type=int, help="env steps of the step-2 agent")
     parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="K=V")
+    parser.add_argument(
+        "--parallel-step1",
+        action="store_true",
+        help="train the three step-1 agents side by side, one process each, with plain status "
+        "lines instead of progress bars: uses the cores a 1-thread learner leaves idle",
+    )
     args = parser.parse_args(argv)
     try:
         base = apply_overrides(make_preset(args.preset), args.overrides)
@@ -38,7 +44,9 @@ def main(argv: list[str] | None = None) -> int:
     step1 = args.step1_steps or base.total_steps // 3
     step2 = args.step2_steps or base.total_steps
     try:
-        status = run_two_step(base, args.root, step1, step2, args.overrides)
+        status = run_two_step(
+            base, args.root, step1, step2, args.overrides, parallel_step1=args.parallel_step1
+        )
     except Interrupted as exc:
         print(f"two_step.py: {exc}", file=sys.stderr)
         return 130

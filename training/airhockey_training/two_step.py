@@ -7,11 +7,15 @@ baseline plus up to 8 history checkpoints of each step-1 strategy. The final ens
 so `evaluate.py --left ensemble:<root>/ensemble` plays them.
 
 Every sub-run lives in its own run directory and resumes on its own; finished ones are skipped.
+With `parallel_step1` the three step-1 agents train side by side in their own processes (one
+learner each): a single-threaded learner leaves the other cores of a machine mostly idle.
 """
 
 from __future__ import annotations
 
 import json
+import multiprocessing as mp
+import signal
 from collections.abc import Callable
 from pathlib import Path
 
@@ -50,18 +54,25 @@ def run_two_step(
     step2_steps: int,
     overrides: list[str] | None = None,
     train: Callable[[TrainConfig, Path], None] | None = None,
+    parallel_step1: bool = False,
 ) -> dict:
-    """Run (or resume) both steps; `train(config, run_dir)` runs one sub-run to completion."""
+    """Run (or resume) both steps; `train(config, run_dir)` runs one sub-run to completion (a
+    module-level function when `parallel_step1`: it is handed to child processes)."""
     root = Path(root)
     train = train or _train
     status: dict = {"step1": {}, "step2": {}}
+    jobs = []
     for i, strategy in enumerate(STRATEGIES):
         cfg = apply_overrides(base, [*(overrides or []), f"strategy={strategy}"])
         cfg.total_steps = step1_steps
         cfg.seed = base.seed + i
-        run_dir = root / "step1" / strategy
-        _run_to_completion(train, cfg, run_dir, step1_steps)
-        status["step1"][strategy] = str(run_dir)
+        jobs.append((cfg, root / "step1" / strategy))
+        status["step1"][strategy] = str(root / "step1" / strategy)
+    if parallel_step1:
+        _run_side_by_side(_train_plain if train is _train else train, jobs, step1_steps)
+    else:
+        for cfg, run_dir in jobs:
+            _run_to_completion(train, cfg, run_dir, step1_steps)
     prefill, kinds = [], []
     for strategy in STRATEGIES:
         picked = pick_checkpoints(root / "step1" / strategy / "history")
@@ -101,7 +112,49 @@ def _run_to_completion(
         raise Interrupted(f"{run_dir} stopped before {steps} env steps; run again to resume")
 
 
+def _run_side_by_side(
+    train: Callable[[TrainConfig, Path], None], jobs: list[tuple[TrainConfig, Path]], steps: int
+) -> None:
+    """The unfinished sub-runs at once, one process each; SIGTERM is passed on to all of them
+    (each checkpoints and stops), and any unfinished one afterwards stops the procedure."""
+    todo = [(cfg, run_dir) for cfg, run_dir in jobs if not _finished(run_dir, steps)]
+    ctx = mp.get_context("spawn")
+    procs = [
+        ctx.Process(target=train, args=(cfg, run_dir), name=f"train-{cfg.strategy}")
+        for cfg, run_dir in todo
+    ]
+    previous = signal.getsignal(signal.SIGTERM)
+
+    def forward(signum: int, frame: object) -> None:
+        for proc in procs:
+            if proc.is_alive():
+                proc.terminate()  # SIGTERM: the trainer checkpoints and returns
+
+    signal.signal(signal.SIGTERM, forward)
+    try:
+        for proc in procs:
+            proc.start()
+        for proc in procs:
+            proc.join()
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+    failed = [p.name for p in procs if p.exitcode not in (0, None)]
+    unfinished = [str(run_dir) for _, run_dir in todo if not _finished(run_dir, steps)]
+    if unfinished:
+        detail = f" (exit codes non-zero: {failed})" if failed else ""
+        raise Interrupted(
+            f"{', '.join(unfinished)} stopped before {steps} env steps{detail}; run again to resume"
+        )
+
+
 def _train(config: TrainConfig, run_dir: Path) -> None:
     from airhockey_training.trainer import Trainer
 
     Trainer(config, run_dir).run()
+
+
+def _train_plain(config: TrainConfig, run_dir: Path) -> None:
+    """Side by side, three progress bars would garble one terminal: plain status lines."""
+    from airhockey_training.trainer import Trainer
+
+    Trainer(config, run_dir, progress_bar=False).run()
