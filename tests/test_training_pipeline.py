@@ -77,3 +77,15 @@ def test_when_run_is_resumed_expect_step_counters_and_pool_restored(tmp_path):
     assert final.env_steps >= 400 and final.updates > done.updates
     episodes = [r.episode for r in read_csv(run / "episodes.csv")]
     assert episodes == list(range(1, final.episodes + 1))  # no duplicates across the resume
+
+
+def test_when_opponent_is_fixed_expect_every_episode_against_it_and_bad_spec_refused(tmp_path):
+    from airhockey_training.workers import EnvWorker
+
+    config = smoke(100, "fixed_opponent=hold")
+    config.validate()
+    chunk = EnvWorker(config, tmp_path, 0).collect(120, -1)
+    assert len(chunk.episodes) >= 2  # the smoke preset truncates episodes at 50 steps
+    assert {opponent for _, _, opponent in chunk.episodes} == {"hold"}
+    with pytest.raises(ValueError, match="fixed_opponent"):
+        smoke(100, "fixed_opponent=no_such_agent").validate()

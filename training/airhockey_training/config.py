@@ -57,6 +57,9 @@ class TrainConfig:
     prefill_steps: int = 2_000  # env steps collected before the first update
     demo_steps: int = 0  # the run's first env steps are played by the baseline demonstrator
     reward_shaping: float = 0.0  # potential-based shaping scale (shaping.py); 0 = sparse only
+    # One fixed opponent instead of the self-play pool: an agent spec of the registry
+    # (baseline, hold, a policy directory), e.g. the paper's "trained only against the baseline".
+    fixed_opponent: str = ""
     match_steps: int = 45_000  # a match restarts after this many control steps
     max_episode_steps: int = 3_000  # an episode without a puck reset is truncated here
     dreamer_size: str = "size1m"
@@ -82,6 +85,15 @@ class TrainConfig:
             raise ValueError("workers = 0 needs backend 'inline'")
         if len(self.selfplay.prefill) != len(self.selfplay.prefill_strategies):
             raise ValueError("selfplay.prefill and selfplay.prefill_strategies differ in length")
+        if self.fixed_opponent:
+            from airhockey_policy.agent.registry import NAMED
+
+            known = self.fixed_opponent in NAMED or self.fixed_opponent.startswith("ensemble:")
+            if not known and not Path(self.fixed_opponent).expanduser().exists():
+                raise ValueError(
+                    f"fixed_opponent {self.fixed_opponent!r} is neither one of {list(NAMED)} "
+                    "nor an existing policy directory"
+                )
         from airhockey_policy.dreamer.config import preset
 
         preset(self.dreamer_size, **self.dreamer)  # raises on unknown sizes or fields

@@ -207,7 +207,8 @@ class Trainer:
     def _on_episode(self) -> None:
         cfg = self.config
         n = self.progress.episodes
-        snapshot = cfg.selfplay.enabled and n % cfg.selfplay.snapshot_every_episodes == 0
+        pooled = cfg.selfplay.enabled and not cfg.fixed_opponent
+        snapshot = pooled and n % cfg.selfplay.snapshot_every_episodes == 0
         history = n % cfg.history_every_episodes == 0
         if not (snapshot or history):
             return

@@ -129,6 +129,8 @@ class EnvWorker:
                 pass  # the learner is replacing a snapshot right now: keep the last pool
 
     def _draw_opponent(self) -> tuple[str, Any]:
+        if self.config.fixed_opponent:
+            return self._fixed_opponent()
         self._refresh_pool()
         entry = self._pool.sample(self.rng) if self._pool is not None else None
         if entry is None or entry.is_baseline:
@@ -137,6 +139,16 @@ class EnvWorker:
             return entry.name, self._opponent(entry.name, entry)
         except (FileNotFoundError, ValueError, RuntimeError, OSError):
             return BASELINE, self._opponent(BASELINE, None)  # replaced meanwhile: baseline
+
+    def _fixed_opponent(self) -> tuple[str, Any]:
+        spec = self.config.fixed_opponent
+        if spec not in self._opponents:
+            from airhockey_policy.agent.registry import make_policy
+
+            self._opponents[spec] = make_policy(
+                spec, kinematics=self.opp_kin, seed=self._seed, deterministic=False
+            )
+        return spec, self._opponents[spec]
 
     def _opponent(self, name: str, entry: PoolEntry | None) -> Any:
         if name in self._opponents:
