@@ -42,6 +42,14 @@ def test_when_only_step1_balanced_exists_expect_it_shipped_as_balanced_and_step1
     assert [(m.name, m.step) for m in members] == [("balanced", 1), ("balanced_step1", 1)]
 
 
+def test_when_step2_has_not_checkpointed_yet_expect_step1_balanced_shipped(tmp_path):
+    fake_run(tmp_path / "step1" / "balanced", "balanced", 0)
+    fake_run(tmp_path / "step2" / "balanced", "balanced", 3)
+    (tmp_path / "step2" / "balanced" / "progress.json").unlink()  # only the first export so far
+    members = [(m.name, m.step) for m in plan(tmp_path)]
+    assert members == [("balanced", 1), ("balanced_step1", 1)]
+
+
 def test_when_step2_exists_expect_it_to_be_the_shipped_balanced(tmp_path):
     for i, strategy in enumerate(("balanced", "aggressive", "defensive")):
         fake_run(tmp_path / "step1" / strategy, strategy, i)

@@ -38,9 +38,9 @@ class Member:
 
 
 def _has_policy(run_dir: Path) -> bool:
-    return (run_dir / "policy" / "agent.json").is_file() and (
-        run_dir / "policy" / "agent.pt"
-    ).is_file()
+    """A policy and the records of a run that has checkpointed at least once."""
+    files = ("policy/agent.json", "policy/agent.pt", "progress.json", "config.yaml")
+    return all((run_dir / f).is_file() for f in files)
 
 
 def plan(root: Path) -> list[Member]:
