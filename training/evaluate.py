@@ -15,7 +15,7 @@ import time
 from pathlib import Path
 
 from airhockey_description.files import atomic_write_text
-from airhockey_training.evaluation import plot_scores, run_matches, summarise
+from airhockey_training.evaluation import evaluate, plot_scores
 from airhockey_training.workers import default_workers
 
 
@@ -57,7 +57,7 @@ def main(argv: list[str] | None = None) -> int:
     default = Path("runs") / "eval" / f"{_slug(args.left)}_vs_{_slug(args.right)}.json"
     output = args.output or default
     start = time.perf_counter()
-    reports = run_matches(
+    summary, reports = evaluate(
         args.left,
         args.right,
         args.matches,
@@ -66,9 +66,6 @@ def main(argv: list[str] | None = None) -> int:
         args.workers,
         enforce_compute_time=not args.no_compute_limit,
     )
-    summary = summarise(args.left, args.right, reports)
-    summary["steps"], summary["seed"] = args.steps, args.seed
-    summary["compute_limit"] = not args.no_compute_limit
     summary["wall_s"] = round(time.perf_counter() - start, 2)
     summary["results"] = str(output)
     summary["plot"] = str(output.with_suffix(".png"))

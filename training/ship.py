@@ -19,8 +19,8 @@ from pathlib import Path
 
 from airhockey_description.files import atomic_write_text
 from airhockey_policy.agent.policy_files import LEARNED
-from airhockey_training.evaluation import run_matches, summarise
-from airhockey_training.shipping import plan, results_table, ship
+from airhockey_training.evaluation import evaluate
+from airhockey_training.shipping import plan, record_evaluation, results_table, ship
 from airhockey_training.workers import default_workers
 
 
@@ -63,30 +63,28 @@ def main(argv: list[str] | None = None) -> int:
 
     common = f"--matches {args.matches} --steps {args.steps} --seed {args.seed}"
 
-    def evaluate(left: str, right: str) -> tuple[dict, str]:
-        reports = run_matches(left, right, args.matches, args.steps, args.seed, args.workers)
-        summary = summarise(left, right, reports)
-        summary["steps"], summary["seed"] = args.steps, args.seed
+    def row(left: str, right: str) -> tuple[dict, str]:
+        summary, _ = evaluate(left, right, args.matches, args.steps, args.seed, args.workers)
         return summary, f"python training/evaluate.py --left {left} --right {right} {common}"
 
     rows: list[tuple[str, dict, str]] = []
     for member in members:
-        ship(member, dest, None, None)  # copy first: evaluate the shipped files
+        target = ship(member, dest)  # copy first: evaluate the shipped files
         if args.no_eval:
             print(f"shipped {member.name} <- {member.run_dir}", flush=True)
             continue
-        summary, command = evaluate(spec(member.name), "baseline")
-        ship(member, dest, summary, command)
+        summary, command = row(spec(member.name), "baseline")
+        record_evaluation(member, target, summary, command)
         rows.append((member.name, summary, command))
         print(f"{member.name} vs baseline: {json.dumps(summary)}", flush=True)
     names = {m.name for m in members}
     if not args.no_eval and {"balanced", "aggressive", "defensive"} <= names:
-        summary, command = evaluate(spec("ensemble"), "baseline")
+        summary, command = row(spec("ensemble"), "baseline")
         rows.insert(0, ("ensemble", summary, command))
         print(f"ensemble vs baseline: {json.dumps(summary)}", flush=True)
     step2 = any(m.name == "balanced" and m.step == 2 for m in members)
     if not args.no_eval and step2 and "balanced_step1" in names:
-        summary, command = evaluate(spec("balanced"), spec("balanced_step1"))
+        summary, command = row(spec("balanced"), spec("balanced_step1"))
         rows.append(("balanced (step 2)", summary, command))
     if rows:
         table = results_table([(name, s) for name, s, _ in rows])

@@ -89,6 +89,23 @@ def run_matches(
         return pool.map(play_match, specs, chunksize=1)
 
 
+def evaluate(
+    left: str,
+    right: str,
+    matches: int,
+    steps: int,
+    seed: int = 0,
+    workers: int = 1,
+    enforce_compute_time: bool = True,
+) -> tuple[dict, list[dict]]:
+    """Play the matches and summarise them: (summary with steps/seed/compute_limit, reports)."""
+    reports = run_matches(left, right, matches, steps, seed, workers, enforce_compute_time)
+    summary = summarise(left, right, reports)
+    summary["steps"], summary["seed"] = steps, seed
+    summary["compute_limit"] = enforce_compute_time
+    return summary, reports
+
+
 def summarise(left: str, right: str, reports: list[dict]) -> dict:
     """The issue's JSON: matches, draws and per-side means over the matches."""
     if not reports:

@@ -20,6 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from airhockey_policy.agent.observation import SLICES
+from airhockey_policy.dreamer.config import DreamerConfig
 
 PUCK_X = SLICES["puck_xy"].stop - 2  # the newest puck x of the stack (oldest first)
 FAULT_TIMER = SLICES["fault_timer"].start
@@ -28,7 +29,7 @@ FAULT_TIMER = SLICES["fault_timer"].start
 @dataclass(frozen=True)
 class Shaping:
     scale: float = 0.0  # 0 = off (the paper's sparse rewards only)
-    discount: float = 1.0 - 1.0 / 333.0  # the learner's discount (DreamerConfig.discount_horizon)
+    discount: float = DreamerConfig().discount  # the learner's (workers pass the run's own)
 
     def __post_init__(self) -> None:
         if not (np.isfinite(self.scale) and self.scale >= 0.0):

@@ -17,6 +17,7 @@ from pathlib import Path
 
 import yaml
 from airhockey_description.files import atomic_copy_tree, atomic_write_text
+from airhockey_policy.agent.policy_files import META_FILE, WEIGHTS_FILE
 
 from airhockey_training.config import STRATEGIES
 
@@ -39,7 +40,7 @@ class Member:
 
 def _has_policy(run_dir: Path) -> bool:
     """A policy and the records of a run that has checkpointed at least once."""
-    files = ("policy/agent.json", "policy/agent.pt", "progress.json", "config.yaml")
+    files = (f"policy/{META_FILE}", f"policy/{WEIGHTS_FILE}", "progress.json", "config.yaml")
     return all((run_dir / f).is_file() for f in files)
 
 
@@ -95,7 +96,7 @@ def _episode_summary(run_dir: Path, last: int = 100) -> str:
 def model_card(member: Member, evaluation: dict | None, command: str | None) -> str:
     """Markdown card from the run's config.yaml, progress.json and episode log."""
     run = member.run_dir
-    meta = json.loads((member.policy_dir / "agent.json").read_text())
+    meta = json.loads((member.policy_dir / META_FILE).read_text())
     progress = json.loads((run / "progress.json").read_text())
     config = yaml.safe_load((run / "config.yaml").read_text())
     dreamer = meta.get("dreamer", {})
@@ -145,11 +146,15 @@ def results_table(rows: list[tuple[str, dict]]) -> str:
     return "\n".join(out)
 
 
-def ship(member: Member, dest: Path, evaluation: dict | None, command: str | None) -> Path:
-    """Copy the member's policy to dest/<name>/ (atomically) with its card and evaluation."""
+def ship(member: Member, dest: Path) -> Path:
+    """Copy the member's policy to dest/<name>/ (atomically) with its card, not yet evaluated."""
     target = Path(dest) / member.name
     atomic_copy_tree(member.policy_dir, target)
-    if evaluation is not None:
-        atomic_write_text(target / EVAL_FILE, json.dumps(evaluation, indent=1))
-    atomic_write_text(target / CARD_FILE, model_card(member, evaluation, command))
+    atomic_write_text(target / CARD_FILE, model_card(member, None, None))
     return target
+
+
+def record_evaluation(member: Member, target: Path, evaluation: dict, command: str) -> None:
+    """Add the shipped agent's evaluation: evaluation.json and the card's results table."""
+    atomic_write_text(target / EVAL_FILE, json.dumps(evaluation, indent=1))
+    atomic_write_text(target / CARD_FILE, model_card(member, evaluation, command))

@@ -25,7 +25,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from airhockey_training.config import TrainConfig
-from airhockey_training.selfplay import BASELINE, POOL_FILE, OpponentPool, PoolEntry
+from airhockey_training.selfplay import BASELINE, POOL_FILE, OpponentPool
 
 OBS_DIM, ACT_DIM = 40, 2
 DEMO_TAG = "[demo]"  # appended to the opponent name of episodes the demonstrator played
@@ -100,8 +100,7 @@ class EnvWorker:
             max_episode_steps=config.max_episode_steps,
             noise=config.noise,
             shaping=Shaping(
-                config.reward_shaping,
-                1.0 - 1.0 / preset(config.dreamer_size, **config.dreamer).discount_horizon,
+                config.reward_shaping, preset(config.dreamer_size, **config.dreamer).discount
             ),
         )
         self.env = TrainingEnv(env_config, self._draw_opponent, seed=seed)
@@ -134,40 +133,25 @@ class EnvWorker:
         self._refresh_pool()
         entry = self._pool.sample(self.rng) if self._pool is not None else None
         if entry is None or entry.is_baseline:
-            return BASELINE, self._opponent(BASELINE, None)
+            return BASELINE, self._opponent(BASELINE, BASELINE)
         try:
-            return entry.name, self._opponent(entry.name, entry)
+            assert self._pool is not None
+            return entry.name, self._opponent(entry.name, str(self._pool.policy_path(entry)))
         except (FileNotFoundError, ValueError, RuntimeError, OSError):
-            return BASELINE, self._opponent(BASELINE, None)  # replaced meanwhile: baseline
+            return BASELINE, self._opponent(BASELINE, BASELINE)  # replaced meanwhile: baseline
 
     def _fixed_opponent(self) -> tuple[str, Any]:
         spec = self.config.fixed_opponent
-        if spec not in self._opponents:
-            from airhockey_policy.agent.registry import make_policy
+        return spec, self._opponent(spec, spec)
 
-            self._opponents[spec] = make_policy(
-                spec, kinematics=self.opp_kin, seed=self._seed, deterministic=False
-            )
-        return spec, self._opponents[spec]
-
-    def _opponent(self, name: str, entry: PoolEntry | None) -> Any:
+    def _opponent(self, name: str, spec: str) -> Any:
+        """The opponent `name`, built from a registry spec on first use and kept loaded."""
         if name in self._opponents:
             self._opponents.move_to_end(name)
             return self._opponents[name]
-        if entry is None:
-            from airhockey_policy.baseline.agent import BaselinePolicy
+        from airhockey_policy.agent.registry import make_policy
 
-            policy = BaselinePolicy(self.opp_kin)
-        else:
-            from airhockey_policy.agent.dreamer_policy import DreamerPolicy
-
-            assert self._pool is not None
-            policy = DreamerPolicy(
-                self._pool.policy_path(entry),
-                kinematics=self.opp_kin,
-                seed=self._seed,
-                deterministic=False,
-            )
+        policy = make_policy(spec, kinematics=self.opp_kin, seed=self._seed, deterministic=False)
         self._opponents[name] = policy
         while len(self._opponents) > self.OPPONENT_CACHE:
             self._opponents.popitem(last=False)

@@ -137,7 +137,7 @@ def repl_loss(
     logits = critic(flat).reshape(b, t, -1)
     with torch.no_grad():
         slow_val = twohot_mean(slow_critic(flat), bins).reshape(b, t)
-    disc = 1.0 - 1.0 / cfg.discount_horizon
+    disc = cfg.discount
     ret = lambda_return(last, term, rew, boot.detach(), disc, cfg.lam)
     weight = 1.0 - last[:, :-1].float()
     return weight * (

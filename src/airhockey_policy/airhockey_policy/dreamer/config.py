@@ -97,6 +97,11 @@ class DreamerConfig:
         return self.stoch * self.classes
 
     @property
+    def discount(self) -> float:
+        """Per-step discount of the returns (and the continue target of terminal-free steps)."""
+        return 1.0 - 1.0 / self.discount_horizon
+
+    @property
     def feat_dim(self) -> int:
         return self.deter + self.stoch_flat
 

@@ -71,7 +71,7 @@ class WorldModel(nn.Module):
         feat = torch.cat([deter, stoch], -1)
         rec = (self.decoder(feat).float() - symlog(obs)).square().sum(-1)
         rew = twohot_loss(self.reward(feat), reward, bins)
-        con_target = (1.0 - is_terminal.float()) * (1.0 - 1.0 / cfg.discount_horizon)
+        con_target = (1.0 - is_terminal.float()) * cfg.discount
         con = F.binary_cross_entropy_with_logits(
             self.cont(feat).squeeze(-1).float(), con_target, reduction="none"
         )
