@@ -40,7 +40,8 @@ def cpu() -> TrainConfig:
     bottleneck, so a low ratio buys more experience per update), horizon 15 imagined from the
     last 16 steps of each replayed chunk (2.4x faster updates), learning rate 1e-4 with a
     200-update warm-up (a few thousand updates per hour, not the reference's millions), the
-    first 20,000 env steps played by the baseline demonstrator, potential-based reward shaping
+    first 40,000 env steps played by the baseline demonstrator and cloned by the actor
+    (behaviour-cloning weight 1 on demonstrated replay steps), potential-based reward shaping
     0.5 (puck towards the opponent, off one's own half; the optimal policy is unchanged), replay
     1e6 steps, 1 M env steps; self-play snapshots every 200 episodes and history every 50, so
     the pool grows and two-step finds 8 checkpoints per strategy within hours."""
@@ -52,7 +53,7 @@ def cpu() -> TrainConfig:
         backend="mp",
         torch_threads=1,
         prefill_steps=5_000,
-        demo_steps=20_000,
+        demo_steps=40_000,
         reward_shaping=0.5,
         dreamer_size="size1m",
         dreamer={
@@ -63,6 +64,7 @@ def cpu() -> TrainConfig:
             "imag_last": 16,
             "lr": 1e-4,
             "warmup": 200,
+            "bc_scale": 1.0,
             "replay_capacity": 1_000_000,
             "replay_mem_gb": 2.0,
         },

@@ -192,6 +192,7 @@ class Trainer:
                 bool(chunk.is_first[i]),
                 bool(chunk.is_last[i]),
                 bool(chunk.is_terminal[i]),
+                bool(chunk.demo[i]),
             )
         steps_before = self.progress.env_steps
         self.progress.env_steps += chunk.env_steps

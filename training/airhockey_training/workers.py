@@ -43,6 +43,7 @@ class Chunk:
     is_first: np.ndarray  # (n,) bool
     is_last: np.ndarray
     is_terminal: np.ndarray
+    demo: np.ndarray  # (n,) bool: the demonstrator chose the step's action
     env_steps: int  # simulation steps played (records minus the extra terminal records)
     episodes: list[tuple[float, int, str]] = field(default_factory=list)  # reward, length, opp
     wall_s: float = 0.0
@@ -53,11 +54,12 @@ class ChunkBuilder:
         self.rows: list[tuple] = []
         self.episodes: list[tuple[float, int, str]] = []
 
-    def add(self, obs, action, reward, first, last, terminal) -> None:
-        self.rows.append((obs, action, float(reward), bool(first), bool(last), bool(terminal)))
+    def add(self, obs, action, reward, first, last, terminal, demo) -> None:
+        row = (obs, action, float(reward), bool(first), bool(last), bool(terminal), bool(demo))
+        self.rows.append(row)
 
     def build(self, worker: int, env_steps: int, wall_s: float) -> Chunk:
-        obs, action, reward, first, last, term = zip(*self.rows, strict=True)
+        obs, action, reward, first, last, term, demo = zip(*self.rows, strict=True)
         return Chunk(
             worker=worker,
             obs=np.asarray(obs, np.float32),
@@ -66,6 +68,7 @@ class ChunkBuilder:
             is_first=np.asarray(first),
             is_last=np.asarray(last),
             is_terminal=np.asarray(term),
+            demo=np.asarray(demo),
             env_steps=env_steps,
             episodes=list(self.episodes),
             wall_s=wall_s,
@@ -197,11 +200,13 @@ class EnvWorker:
             action = np.asarray(
                 actor.act(self.obs[None], np.array([self.first])), np.float32
             ).reshape(-1)[:ACT_DIM]
-            out.add(self.obs, action, self.reward, self.first, False, False)
+            out.add(self.obs, action, self.reward, self.first, False, False, self._episode_demo)
             step = self.env.step(action)
             played += 1
             if step.is_last:
-                out.add(step.obs, np.zeros(ACT_DIM), step.reward, False, True, step.is_terminal)
+                out.add(
+                    step.obs, np.zeros(ACT_DIM), step.reward, False, True, step.is_terminal, False
+                )
                 opponent = step.opponent + (DEMO_TAG if self._episode_demo else "")
                 out.episodes.append((step.episode_reward, step.episode_length, opponent))
                 self.obs, self.first, self.reward = self.env.reset(), True, 0.0

@@ -179,6 +179,10 @@ class DreamerAgent:
                 boot,
                 self.bins,
             )
+            if cfg.bc_scale > 0.0:
+                demo = d["demo"][:, c:] & ~is_last  # a last step's stored action was not chosen
+                losses["bc"] = self._bc_loss(post.feat.detach(), d["action"][:, c:], demo)
+                metrics["demo_fraction"] = demo.float().mean()
         scales = {
             "dyn": cfg.dyn_scale,
             "rep": cfg.rep_scale,
@@ -188,12 +192,21 @@ class DreamerAgent:
             "policy": cfg.policy_scale,
             "value": cfg.value_scale,
             "repval": cfg.repval_scale,
+            "bc": cfg.bc_scale,
         }
         means = {k: v.float().mean() for k, v in losses.items()}
         total = sum(scales[k] * means[k] for k in means)
         metrics.update({f"loss_{k}": v.detach() for k, v in means.items()})
         metrics["loss_wm"] = sum(scales[k] * means[k] for k in ("dyn", "rep", "rec", "rew", "con"))
         return total, metrics, post
+
+    def _bc_loss(self, feat: Tensor, action: Tensor, demo: Tensor) -> Tensor:
+        """Mean negative log-likelihood of the demonstrated actions (B, T, A) under the actor at
+        the posterior features (B, T, F) of the steps where `demo` (B, T); 0 without any."""
+        cfg = self.config
+        logp = BoundedNormal(self.actor.net(feat), cfg.minstd, cfg.maxstd).log_prob(action)
+        weight = demo.float()
+        return -(logp * weight).sum() / weight.sum().clamp(min=1.0)
 
     def _imagine_policy(self, feat: Tensor, raw: list[Tensor]) -> Tensor:
         """Actor step inside the no-grad imagination; its graph is kept so that the policy

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -55,6 +56,10 @@ class DreamerConfig:
     policy_scale: float = 1.0
     value_scale: float = 1.0
     repval_scale: float = 0.3
+    # Behaviour cloning of demonstrated replay steps (not in the paper; 0 = off): the actor also
+    # maximises the likelihood of a demonstrator's actions, on the posterior features of the
+    # replayed steps it chose, with this weight. A warm start for budgets far below the paper's.
+    bc_scale: float = 0.0
     # Optimiser (one LaProp for all parameters).
     lr: float = 4e-5
     eps: float = 1e-20
@@ -89,6 +94,8 @@ class DreamerConfig:
             raise ValueError("imag_horizon must be >= 1 and batch_length >= 2")
         if not 0 <= self.imag_last <= self.batch_length:
             raise ValueError("imag_last must be in [0, batch_length] (0 = every replayed step)")
+        if not (math.isfinite(self.bc_scale) and self.bc_scale >= 0.0):
+            raise ValueError(f"bc_scale must be >= 0, got {self.bc_scale}")
         if self.replay_context not in (0, 1):
             raise ValueError("replay_context must be 0 or 1")
 

@@ -20,13 +20,15 @@ _FIELDS = (
     "deter",
     "stoch",
     "has_latent",
+    "demo",
 )
 
 
 class Replay:
     """Steps are added per environment in time order: obs_t, the action taken at obs_t, the
-    reward that arrived with obs_t and the flags of obs_t. Latents are stored as float16 deter
-    plus uint8 class indices, so a stored step costs `bytes_per_step` bytes."""
+        reward that arrived with obs_t and the flags of obs_t (`demo`: a demonstrator chose that
+    action, for the optional behaviour-cloning loss). Latents are stored as float16 deter
+        plus uint8 class indices, so a stored step costs `bytes_per_step` bytes."""
 
     def __init__(
         self,
@@ -46,7 +48,7 @@ class Replay:
         capacity = config.replay_capacity if capacity is None else capacity
         if mem_cap_bytes is None:
             mem_cap_bytes = int(config.replay_mem_gb * 2**30)
-        self.bytes_per_step = 4 * (obs_dim + act_dim + 1) + 4 + 2 * config.deter + config.stoch
+        self.bytes_per_step = 4 * (obs_dim + act_dim + 1) + 5 + 2 * config.deter + config.stoch
         per_env = min(capacity // n_envs, mem_cap_bytes // (self.bytes_per_step * n_envs))
         if per_env < self.length:
             raise ValueError(
@@ -67,6 +69,7 @@ class Replay:
             "deter": np.zeros((*shape, config.deter), np.float16),
             "stoch": np.zeros((*shape, config.stoch), np.uint8),
             "has_latent": np.zeros(shape, bool),
+            "demo": np.zeros(shape, bool),
         }
         self.head = np.zeros(n_envs, np.int64)  # next write position
         self.count = np.zeros(n_envs, np.int64)  # stored steps
@@ -88,6 +91,7 @@ class Replay:
         is_first: bool,
         is_last: bool,
         is_terminal: bool,
+        demo: bool = False,
     ) -> None:
         if not 0 <= env_id < self.n_envs:
             raise ValueError(f"env_id {env_id} out of range [0, {self.n_envs})")
@@ -109,6 +113,7 @@ class Replay:
         d["is_last"][env_id, i] = is_last
         d["is_terminal"][env_id, i] = is_terminal
         d["has_latent"][env_id, i] = False
+        d["demo"][env_id, i] = demo
         self.head[env_id] = (i + 1) % self.capacity_per_env
         self.count[env_id] = min(self.count[env_id] + 1, self.capacity_per_env)
         self.total_added += 1
@@ -182,6 +187,9 @@ class Replay:
                 n = min(int(f["count"][e]), self.capacity_per_env)
                 if n:
                     for k in _FIELDS:
+                        if k == "demo" and f"demo_{e}" not in f:
+                            self.data[k][e, :n] = False  # saved before demo flags existed
+                            continue
                         self.data[k][e, :n] = f[f"{k}_{e}"][-n:]
                 self.count[e] = n
                 self.head[e] = n % self.capacity_per_env
