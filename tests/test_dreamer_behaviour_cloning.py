@@ -26,7 +26,8 @@ def _replay(cfg, demo: bool, steps: int = 160) -> Replay:
         for t in range(steps):
             k = t % 40
             obs = np.sin(0.3 * k + np.arange(OBS) + e).astype(np.float32)
-            replay.add(e, obs, DEMO_ACTION, 0.0, k == 0, k == 39, False, demo=demo)
+            label = DEMO_ACTION if demo else None
+            replay.add(e, obs, DEMO_ACTION, 0.0, k == 0, k == 39, False, demo_action=label)
     return replay
 
 
@@ -71,10 +72,20 @@ def test_when_bc_scale_is_invalid_expect_clear_error(value):
         tiny_config(bc_scale=value)
 
 
-def test_when_replay_is_saved_and_loaded_expect_demo_flags_kept(tmp_path):
+def test_when_demonstrated_action_is_malformed_expect_rejected():
+    replay = Replay(tiny_config(), OBS, ACT, n_envs=1)
+    obs = np.zeros(OBS, np.float32)
+    for label in (np.array([np.nan, 0.0]), np.zeros(3)):
+        with pytest.raises(ValueError, match="demonstrated action"):
+            replay.add(0, obs, np.zeros(ACT), 0.0, True, False, False, demo_action=label)
+    assert len(replay) == 0
+
+
+def test_when_replay_is_saved_and_loaded_expect_demo_labels_kept(tmp_path):
     cfg = tiny_config()
     replay = _replay(cfg, demo=True, steps=50)
     replay.save(tmp_path / "replay.npz")
     fresh = Replay(cfg, OBS, ACT, n_envs=2, seed=0)
     fresh.load(tmp_path / "replay.npz")
     assert fresh.data["demo"][:, :50].all() and not fresh.data["demo"][:, 50:].any()
+    assert np.array_equal(fresh.data["demo_action"][:, :50], replay.data["demo_action"][:, :50])

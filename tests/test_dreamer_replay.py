@@ -48,7 +48,8 @@ def test_when_memory_cap_is_smaller_than_step_cap_expect_capacity_from_bytes():
     replay = Replay(cfg, OBS, ACT, n_envs=2, capacity=10**6, mem_cap_bytes=100 * 1024)
     assert replay.capacity_per_env == 100 * 1024 // (replay.bytes_per_step * 2)
     flags = 5  # is_first, is_last, is_terminal, has_latent, demo: one byte each
-    assert replay.bytes_per_step == 4 * (OBS + ACT + 1) + flags + 2 * cfg.deter + cfg.stoch
+    floats = OBS + 2 * ACT + 1  # obs, action, demonstrated action, reward
+    assert replay.bytes_per_step == 4 * floats + flags + 2 * cfg.deter + cfg.stoch
 
 
 def test_when_caps_leave_less_than_one_chunk_expect_clear_error():

@@ -89,3 +89,25 @@ def test_when_opponent_is_fixed_expect_every_episode_against_it_and_bad_spec_ref
     assert {opponent for _, _, opponent in chunk.episodes} == {"hold"}
     with pytest.raises(ValueError, match="fixed_opponent"):
         smoke(100, "fixed_opponent=no_such_agent").validate()
+
+
+@pytest.mark.parametrize("expert_labels", [False, True])
+def test_when_expert_labels_are_on_expect_learner_steps_labelled_by_demonstrator(
+    tmp_path, expert_labels
+):
+    from airhockey_training.workers import EnvWorker
+
+    config = smoke(100, f"expert_labels={str(expert_labels).lower()}")
+    worker = EnvWorker(config, tmp_path, 0)
+    demo = worker.collect(60, -1, demo=True)  # demonstrator episodes: always labelled
+    played = ~demo.is_last
+    assert demo.demo[played].all() and not demo.demo[~played].any()
+    assert np.array_equal(demo.demo_action[played], demo.action[played])
+    while not demo.is_last[-1]:  # finish the demonstrator's episode
+        demo = worker.collect(1, -1, demo=True)
+    own = worker.collect(60, -1)  # the learner's (random) policy plays
+    played = ~own.is_last
+    assert own.demo[played].all() == expert_labels and not own.demo[~played].any()
+    if expert_labels:  # labels are the demonstrator's choice, not the random action played
+        assert np.abs(own.demo_action[played] - own.action[played]).mean() > 0.1
+        assert np.abs(own.demo_action).max() <= 1.0

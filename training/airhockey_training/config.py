@@ -56,6 +56,9 @@ class TrainConfig:
     torch_threads: int = 1  # intra-op threads of the learner process
     prefill_steps: int = 2_000  # env steps collected before the first update
     demo_steps: int = 0  # the run's first env steps are played by the baseline demonstrator
+    # The demonstrator also labels the learner's own steps with the action it would take there
+    # (DAgger): behaviour cloning (dreamer.bc_scale) then covers the states the learner visits.
+    expert_labels: bool = False
     reward_shaping: float = 0.0  # potential-based shaping scale (shaping.py); 0 = sparse only
     # One fixed opponent instead of the self-play pool: an agent spec of the registry
     # (baseline, hold, a policy directory), e.g. the paper's "trained only against the baseline".

@@ -192,7 +192,7 @@ class Trainer:
                 bool(chunk.is_first[i]),
                 bool(chunk.is_last[i]),
                 bool(chunk.is_terminal[i]),
-                bool(chunk.demo[i]),
+                chunk.demo_action[i] if chunk.demo[i] else None,
             )
         steps_before = self.progress.env_steps
         self.progress.env_steps += chunk.env_steps

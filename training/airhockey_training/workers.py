@@ -43,7 +43,8 @@ class Chunk:
     is_first: np.ndarray  # (n,) bool
     is_last: np.ndarray
     is_terminal: np.ndarray
-    demo: np.ndarray  # (n,) bool: the demonstrator chose the step's action
+    demo: np.ndarray  # (n,) bool: the demonstrator labelled the step
+    demo_action: np.ndarray  # (n, 2): its label (the action it chose or would have chosen)
     env_steps: int  # simulation steps played (records minus the extra terminal records)
     episodes: list[tuple[float, int, str]] = field(default_factory=list)  # reward, length, opp
     wall_s: float = 0.0
@@ -54,12 +55,14 @@ class ChunkBuilder:
         self.rows: list[tuple] = []
         self.episodes: list[tuple[float, int, str]] = []
 
-    def add(self, obs, action, reward, first, last, terminal, demo) -> None:
-        row = (obs, action, float(reward), bool(first), bool(last), bool(terminal), bool(demo))
-        self.rows.append(row)
+    def add(self, obs, action, reward, first, last, terminal, label=None) -> None:
+        """`label`: the demonstrator's action for this step, if it labelled it."""
+        row = (obs, action, float(reward), bool(first), bool(last), bool(terminal))
+        demo = label is not None
+        self.rows.append((*row, demo, label if demo else np.zeros(ACT_DIM, np.float32)))
 
     def build(self, worker: int, env_steps: int, wall_s: float) -> Chunk:
-        obs, action, reward, first, last, term, demo = zip(*self.rows, strict=True)
+        obs, action, reward, first, last, term, demo, label = zip(*self.rows, strict=True)
         return Chunk(
             worker=worker,
             obs=np.asarray(obs, np.float32),
@@ -69,6 +72,7 @@ class ChunkBuilder:
             is_last=np.asarray(last),
             is_terminal=np.asarray(term),
             demo=np.asarray(demo),
+            demo_action=np.asarray(label, np.float32),
             env_steps=env_steps,
             episodes=list(self.episodes),
             wall_s=wall_s,
@@ -196,23 +200,27 @@ class EnvWorker:
             if self.first:
                 self._load_actor(version)
                 self._episode_demo = demo
-            actor = self._demonstrator if self._episode_demo else self._actor
-            action = np.asarray(
-                actor.act(self.obs[None], np.array([self.first])), np.float32
-            ).reshape(-1)[:ACT_DIM]
-            out.add(self.obs, action, self.reward, self.first, False, False, self._episode_demo)
+            first = np.array([self.first])
+            label = None
+            if self._episode_demo or self.config.expert_labels:
+                # Called on every labelled step: its puck filter and tactics follow the play.
+                label = self._act(self._demonstrator, first)
+            action = label if self._episode_demo else self._act(self._actor, first)
+            out.add(self.obs, action, self.reward, self.first, False, False, label)
             step = self.env.step(action)
             played += 1
             if step.is_last:
-                out.add(
-                    step.obs, np.zeros(ACT_DIM), step.reward, False, True, step.is_terminal, False
-                )
+                out.add(step.obs, np.zeros(ACT_DIM), step.reward, False, True, step.is_terminal)
                 opponent = step.opponent + (DEMO_TAG if self._episode_demo else "")
                 out.episodes.append((step.episode_reward, step.episode_length, opponent))
                 self.obs, self.first, self.reward = self.env.reset(), True, 0.0
             else:
                 self.obs, self.first, self.reward = step.obs, False, step.reward
         return out.build(self.index, played, time.perf_counter() - start)
+
+    def _act(self, actor: Any, first: np.ndarray) -> np.ndarray:
+        assert self.obs is not None
+        return np.asarray(actor.act(self.obs[None], first), np.float32).reshape(-1)[:ACT_DIM]
 
 
 class BaselineDemonstrator:

@@ -180,8 +180,8 @@ class DreamerAgent:
                 self.bins,
             )
             if cfg.bc_scale > 0.0:
-                demo = d["demo"][:, c:] & ~is_last  # a last step's stored action was not chosen
-                losses["bc"] = self._bc_loss(post.feat.detach(), d["action"][:, c:], demo)
+                demo = d["demo"][:, c:]
+                losses["bc"] = self._bc_loss(post.feat.detach(), d["demo_action"][:, c:], demo)
                 metrics["demo_fraction"] = demo.float().mean()
         scales = {
             "dyn": cfg.dyn_scale,

@@ -21,6 +21,7 @@ _FIELDS = (
     "stoch",
     "has_latent",
     "demo",
+    "demo_action",
 )
 
 
@@ -48,7 +49,7 @@ class Replay:
         capacity = config.replay_capacity if capacity is None else capacity
         if mem_cap_bytes is None:
             mem_cap_bytes = int(config.replay_mem_gb * 2**30)
-        self.bytes_per_step = 4 * (obs_dim + act_dim + 1) + 5 + 2 * config.deter + config.stoch
+        self.bytes_per_step = 4 * (obs_dim + 2 * act_dim + 1) + 5 + 2 * config.deter + config.stoch
         per_env = min(capacity // n_envs, mem_cap_bytes // (self.bytes_per_step * n_envs))
         if per_env < self.length:
             raise ValueError(
@@ -70,6 +71,7 @@ class Replay:
             "stoch": np.zeros((*shape, config.stoch), np.uint8),
             "has_latent": np.zeros(shape, bool),
             "demo": np.zeros(shape, bool),
+            "demo_action": np.zeros((*shape, act_dim), np.float32),
         }
         self.head = np.zeros(n_envs, np.int64)  # next write position
         self.count = np.zeros(n_envs, np.int64)  # stored steps
@@ -91,8 +93,9 @@ class Replay:
         is_first: bool,
         is_last: bool,
         is_terminal: bool,
-        demo: bool = False,
+        demo_action: np.ndarray | None = None,
     ) -> None:
+        """`demo_action`: a demonstrator's label of this step (None: unlabelled)."""
         if not 0 <= env_id < self.n_envs:
             raise ValueError(f"env_id {env_id} out of range [0, {self.n_envs})")
         obs = np.asarray(obs, np.float32).reshape(-1)
@@ -104,6 +107,13 @@ class Replay:
             )
         if not (np.isfinite(obs).all() and np.isfinite(action).all() and np.isfinite(reward)):
             raise ValueError("replay step contains non-finite values")
+        demo = demo_action is not None
+        if demo:
+            demo_action = np.asarray(demo_action, np.float32).reshape(-1)
+            if demo_action.shape != (self.act_dim,) or not np.isfinite(demo_action).all():
+                raise ValueError(
+                    f"a demonstrated action must be {self.act_dim} finite values, got {demo_action}"
+                )
         i = self.head[env_id]
         d = self.data
         d["obs"][env_id, i] = obs
@@ -114,6 +124,7 @@ class Replay:
         d["is_terminal"][env_id, i] = is_terminal
         d["has_latent"][env_id, i] = False
         d["demo"][env_id, i] = demo
+        d["demo_action"][env_id, i] = demo_action if demo else 0.0
         self.head[env_id] = (i + 1) % self.capacity_per_env
         self.count[env_id] = min(self.count[env_id] + 1, self.capacity_per_env)
         self.total_added += 1
@@ -187,8 +198,8 @@ class Replay:
                 n = min(int(f["count"][e]), self.capacity_per_env)
                 if n:
                     for k in _FIELDS:
-                        if k == "demo" and f"demo_{e}" not in f:
-                            self.data[k][e, :n] = False  # saved before demo flags existed
+                        if f"{k}_{e}" not in f and k in ("demo", "demo_action"):
+                            self.data[k][e, :n] = 0  # saved before demonstration labels
                             continue
                         self.data[k][e, :n] = f[f"{k}_{e}"][-n:]
                 self.count[e] = n
