@@ -57,15 +57,35 @@ def test_when_route_crosses_the_puck_expect_detour_that_never_touches_it():
 
 def test_when_defending_expect_wait_on_the_puck_path_then_swing_through_it():
     intercept, incoming = np.array([0.9, 0.2]), np.array([-1.0, -0.3])
-    path = PLANNER.defend(np.array([0.65, 0.0]), intercept, incoming, arrival=0.6)
-    wait_at = path.points[-3]
+    aim = np.array([GOAL_X, -0.09])
+    path = PLANNER.defend(np.array([0.65, 0.0]), intercept, incoming, arrival=0.6, aim=aim)
+    wait_at, block = path.points[-3], path.points[-2]
     direction = incoming / np.hypot(*incoming)
-    offset = wait_at - intercept
-    off_path = abs(offset[0] * direction[1] - offset[1] * direction[0])
-    assert off_path < 0.5 * CONTACT_DISTANCE  # a mistimed swing still blocks
-    np.testing.assert_allclose(path.points[-2], intercept)
-    assert path.times[-2] <= 0.6  # reaches the block point no later than the puck
+    for point in (wait_at, block):
+        offset = point - intercept
+        off_path = abs(offset[0] * direction[1] - offset[1] * direction[0])
+        assert off_path < 0.5 * CONTACT_DISTANCE + 1e-9  # a mistimed swing still blocks
+    np.testing.assert_allclose(np.hypot(*(block - intercept)), CONTACT_DISTANCE)
+    assert path.times[-2] <= 0.6  # reaches the contact point no later than the puck
     assert _inside(_samples(path))
+
+
+@pytest.mark.parametrize("incoming", [(-0.7, 0.0), (-0.8, 0.3), (-1.0, -0.4)])
+def test_when_returning_a_puck_expect_it_sent_towards_the_aim(incoming):
+    """Head-on would send it straight back; the turned normal sends it at the aim instead."""
+    v, puck = np.array(incoming), np.array([0.9, 0.05])
+    aim = PLANNER.return_aim(puck, HOLD_MALLET)
+    c = PLANNER.config
+    n = PLANNER.return_normal(v, aim - puck)
+    out = v + (1.0 + c.mallet_restitution) * (c.defend_speed - n @ v) * n
+    wanted, head_on = aim - puck, -v
+    error = abs(np.arctan2(out[1], out[0]) - np.arctan2(wanted[1], wanted[0]))
+    straight_back = v + (1.0 + c.mallet_restitution) * (c.defend_speed + np.hypot(*v)) * (
+        head_on / np.hypot(*head_on)
+    )
+    error_back = abs(np.arctan2(straight_back[1], straight_back[0]) - np.arctan2(*wanted[::-1]))
+    assert error < np.radians(1.0) and error < error_back
+    assert PLANNER._margin(puck, aim, HOLD_MALLET) > 0.0
 
 
 def test_when_puck_is_against_side_rim_expect_a_reachable_push():

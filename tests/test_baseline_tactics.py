@@ -110,3 +110,26 @@ def test_when_joint_reading_is_nan_expect_last_target_is_kept(policy):
     first = policy.act(still_puck_obs((1.05, 0.0), 1)).position
     held = policy.act(still_puck_obs((1.05, 0.0), 2, q=np.full(N_JOINTS, np.nan))).position
     np.testing.assert_array_equal(first, held)
+
+
+def test_when_locked_expect_no_switch_whatever_the_situation():
+    machine = TacticMachine(CONFIG)
+    defend, ready = _situation(2.0, 0.1, vx=-1.5, slow_steps=0), _situation(2.3, 0.0, vx=1.0)
+    assert machine.step(defend) is Tactic.DEFEND
+    for _ in range(3 * CONFIG.min_dwell_steps):
+        assert machine.step(ready, locked=True) is Tactic.DEFEND
+    assert machine.step(ready) is Tactic.READY
+
+
+def test_when_puck_is_about_to_arrive_expect_the_block_swing_carried_through(policy):
+    """DEFEND's 'at least 5 steps away' starts a defence; it must not abort the swing."""
+    state = PuckState(np.array([2.0, 0.05]), np.array([-1.5, 0.0]))
+    track = []
+    for _ in range(100):
+        track.append(state.position)
+        state = PREDICTOR.propagate(state, CONTROL_DT)
+    tactics = _run(policy, track)
+    first = tactics.index(Tactic.DEFEND)
+    arrival = next(k for k, xy in enumerate(track) if xy[0] <= CONFIG.defend_line_x)
+    # Plain rules would drop DEFEND once the crossing is under 5 steps away; the swing holds it.
+    assert all(t is Tactic.DEFEND for t in tactics[first : arrival + 1])

@@ -15,7 +15,7 @@ from airhockey_description.types import ArmObservation, MalletTargetCommand, Str
 from airhockey_ik.kinematics import ArmKinematics
 
 from .planner import Path, Planner, PlannerConfig, ShotPlan
-from .predictor import CONTROL_DT, PuckModel, PuckPredictor, PuckTracker, TrackerConfig
+from .predictor import CONTROL_DT, PuckModel, PuckPredictor, PuckState, PuckTracker, TrackerConfig
 from .tactics import Situation, Tactic, TacticConfig, TacticMachine, assess, slow_counter
 
 
@@ -26,12 +26,13 @@ class BaselineConfig:
     tactics: TacticConfig = field(default_factory=TacticConfig)
     planner: PlannerConfig = field(default_factory=PlannerConfig)
     replan_every: int = 5  # control steps
+    reaim_iterations: int = 2  # fixed-point steps for the contact point of a moving puck
 
 
 class _Phase(Enum):
     FREE = "free"  # path may be rebuilt at the next replan
     LINE_UP = "line_up"  # going to the run-up point of a hit or push
-    STRIKE = "strike"  # committed to the hit; not replanned until it ends
+    STRIKE = "strike"  # committed to the hit or block swing; no replan, no switch until it ends
 
 
 class BaselinePolicy:
@@ -55,6 +56,7 @@ class BaselinePolicy:
         self._since_plan = 0
         self._phase = _Phase.FREE
         self._shot: ShotPlan | None = None
+        self._swing_at: float | None = None  # path time at which a DEFEND swing starts
         self._slow_steps = 0
         self._last_mallet: np.ndarray | None = None
         self._mallet_speed = 0.0
@@ -77,6 +79,7 @@ class BaselinePolicy:
         self._since_plan = self.config.replan_every  # plan at the first act()
         self._phase = _Phase.FREE
         self._shot = None
+        self._swing_at = None
         self._last_mallet = None
         self._mallet_speed = 0.0
 
@@ -92,13 +95,14 @@ class BaselinePolicy:
             return MalletTargetCommand(self._target.copy(), self.strategy)
         self._slow_steps = slow_counter(self._slow_steps, puck, self.config.tactics)
         situation = assess(puck, self._slow_steps, self.predictor, self.config.tactics)
-        tactic = self.machine.step(situation)
+        tactic = self.machine.step(situation, locked=self._phase is _Phase.STRIKE)
         if self.machine.switched:
             self._phase = _Phase.FREE
+            self._swing_at = None
             self._since_plan = self.config.replan_every
         self._since_plan += 1
         opponent = _opponent_xy(obs.opponent_mallet)
-        self._advance_phase(mallet)
+        self._advance_phase(mallet, puck)
         if self._phase is not _Phase.STRIKE and self._since_plan >= self.config.replan_every:
             self._replan(tactic, mallet, situation, opponent)
         self._path_time += CONTROL_DT
@@ -113,18 +117,24 @@ class BaselinePolicy:
             return None
         return self.kinematics.fk(q)[:2]
 
-    def _advance_phase(self, mallet: np.ndarray) -> None:
+    def _advance_phase(self, mallet: np.ndarray, puck: PuckState) -> None:
         """LINE_UP -> STRIKE once the mallet sits at the run-up point; STRIKE -> FREE at its end."""
         if self._phase is _Phase.LINE_UP and self._shot is not None:
             c = self.config.planner
             near = np.hypot(*(mallet - self._shot.run_up)) < c.line_up_tolerance
             if near and self._mallet_speed < c.line_up_speed:
                 self._phase = _Phase.STRIKE
+                self._shot = self._reaim(self._shot, mallet, puck)
                 self._path = self.planner.strike(self._shot, mallet)
                 self._path_time = 0.0
         elif self._phase is _Phase.STRIKE and self._path_time >= self._path.duration:
             self._phase = _Phase.FREE
+            self._swing_at = None
             self._since_plan = self.config.replan_every
+        elif self._swing_at is not None and self._path_time + CONTROL_DT >= self._swing_at:
+            # The puck is about to arrive: the block swing is no longer replanned or dropped
+            # (DEFEND's "at least 5 steps away" is a condition to start defending, not to stop).
+            self._phase = _Phase.STRIKE
 
     def _replan(
         self, tactic: Tactic, mallet: np.ndarray, situation: Situation, opponent: np.ndarray
@@ -134,18 +144,22 @@ class BaselinePolicy:
         puck = situation.puck
         start = self._target  # continue from the last commanded point: no jump in the target
         crossing = situation.crossing
+        self._swing_at = None
         if tactic is Tactic.DEFEND and crossing is not None:
+            aim = self.planner.return_aim(crossing.position, opponent)
             self._path = self.planner.defend(
-                start, crossing.position, crossing.velocity, crossing.time
+                start, crossing.position, crossing.velocity, crossing.time, aim
             )
             self._phase = _Phase.FREE
+            self._swing_at = float(self._path.times[-3])
             return
         shot = None
         if tactic is Tactic.SMASH:
             hit_at = self.predictor.propagate(puck, self._time_to_reach(mallet, puck.position))
             shot = self.planner.best_shot(hit_at.position, opponent)
         elif tactic is Tactic.PREPARE:
-            shot = self.planner.prepare(puck.position)
+            push_at = self.predictor.propagate(puck, self._time_to_reach(mallet, puck.position))
+            shot = self.planner.prepare(push_at.position)
         if shot is None:
             self._path = self.planner.ready(start, puck)
             self._phase = _Phase.FREE
@@ -153,6 +167,20 @@ class BaselinePolicy:
         self._shot = shot
         self._path = self.planner.approach(start, shot, puck.position)
         self._phase = _Phase.LINE_UP
+
+    def _reaim(self, shot: ShotPlan, mallet: np.ndarray, puck: PuckState) -> ShotPlan:
+        """The same aim, with the contact point moved to where the puck will be when the strike
+        gets there (the line-up took a while and a slow puck drifts); the plan as it was when
+        the moved contact point is out of reach."""
+        c = self.config.planner
+        for _ in range(self.config.reaim_iterations):
+            arrival = float(np.hypot(*(shot.contact - mallet))) / shot.speed + c.tracking_lag
+            at = self.predictor.propagate(puck, arrival).position
+            moved = self.planner.shot(at, shot.aim, shot.speed, shot.follow)
+            if moved is None:
+                break
+            shot = moved
+        return shot
 
     def _time_to_reach(self, mallet: np.ndarray, point: np.ndarray) -> float:
         c = self.config.planner

@@ -49,6 +49,11 @@ class PlannerConfig:
     defend_run_up: float = 0.05  # m behind the block point where DEFEND waits
     defend_speed: float = 0.8  # m/s of the return swing
     defend_follow: float = 0.08  # m past the block point
+    # A return at most 30 deg off head-on keeps the mallet within half a contact distance of
+    # the puck's path (sin 30 deg = 0.5).
+    defend_max_turn: float = math.radians(30.0)
+    # Mallet-puck restitution: in the sim a resting puck leaves a ~0.8 m/s strike at ~1.09 m/s.
+    mallet_restitution: float = 0.36
     tracking_lag: float = 0.06  # s the mallet trails its target (IK weight 0.25: ~3 cycles)
     prepare_goal: tuple[float, float] = (1.05, 0.0)  # where PREPARE pushes the puck to
     goal_aim_y: tuple[float, ...] = tuple(np.linspace(-0.09, 0.09, 19))
@@ -136,24 +141,25 @@ class Planner:
 
     # DEFEND --------------------------------------------------------------------------------
     def defend(
-        self, mallet: np.ndarray, intercept: np.ndarray, incoming: np.ndarray, arrival: float
+        self,
+        mallet: np.ndarray,
+        intercept: np.ndarray,
+        incoming: np.ndarray,
+        arrival: float,
+        aim: np.ndarray,
     ) -> Path:
-        """Block the puck's path at the intercept point, and as it arrives swing through that
-        point between straight back and towards the opponent goal, so it is returned at once.
+        """Meet the puck at the intercept point with a swing that returns it towards `aim`.
 
-        The waiting point stays within half a contact distance of the puck's path, so even a
-        mistimed swing still blocks.
+        The mallet waits behind the contact point and swings through it along the contact
+        normal, timed so that it gets there as the puck does. The normal is turned at most
+        `defend_max_turn` off head-on, so the waiting point stays within half a contact
+        distance of the puck's path and even a mistimed swing still blocks.
         """
         c = self.config
-        back = -np.asarray(incoming, dtype=float)
-        back = back / max(float(np.hypot(*back)), 1e-6)
-        to_goal = np.array([GOAL_X, 0.0]) - intercept
-        to_goal = to_goal / max(float(np.hypot(*to_goal)), 1e-6)
-        swing_dir = back + to_goal
-        swing_dir = swing_dir / max(float(np.hypot(*swing_dir)), 1e-6)
-        block = self.clip(intercept)
-        wait_at = self.clip(block - swing_dir * c.defend_run_up)
-        end = self._last_inside(block, block + swing_dir * c.defend_follow)
+        normal = self.return_normal(incoming, aim - intercept)
+        block = self.clip(intercept - normal * CONTACT_DISTANCE)
+        wait_at = self.clip(block - normal * c.defend_run_up)
+        end = self._last_inside(block, block + normal * c.defend_follow)
         reach = Path.through(mallet, [(wait_at, c.travel_speed)])
         swing = c.defend_run_up / c.defend_speed
         start = max(arrival - swing - c.tracking_lag, reach.duration)
@@ -161,6 +167,29 @@ class Planner:
         times = [*reach.times, start, start + swing, through]
         points = np.vstack([reach.points, wait_at, block, end])
         return Path(points, np.maximum.accumulate(np.array(times)))
+
+    def return_normal(self, incoming: np.ndarray, wanted: np.ndarray) -> np.ndarray:
+        """Contact normal (unit, mallet to puck) whose hit sends a puck arriving with velocity
+        `incoming` closest to the direction `wanted`.
+
+        A frictionless mallet moving at `defend_speed` along the normal n changes only the
+        normal velocity: v_out = v + (1 + e) (s - v.n) n, the tangential part stays.
+        """
+        c = self.config
+        v = np.asarray(incoming, dtype=float)
+        speed = float(np.hypot(*v))
+        head_on = math.atan2(-v[1], -v[0]) if speed > 1e-6 else math.atan2(wanted[1], wanted[0])
+        turns = head_on + np.linspace(-c.defend_max_turn, c.defend_max_turn, 41)
+        normals = np.stack([np.cos(turns), np.sin(turns)], axis=1)  # (41, 2)
+        push = (1.0 + c.mallet_restitution) * np.maximum(c.defend_speed - normals @ v, 0.0)
+        out = v + push[:, None] * normals
+        wanted_angle = math.atan2(wanted[1], wanted[0])
+        miss = np.abs(np.angle(np.exp(1j * (np.arctan2(out[:, 1], out[:, 0]) - wanted_angle))))
+        return normals[int(np.argmin(miss))]
+
+    def return_aim(self, puck: np.ndarray, opponent: np.ndarray) -> np.ndarray:
+        """The direct aim at the opponent goal with the widest margin past its mallet."""
+        return self._direct[int(np.argmax(self._direct_margins(puck, opponent)))].copy()
 
     # SMASH / PREPARE -----------------------------------------------------------------------
     def aim_points(self, puck: np.ndarray) -> list[np.ndarray]:

@@ -109,11 +109,14 @@ class TacticMachine:
         self.steps_in_tactic = self.config.min_dwell_steps
         self.switched = False
 
-    def step(self, situation: Situation) -> Tactic:
-        """Advance one control step and return the tactic to execute."""
+    def step(self, situation: Situation, locked: bool = False) -> Tactic:
+        """Advance one control step and return the tactic to execute; `locked` (a hit or block
+        under way) keeps the current tactic whatever the situation."""
         wanted = choose_tactic(situation, self.config)
         self.steps_in_tactic += 1
         self.switched = False
+        if locked:
+            return self.tactic
         if wanted is not self.tactic and self.steps_in_tactic >= self.config.min_dwell_steps:
             self.tactic = wanted
             self.steps_in_tactic = 0
