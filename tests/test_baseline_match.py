@@ -65,3 +65,35 @@ def test_when_shot_heads_for_the_goal_expect_baseline_saves_it():
     assert unguarded is not None and unguarded.goal_by is Side.RIGHT  # the shot is on target
     guarded, _ = _play({Side.LEFT: "baseline", Side.RIGHT: "hold"}, 150, *shot)
     assert guarded is None or guarded.goal_by is not Side.RIGHT
+
+
+@pytest.mark.parametrize("speed, goal_y", [(1.0, 0.087), (1.6, -0.086), (2.0, 0.09)])
+def test_when_shot_heads_for_the_goal_expect_it_returned_over_the_centre(speed, goal_y):
+    """DEFEND hits the puck back rather than only blocking it: within 3 s of the shot the puck
+    crosses the centre line towards the shooter, and no goal is conceded."""
+    start, goal = np.array([0.45, -0.2]), np.array([-0.974, goal_y])
+    velocity = speed * (goal - start) / np.hypot(*(goal - start))
+    env = MatchEnv(MatchConfig(steps=150), seed=3)
+    obs = env.reset(puck_position=start, puck_velocity=velocity)
+    players = {}
+    for side, policy_type in ((Side.LEFT, BaselinePolicy), (Side.RIGHT, HoldPolicy)):
+        kin = ArmKinematics()
+        guard = CommandGuard(kin, GuardConfig(strategy=Strategy.BASELINE))
+        guard.reset(obs[side].joint_positions)
+        players[side] = (policy_type(kin), guard)
+        players[side][0].reset(obs[side])
+    returned = False
+    for _ in range(150):
+        commands = {}
+        for side, (policy, guard) in players.items():
+            o = obs[side]
+            target = policy.act(o).position
+            commands[side] = guard.step(target, o.joint_positions, o.joint_velocities).command
+        result = env.step(commands)
+        obs = result.observations
+        puck = result.puck_world
+        returned |= bool(puck.position[0] > 0.0 and puck.velocity[0] > 0.0)
+        assert result.events.goal_by is not Side.RIGHT
+        if returned:
+            break
+    assert returned
