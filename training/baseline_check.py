@@ -5,6 +5,7 @@
   python training/baseline_check.py --predictor 30                      # crossing errors
   python training/baseline_check.py --aim 20                            # shot direction bias
   python training/baseline_check.py --shots 40                          # goals per shot vs hold
+  python training/baseline_check.py --saves 40                          # shots at its goal
 
 Each arm runs its policy and its own CommandGuard, as in deployment; the compute time of a step
 is policy.act + guard.step, measured per arm in wall time and in thread CPU time. The match is
@@ -25,6 +26,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 from airhockey_description.frames import BASE_FRAMES, Side
+from airhockey_description.geometry import TABLE
 from airhockey_description.types import ArmCommand, ArmObservation, Strategy
 from airhockey_ik.guard import CommandGuard, GuardConfig
 from airhockey_ik.kinematics import ArmKinematics
@@ -36,6 +38,7 @@ from airhockey_sim_bridge.sim.monitor import POINTS
 from airhockey_sim_bridge.sim.scene import build_model, puck_indices
 
 PolicyFactory = Callable[[ArmKinematics], object]
+TABLE_GOAL_X = TABLE.half_length  # goal line, world |x|
 PENALTY_LIMIT = 135.0  # SPEC 4: 1.5 points per 500-step episode over a 45000-step match
 
 
@@ -311,6 +314,38 @@ def measure_conversion(n: int, seed: int) -> dict:
     }
 
 
+def measure_saves(n: int, seed: int) -> dict:
+    """Shots at the baseline's goal that pass a holding mallet's reach (start on the far half,
+    0.8-2.0 m/s, aimed 83-90 mm off the goal centre): how many each defender concedes and how
+    many it sends back over the centre line, the baseline against a holding mallet's."""
+    rng = np.random.default_rng(seed)
+    shots = []
+    for _ in range(n):
+        start = np.array([rng.uniform(0.1, 0.6), rng.uniform(-0.35, 0.35)])
+        goal = np.array([-TABLE_GOAL_X, rng.choice([-1.0, 1.0]) * rng.uniform(0.083, 0.09)])
+        shots.append((start, rng.uniform(0.8, 2.0) * (goal - start) / np.hypot(*(goal - start))))
+    out: dict = {"shots": n}
+    for kind in ("hold", "baseline"):
+        conceded = returned = 0
+        for i, (start, velocity) in enumerate(shots):
+            env = MatchEnv(MatchConfig(steps=150), seed=seed + i)
+            obs = env.reset(puck_position=start, puck_velocity=velocity)
+            players = {Side.LEFT: _player(kind), Side.RIGHT: _player("hold")}
+            _reset(players, obs)
+            sent_back = False
+            for _ in range(150):
+                res = env.step(_guarded_commands(players, obs))
+                obs = res.observations
+                puck = res.puck_world
+                sent_back |= bool(puck.position[0] > 0.0 and puck.velocity[0] > 0.0)
+                if res.events.reset_reason is not None and int(res.events.reset_reason) != 0:
+                    conceded += int(res.events.goal_by is Side.RIGHT)
+                    break
+            returned += int(sent_back)
+        out[kind] = {"conceded": conceded, "returned_over_centre": returned}
+    return out
+
+
 def measure_predictor(n: int, seed: int, noise: float = 0.0) -> dict:
     """Crossing error (robot x = 0.9, left arm) for random one-bounce shots, predicted 0.16 s
     after the shot (before the bounce) and 5 readings after the bounce."""
@@ -374,6 +409,7 @@ def main() -> None:
     ap.add_argument("--predictor", type=int, default=0, help="one-bounce shots to predict")
     ap.add_argument("--shots", type=int, default=0, help="single shots vs hold (conversion)")
     ap.add_argument("--aim", type=int, default=0, help="shots to fit the aim bias with")
+    ap.add_argument("--saves", type=int, default=0, help="shots at the baseline's goal")
     ap.add_argument("--noise", type=float, default=0.0, help="puck reading noise for --predictor")
     args = ap.parse_args()
     out: dict = {}
@@ -386,6 +422,9 @@ def main() -> None:
     if args.aim:
         out["aim"] = measure_aim(args.aim, args.seed)
         print(out["aim"])
+    if args.saves:
+        out["saves"] = measure_saves(args.saves, args.seed)
+        print(out["saves"])
     if args.predictor:
         out["predictor"] = measure_predictor(args.predictor, args.seed, args.noise)
         print(out["predictor"])
