@@ -122,7 +122,7 @@ class Trainer:
     # -- state --------------------------------------------------------------------------------
 
     def _restore(self) -> None:
-        from airhockey_policy.dreamer.checkpoint import load_checkpoint
+        from airhockey_policy.dreamer.checkpoint import RESUME_MAY_CHANGE, load_checkpoint
 
         self.progress = load_progress(self.paths.progress)
         if self.paths.learner.exists():
@@ -131,6 +131,7 @@ class Trainer:
                 device=self.device,
                 expect_config=self.dreamer_config,
                 expect_dims=(OBS_DIM, ACT_DIM),
+                may_change=RESUME_MAY_CHANGE,
             )
         if self.paths.replay.exists():
             self.replay.load(self.paths.replay)

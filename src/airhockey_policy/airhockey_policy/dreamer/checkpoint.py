@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
 
@@ -12,6 +14,9 @@ from .agent import DreamerAgent
 from .config import DreamerConfig
 
 FORMAT = "airhockey-dreamerv3/1"
+# Config fields a resumed learner may take new values of: they weigh or schedule the losses,
+# none changes a tensor shape, the replay layout or the optimiser's state.
+RESUME_MAY_CHANGE = ("bc_scale", "actent", "train_ratio", "imag_horizon", "imag_last")
 
 
 class CheckpointError(ValueError):
@@ -85,16 +90,25 @@ def load_checkpoint(
     device: str | torch.device | None = "cpu",
     expect_config: DreamerConfig | None = None,
     expect_dims: tuple[int, int] | None = None,
+    may_change: Iterable[str] = (),
 ) -> DreamerAgent:
     """Rebuild the learner from a checkpoint. Raises CheckpointError with the reason when the
     file is torn or foreign, when its config or (obs_dim, act_dim) differ from the expected
-    ones, or when any tensor shape disagrees with the rebuilt networks."""
+    ones, or when any tensor shape disagrees with the rebuilt networks. Fields in
+    `may_change` (loss weights and schedule, never shapes or the optimiser) take the expected
+    config's values instead, e.g. a resumed run that fades out behaviour cloning."""
     path = Path(path)
     payload = _read(path)
     try:
         config = DreamerConfig.from_dict(payload["config"])
     except (TypeError, ValueError) as exc:
         raise CheckpointError(f"checkpoint {path} has an invalid config: {exc}") from exc
+    if expect_config is not None:
+        unknown = sorted(set(may_change) - set(RESUME_MAY_CHANGE))
+        if unknown:
+            raise ValueError(f"fields {unknown} cannot change at resume: {RESUME_MAY_CHANGE}")
+        changed = {k: getattr(expect_config, k) for k in may_change}
+        config = dataclasses.replace(config, **changed)
     if expect_config is not None and config != expect_config:
         want, got = expect_config.to_dict(), config.to_dict()
         diff = {k: (got[k], want[k]) for k in want if got[k] != want[k]}
