@@ -6,12 +6,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from airhockey_description.frames import BASE_FRAMES, Side
-from airhockey_description.types import Strategy
-from airhockey_ik.guard import CommandGuard, GuardConfig
-from airhockey_ik.kinematics import ArmKinematics
-from airhockey_policy.baseline.agent import BaselinePolicy
-from airhockey_policy.hold import HoldPolicy
 from airhockey_sim_bridge.sim.match import MatchConfig, MatchEnv
+from baseline_players import commands, make_players
 
 pytestmark = pytest.mark.slow
 
@@ -20,24 +16,9 @@ def _play(kinds, steps, puck_world, puck_velocity=None):
     """Run until the first puck reset or `steps`; return (events of the reset or None, env)."""
     env = MatchEnv(MatchConfig(steps=steps), seed=3)
     obs = env.reset(puck_position=np.asarray(puck_world), puck_velocity=puck_velocity)
-    players = {}
-    for side, kind in kinds.items():
-        kin = ArmKinematics()
-        policy = BaselinePolicy(kin) if kind == "baseline" else HoldPolicy(kin)
-        guard = CommandGuard(kin, GuardConfig(strategy=Strategy.BASELINE))
-        guard.reset(obs[side].joint_positions)
-        policy.reset(obs[side])
-        players[side] = (policy, guard)
+    players = make_players(kinds, obs)
     for _ in range(steps):
-        commands = {}
-        for side, (policy, guard) in players.items():
-            o = obs[side]
-            target = policy.act(o)
-            assert np.all(np.isfinite(target.position))
-            commands[side] = guard.step(target.position, o.joint_positions, o.joint_velocities)
-            assert not commands[side].latched, commands[side].message
-            commands[side] = commands[side].command
-        result = env.step(commands)
+        result = env.step(commands(players, obs))
         obs = result.observations
         if result.events.reset_reason is not None and int(result.events.reset_reason) != 0:
             return result.events, env
@@ -75,21 +56,10 @@ def test_when_shot_heads_for_the_goal_expect_it_returned_over_the_centre(speed, 
     velocity = speed * (goal - start) / np.hypot(*(goal - start))
     env = MatchEnv(MatchConfig(steps=150), seed=3)
     obs = env.reset(puck_position=start, puck_velocity=velocity)
-    players = {}
-    for side, policy_type in ((Side.LEFT, BaselinePolicy), (Side.RIGHT, HoldPolicy)):
-        kin = ArmKinematics()
-        guard = CommandGuard(kin, GuardConfig(strategy=Strategy.BASELINE))
-        guard.reset(obs[side].joint_positions)
-        players[side] = (policy_type(kin), guard)
-        players[side][0].reset(obs[side])
+    players = make_players({Side.LEFT: "baseline", Side.RIGHT: "hold"}, obs)
     returned = False
     for _ in range(150):
-        commands = {}
-        for side, (policy, guard) in players.items():
-            o = obs[side]
-            target = policy.act(o).position
-            commands[side] = guard.step(target, o.joint_positions, o.joint_velocities).command
-        result = env.step(commands)
+        result = env.step(commands(players, obs))
         obs = result.observations
         puck = result.puck_world
         returned |= bool(puck.position[0] > 0.0 and puck.velocity[0] > 0.0)

@@ -7,12 +7,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from airhockey_description.frames import Side
-from airhockey_description.types import Strategy
-from airhockey_ik.guard import CommandGuard, GuardConfig
-from airhockey_ik.kinematics import ArmKinematics
-from airhockey_policy.baseline.agent import BaselinePolicy
-from airhockey_policy.hold import HoldPolicy
 from airhockey_sim_bridge.sim.match import MatchConfig, MatchEnv
+from baseline_players import commands, make_players
 
 pytestmark = pytest.mark.slow
 MIRRORED = {"GOAL_LEFT": "GOAL_RIGHT", "GOAL_RIGHT": "GOAL_LEFT"}
@@ -22,22 +18,10 @@ def _first_reset(kinds: dict[Side, str], puck_world, steps: int):
     """Puck trajectory (world xy per step) up to the first reset, and that reset's name."""
     env = MatchEnv(MatchConfig(steps=steps), seed=0)
     obs = env.reset(seed=0, puck_position=np.asarray(puck_world, dtype=float))
-    players = {}
-    for side, kind in kinds.items():
-        kin = ArmKinematics()
-        policy = BaselinePolicy(kin) if kind == "baseline" else HoldPolicy(kin)
-        guard = CommandGuard(kin, GuardConfig(strategy=Strategy.BASELINE))
-        guard.reset(obs[side].joint_positions)
-        policy.reset(obs[side])
-        players[side] = (policy, guard)
+    players = make_players(kinds, obs)
     track = []
     for _ in range(steps):
-        commands = {}
-        for side, (policy, guard) in players.items():
-            o = obs[side]
-            target = policy.act(o).position
-            commands[side] = guard.step(target, o.joint_positions, o.joint_velocities).command
-        result = env.step(commands)
+        result = env.step(commands(players, obs))
         obs = result.observations
         if result.events.reset_reason is not None and int(result.events.reset_reason) != 0:
             return np.array(track), result.events.reset_reason.name

@@ -90,13 +90,18 @@ def test_when_observing_static_puck_in_range_expect_policy_enters_smash(policy):
     assert Tactic.SMASH in tactics
 
 
-def test_when_observing_approaching_puck_expect_policy_enters_defend(policy):
-    start = PuckState(np.array([2.3, 0.05]), np.array([-1.4, 0.1]))
+def _shot(position, velocity, steps: int) -> list[np.ndarray]:
+    """Puck positions per control step of a free shot, as the predictor's model moves it."""
+    state = PuckState(np.array(position), np.array(velocity))
     track = []
-    for _ in range(40):
-        track.append(start.position)
-        start = PREDICTOR.propagate(start, CONTROL_DT)
-    tactics = _run(policy, track)
+    for _ in range(steps):
+        track.append(state.position)
+        state = PREDICTOR.propagate(state, CONTROL_DT)
+    return track
+
+
+def test_when_observing_approaching_puck_expect_policy_enters_defend(policy):
+    tactics = _run(policy, _shot([2.3, 0.05], [-1.4, 0.1], 40))
     assert Tactic.DEFEND in tactics[:30]
 
 
@@ -123,11 +128,7 @@ def test_when_locked_expect_no_switch_whatever_the_situation():
 
 def test_when_puck_is_about_to_arrive_expect_the_block_swing_carried_through(policy):
     """DEFEND's 'at least 5 steps away' starts a defence; it must not abort the swing."""
-    state = PuckState(np.array([2.0, 0.05]), np.array([-1.5, 0.0]))
-    track = []
-    for _ in range(100):
-        track.append(state.position)
-        state = PREDICTOR.propagate(state, CONTROL_DT)
+    track = _shot([2.0, 0.05], [-1.5, 0.0], 100)
     tactics = _run(policy, track)
     first = tactics.index(Tactic.DEFEND)
     arrival = next(k for k, xy in enumerate(track) if xy[0] <= CONFIG.defend_line_x)
