@@ -69,6 +69,8 @@ def test_when_run_is_shipped_expect_cards_evaluations_results_table_and_json_lin
     summary = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     assert set(summary) == {"ensemble", "balanced", "aggressive", "defensive", "balanced_step1"}
     assert all(s["matches"] == 1 and s["right"]["agent"] == "baseline" for s in summary.values())
+    # without step 2 both balanced names are the step-1 agent: evaluated once, row repeated
+    assert summary["balanced_step1"] == summary["balanced"]
     card = (dest / "aggressive" / CARD_FILE).read_text()
     assert "strategy: aggressive (two-step procedure, step 1)" in card
     assert "640 env steps" in card and "2.00 h of training wall time" in card

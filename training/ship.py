@@ -68,12 +68,16 @@ def main(argv: list[str] | None = None) -> int:
         return summary, f"python training/evaluate.py --left {left} --right {right} {common}"
 
     rows: list[tuple[str, dict, str]] = []
+    measured: dict[Path, tuple[dict, str]] = {}  # one evaluation per trained run
     for member in members:
         target = ship(member, dest)  # copy first: evaluate the shipped files
         if args.no_eval:
             print(f"shipped {member.name} <- {member.run_dir}", flush=True)
             continue
-        summary, command = row(spec(member.name), "baseline")
+        run = Path(member.run_dir).resolve()
+        if run not in measured:  # without step 2, balanced and balanced_step1 are one agent
+            measured[run] = row(spec(member.name), "baseline")
+        summary, command = measured[run]
         record_evaluation(member, target, summary, command)
         rows.append((member.name, summary, command))
         print(f"{member.name} vs baseline: {json.dumps(summary)}", flush=True)
