@@ -44,7 +44,8 @@ def test_when_puck_rests_until_a_foul_expect_terminal_episode_with_the_fouls_rew
 
 
 @pytest.mark.slow
-def test_when_demonstrator_plays_the_learner_arm_expect_puck_returned_and_no_own_foul():
+@pytest.mark.parametrize("mode", ["inverse", "target"])
+def test_when_demonstrator_plays_the_learner_arm_expect_puck_returned_and_no_own_foul(mode):
     from airhockey_training.workers import BaselineDemonstrator
 
     env = TrainingEnv(
@@ -52,7 +53,7 @@ def test_when_demonstrator_plays_the_learner_arm_expect_puck_returned_and_no_own
         lambda: ("hold", HoldPolicy()),
         seed=0,
     )
-    demo = BaselineDemonstrator(env)
+    demo = BaselineDemonstrator(env, mode)
     obs, first, rewards = env.reset(), True, []
     for _ in range(1700):
         action = demo.act(obs[None], np.array([first]))

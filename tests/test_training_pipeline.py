@@ -91,6 +91,11 @@ def test_when_opponent_is_fixed_expect_every_episode_against_it_and_bad_spec_ref
         smoke(100, "fixed_opponent=no_such_agent").validate()
 
 
+def test_when_demo_action_is_unknown_expect_clear_error():
+    with pytest.raises(ValueError, match="demo_action"):
+        smoke(100, "demo_action=raw").validate()
+
+
 @pytest.mark.parametrize("expert_labels", [False, True])
 def test_when_expert_labels_are_on_expect_learner_steps_labelled_by_demonstrator(
     tmp_path, expert_labels

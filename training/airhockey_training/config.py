@@ -16,6 +16,7 @@ import yaml
 from airhockey_description.files import atomic_write_text
 
 STRATEGIES = ("balanced", "aggressive", "defensive")
+DEMO_ACTIONS = ("target", "inverse")
 BACKENDS = ("inline", "mp", "ray")
 
 
@@ -59,6 +60,11 @@ class TrainConfig:
     # The demonstrator also labels the learner's own steps with the action it would take there
     # (DAgger): behaviour cloning (dreamer.bc_scale) then covers the states the learner visits.
     expert_labels: bool = False
+    # What the demonstrator's action is: "target", its mallet target normalised as a policy
+    # would output it (the EMA then lags it by a few steps; a smooth label), or "inverse", the
+    # raw action that moves the EMA onto the target at once (exact motion, but a label that
+    # saturates at +-1 whenever the filter is away from the target).
+    demo_action: str = "inverse"
     reward_shaping: float = 0.0  # potential-based shaping scale (shaping.py); 0 = sparse only
     # One fixed opponent instead of the self-play pool: an agent spec of the registry
     # (baseline, hold, a policy directory), e.g. the paper's "trained only against the baseline".
@@ -86,6 +92,8 @@ class TrainConfig:
             raise ValueError("workers must be >= 0 and total_steps, match_steps > 0")
         if self.backend != "inline" and self.workers == 0:
             raise ValueError("workers = 0 needs backend 'inline'")
+        if self.demo_action not in DEMO_ACTIONS:
+            raise ValueError(f"demo_action must be one of {DEMO_ACTIONS}, got {self.demo_action!r}")
         if len(self.selfplay.prefill) != len(self.selfplay.prefill_strategies):
             raise ValueError("selfplay.prefill and selfplay.prefill_strategies differ in length")
         if self.fixed_opponent:

@@ -40,9 +40,10 @@ def cpu() -> TrainConfig:
     bottleneck, so a low ratio buys more experience per update), horizon 15 imagined from the
     last 16 steps of each replayed chunk (2.4x faster updates), learning rate 1e-4 with a
     200-update warm-up (a few thousand updates per hour, not the reference's millions), the
-    first 20,000 env steps played by the baseline demonstrator, which then goes on labelling
-    the learner's own steps with the action it would take (DAgger), and the actor clones those
-    labels (behaviour-cloning weight 1) beside its imagination loss, potential-based reward shaping
+    first 20,000 env steps played by the baseline demonstrator (its normalised mallet target as
+    the action), which then goes on labelling the learner's own steps with the action it would
+    take (DAgger), and the actor clones those labels (behaviour-cloning weight 1) beside its
+    imagination loss, potential-based reward shaping
     0.5 (puck towards the opponent, off one's own half; the optimal policy is unchanged), replay
     1e6 steps, 1 M env steps; self-play snapshots every 200 episodes and history every 50, so
     the pool grows and two-step finds 8 checkpoints per strategy within hours."""
@@ -56,6 +57,7 @@ def cpu() -> TrainConfig:
         prefill_steps=5_000,
         demo_steps=20_000,
         expert_labels=True,
+        demo_action="target",
         reward_shaping=0.5,
         dreamer_size="size1m",
         dreamer={

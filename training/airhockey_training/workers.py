@@ -113,7 +113,7 @@ class EnvWorker:
         self.env = TrainingEnv(env_config, self._draw_opponent, seed=seed)
         self._actor: Any = None
         self._actor_version = -1
-        self._demonstrator = BaselineDemonstrator(self.env)
+        self._demonstrator = BaselineDemonstrator(self.env, config.demo_action)
         self._episode_demo = False  # the demonstrator plays the current episode
         self._seed = seed
         self.obs: np.ndarray | None = None
@@ -224,22 +224,30 @@ class EnvWorker:
 
 
 class BaselineDemonstrator:
-    """The scripted baseline on the learner's arm, acting through the learner's EMA filter:
-    its mallet target becomes the raw action (`ActionFilter.invert`) that the learner's own
-    pipeline turns back into motion, so demonstration steps obey the learned dynamics."""
+    """The scripted baseline on the learner's arm, acting through the learner's own pipeline
+    (EMA filter, de-normalisation, guard), so demonstration steps obey the learned dynamics.
+    Its mallet target becomes either the normalised target itself (`mode="target"`) or the raw
+    action that moves the filter onto it at once (`"inverse"`, `ActionFilter.invert`)."""
 
-    def __init__(self, env: Any) -> None:
+    def __init__(self, env: Any, mode: str = "inverse") -> None:
+        from airhockey_policy.agent.action import normalise
         from airhockey_policy.baseline.agent import BaselinePolicy
 
         self.env = env
         self.policy = BaselinePolicy(env.kin)
+        self._normalise = normalise
+        self.mode = mode
 
     def act(self, obs: np.ndarray, is_first: np.ndarray) -> np.ndarray:
         view = self.env.learner_view
         if bool(is_first[0]):
             self.policy.reset(view)
-        target = self.policy.act(view).position
-        return self.env.filter.invert(np.asarray(target)[:2]).astype(np.float32)[None]
+        target = np.asarray(self.policy.act(view).position)[:2]
+        if self.mode == "target":
+            action = self._normalise(target, self.env.strategy)  # clipped to [-1, 1]
+        else:
+            action = self.env.filter.invert(target)
+        return action.astype(np.float32)[None]
 
 
 class RandomActor:
