@@ -36,9 +36,10 @@ def paper() -> TrainConfig:
 
 def cpu() -> TrainConfig:
     """Two CPU cores: size1m (~0.64 M params), cores - 1 env workers beside a 1-thread learner,
-    train ratio 16 with batch 16 x 64 (one update per 64 env steps: the learner is the
-    bottleneck, so a low ratio buys more experience per update), horizon 15 imagined from the
-    last 16 steps of each replayed chunk (2.4x faster updates), learning rate 1e-4 with a
+    train ratio 16 with batch 8 x 32 (one update per 16 env steps: the learner is the
+    bottleneck, so a low ratio buys more experience per update, and small batches ~3x more
+    updates per second), horizon 15 imagined from the last 8 steps of each replayed chunk,
+    learning rate 1e-4 with a
     200-update warm-up (a few thousand updates per hour, not the reference's millions), the
     first 20,000 env steps played by the baseline demonstrator (its normalised mallet target as
     the action), which then goes on labelling the learner's own steps with the action it would
@@ -62,10 +63,10 @@ def cpu() -> TrainConfig:
         dreamer_size="size1m",
         dreamer={
             "train_ratio": 16.0,
-            "batch_size": 16,
-            "batch_length": 64,
+            "batch_size": 8,
+            "batch_length": 32,
             "imag_horizon": 15,
-            "imag_last": 16,
+            "imag_last": 8,
             "lr": 1e-4,
             "warmup": 200,
             "bc_scale": 1.0,
