@@ -71,24 +71,6 @@ def play_match(spec: MatchSpec) -> dict:
     return report
 
 
-def run_matches(
-    left: str,
-    right: str,
-    matches: int,
-    steps: int,
-    seed: int = 0,
-    workers: int = 1,
-    enforce_compute_time: bool = True,
-) -> list[dict]:
-    specs = [
-        MatchSpec(left, right, steps, seed + i, i, enforce_compute_time) for i in range(matches)
-    ]
-    if workers <= 1 or matches == 1:
-        return [play_match(s) for s in specs]
-    with mp.get_context("spawn").Pool(min(workers, matches)) as pool:
-        return pool.map(play_match, specs, chunksize=1)
-
-
 def evaluate(
     left: str,
     right: str,
@@ -98,8 +80,16 @@ def evaluate(
     workers: int = 1,
     enforce_compute_time: bool = True,
 ) -> tuple[dict, list[dict]]:
-    """Play the matches and summarise them: (summary with steps/seed/compute_limit, reports)."""
-    reports = run_matches(left, right, matches, steps, seed, workers, enforce_compute_time)
+    """Play the matches (in `workers` processes) and summarise them: (summary with
+    steps/seed/compute_limit, the per-match reports)."""
+    specs = [
+        MatchSpec(left, right, steps, seed + i, i, enforce_compute_time) for i in range(matches)
+    ]
+    if workers <= 1 or matches == 1:
+        reports = [play_match(s) for s in specs]
+    else:
+        with mp.get_context("spawn").Pool(min(workers, matches)) as pool:
+            reports = pool.map(play_match, specs, chunksize=1)
     summary = summarise(left, right, reports)
     summary["steps"], summary["seed"] = steps, seed
     summary["compute_limit"] = enforce_compute_time

@@ -27,9 +27,10 @@ _FIELDS = (
 
 class Replay:
     """Steps are added per environment in time order: obs_t, the action taken at obs_t, the
-        reward that arrived with obs_t and the flags of obs_t (`demo`: a demonstrator chose that
-    action, for the optional behaviour-cloning loss). Latents are stored as float16 deter
-        plus uint8 class indices, so a stored step costs `bytes_per_step` bytes."""
+    reward that arrived with obs_t and the flags of obs_t; for the optional behaviour-cloning
+    loss, `demo` marks steps a demonstrator labelled with `demo_action` (what it chose, or would
+    have chosen, at obs_t). Latents are stored as float16 deter plus uint8 class indices, so a
+    stored step costs `bytes_per_step` bytes."""
 
     def __init__(
         self,
