@@ -80,6 +80,20 @@ def test_when_tracking_noisy_moving_puck_expect_velocity_within_5cm_per_s():
     np.testing.assert_allclose(est.velocity, truth.velocity, atol=0.05)
 
 
+def test_when_resting_puck_is_read_with_2mm_noise_expect_speed_below_2cm_per_s():
+    """The learner's observation noise (SPEC 6) must not make a resting puck look like it
+    drifts: a 5 cm/s phantom drift moves the predicted contact point ~1 cm and spoils the aim
+    (measured: the demonstrator's shots from rest scored 2 of 29 with the old tuning)."""
+    rng = np.random.default_rng(3)
+    tracker = PuckTracker()
+    speeds = []
+    for step in range(300):
+        est = tracker.update(np.array([1.0, 0.1]) + rng.normal(0.0, 0.002, 2))
+        if step >= 50:
+            speeds.append(math.hypot(*est.velocity))
+    assert max(speeds) < 0.02
+
+
 def test_when_puck_is_hit_expect_tracker_relearns_velocity_within_5_steps():
     tracker = PuckTracker()
     predictor = PuckPredictor()

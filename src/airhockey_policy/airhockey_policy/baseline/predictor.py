@@ -157,18 +157,20 @@ class TrackerConfig:
     """Kalman filter tuning.
 
     position_noise: observation noise (the paper's training noise is 2 mm).
-    acceleration_noise: white-acceleration process noise; covers spin and model error.
+    acceleration_noise: white-acceleration process noise; covers spin and model error. Kept
+        low (0.15 m/s^2): at 2.0 a resting puck read with 2 mm noise showed ~4 cm/s of phantom
+        drift, enough to spoil the aim of a strike (hits are caught by `gate` instead).
     jump_distance: a reading this far from the prediction is a new puck (reset), not motion.
     gate: innovation (m) above which the velocity is re-learnt, e.g. after a mallet hit.
     """
 
     dt: float = CONTROL_DT
     position_noise: float = 0.002
-    acceleration_noise: float = 2.0
+    acceleration_noise: float = 0.15
     bounce_velocity_noise: float = 0.3
     hit_velocity_noise: float = 2.0
     jump_distance: float = 0.25
-    gate: float = 0.01
+    gate: float = 0.015
 
 
 class PuckTracker:
