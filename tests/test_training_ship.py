@@ -28,6 +28,7 @@ def fake_run(run_dir: Path, strategy: str, seed: int, prefill: int = 0) -> None:
     progress = {"env_steps": 640, "updates": 10, "episodes": 3, "wall_s": 7200.0}
     (run_dir / "progress.json").write_text(json.dumps(progress))
     config = {"preset": "cpu", "workers": 1, "demo_steps": 100, "selfplay": {"prefill": []}}
+    config |= {"dreamer": {"bc_scale": 1.0}, "expert_labels": True, "demo_action": "target"}
     config["selfplay"]["prefill"] = [f"ckpt{i}" for i in range(prefill)]
     (run_dir / "config.yaml").write_text(yaml.safe_dump(config))
     rows = ["env_step,episode,reward,length,opponent,wall_s"]
@@ -74,6 +75,7 @@ def test_when_run_is_shipped_expect_cards_evaluations_results_table_and_json_lin
     card = (dest / "aggressive" / CARD_FILE).read_text()
     assert "strategy: aggressive (two-step procedure, step 1)" in card
     assert "640 env steps" in card and "2.00 h of training wall time" in card
+    assert "behaviour cloning: weight 1.0, DAgger labels on every step, demo_action=target" in card
     # the card's learning line leaves out the demonstrator's episodes
     assert "-0.167 over its first 2 episodes" in card and "2 episodes of its own" in card
     assert json.loads((dest / "defensive" / EVAL_FILE).read_text())["matches"] == 1

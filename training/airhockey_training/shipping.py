@@ -93,6 +93,15 @@ def _episode_summary(run_dir: Path, last: int = 100) -> str:
     )
 
 
+def _cloning(config: dict) -> str:
+    """How the run used the demonstrator (training/README.md: the cpu preset's departures)."""
+    scale = config.get("dreamer", {}).get("bc_scale", 0.0)
+    if not scale:
+        return "off"
+    labels = "DAgger labels on every step" if config.get("expert_labels") else "demo steps only"
+    return f"weight {scale}, {labels}, demo_action={config.get('demo_action')}"
+
+
 def model_card(member: Member, evaluation: dict | None, command: str | None) -> str:
     """Markdown card from the run's config.yaml, progress.json and episode log."""
     run = member.run_dir
@@ -113,6 +122,7 @@ def model_card(member: Member, evaluation: dict | None, command: str | None) -> 
         f"- DreamerV3 {meta.get('dreamer_size', '?')}: {hyper}",
         f"- preset: {config.get('preset')}; workers {config.get('workers')}; "
         f"demonstration steps {config.get('demo_steps', 0)}; opponents: {opponents}",
+        f"- behaviour cloning: {_cloning(config)}",
         f"- trained for {meta.get('env_steps', '?')} env steps, {meta.get('updates', '?')} "
         f"updates, {meta.get('episodes', '?')} episodes (run total: {progress['env_steps']} env "
         f"steps, {progress['wall_s'] / 3600:.2f} h of training wall time)",
