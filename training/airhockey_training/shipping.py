@@ -124,7 +124,7 @@ def model_card(member: Member, evaluation: dict | None, command: str | None) -> 
         f"demonstration steps {config.get('demo_steps', 0)}; opponents: {opponents}",
         f"- behaviour cloning: {_cloning(config)}",
         f"- trained for {meta.get('env_steps', '?')} env steps, {meta.get('updates', '?')} "
-        f"updates, {meta.get('episodes', '?')} episodes (run total: {progress['env_steps']} env "
+        f"updates, {meta.get('episodes', '?')} episodes (run at its last checkpoint: {progress['env_steps']} env "
         f"steps, {progress['wall_s'] / 3600:.2f} h of training wall time)",
         f"- machine: {machine()}",
         f"- learning: {_episode_summary(run)}",
