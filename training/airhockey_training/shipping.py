@@ -124,8 +124,9 @@ def model_card(member: Member, evaluation: dict | None, command: str | None) -> 
         f"demonstration steps {config.get('demo_steps', 0)}; opponents: {opponents}",
         f"- behaviour cloning: {_cloning(config)}",
         f"- trained for {meta.get('env_steps', '?')} env steps, {meta.get('updates', '?')} "
-        f"updates, {meta.get('episodes', '?')} episodes (run at its last checkpoint: {progress['env_steps']} env "
-        f"steps, {progress['wall_s'] / 3600:.2f} h of training wall time)",
+        f"updates, {meta.get('episodes', '?')} episodes (run at its last checkpoint: "
+        f"{progress['env_steps']} env steps, {progress['wall_s'] / 3600:.2f} h of training "
+        "wall time)",
         f"- machine: {machine()}",
         f"- learning: {_episode_summary(run)}",
         f"- source run: `{run}` (full config in its config.yaml)",
