@@ -6,6 +6,7 @@
   python training/baseline_check.py --aim 20                            # shot direction bias
   python training/baseline_check.py --shots 40                          # goals per shot vs hold
   python training/baseline_check.py --saves 40                          # shots at its goal
+  python training/baseline_check.py --fast-saves 30                     # faster and bank shots
 
 Each arm runs its policy and its own CommandGuard, as in deployment; the compute time of a step
 is policy.act + guard.step, measured per arm in wall time and in thread CPU time. The match is
@@ -19,6 +20,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
+import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -326,24 +328,56 @@ def measure_saves(n: int, seed: int) -> dict:
         shots.append((start, rng.uniform(0.8, 2.0) * (goal - start) / np.hypot(*(goal - start))))
     out: dict = {"shots": n}
     for kind in ("hold", "baseline"):
-        conceded = returned = 0
-        for i, (start, velocity) in enumerate(shots):
-            env = MatchEnv(MatchConfig(steps=150), seed=seed + i)
-            obs = env.reset(puck_position=start, puck_velocity=velocity)
-            players = {Side.LEFT: _player(kind), Side.RIGHT: _player("hold")}
-            _reset(players, obs)
-            sent_back = False
-            for _ in range(150):
-                res = env.step(_guarded_commands(players, obs))
-                obs = res.observations
-                puck = res.puck_world
-                sent_back |= bool(puck.position[0] > 0.0 and puck.velocity[0] > 0.0)
-                if res.events.reset_reason is not None and int(res.events.reset_reason) != 0:
-                    conceded += int(res.events.goal_by is Side.RIGHT)
-                    break
-            returned += int(sent_back)
+        conceded, returned = _defend(kind, shots, seed, 150)
         out[kind] = {"conceded": conceded, "returned_over_centre": returned}
     return out
+
+
+def measure_fast_saves(n: int, seed: int) -> dict:
+    """Harder shots than `--saves`: from the far half at 1-1.5, 2-3 and 3-4 m/s, direct or off
+    one side rim, aimed anywhere within 90 mm of the goal centre; goals conceded per band (n
+    shots each) by a holding mallet (the control: what gets past a static goalkeeper) and by
+    the baseline. Tells whether speed or a bank beats its goalkeeping."""
+    half_width = TABLE.half_width - TABLE.puck_radius  # puck centre at a side rim
+    out: dict = {"shots_per_band": n}
+    for bank in (False, True):
+        for low, high in ((1.0, 1.5), (2.0, 3.0), (3.0, 4.0)):
+            rng = np.random.default_rng(seed)
+            shots = []
+            for _ in range(n):
+                start = np.array([rng.uniform(0.1, 0.6), rng.uniform(-0.35, 0.35)])
+                aim_y = rng.choice([-1.0, 1.0]) * rng.uniform(0.0, 0.09)
+                if bank:  # aim at the goal mirrored in the nearer side rim
+                    aim_y = 2.0 * math.copysign(half_width, start[1]) - aim_y
+                aim = np.array([-TABLE_GOAL_X, aim_y])
+                shots.append(
+                    (start, rng.uniform(low, high) * (aim - start) / np.hypot(*(aim - start)))
+                )
+            band = f"{'bank' if bank else 'direct'} {low}-{high} m/s"
+            out[band] = {kind: _defend(kind, shots, seed, 200)[0] for kind in ("hold", "baseline")}
+    return out
+
+
+def _defend(kind: str, shots: list, seed: int, steps: int) -> tuple[int, int]:
+    """Play each (start, velocity) shot at the left goal, `kind` defending against hold:
+    goals conceded and shots sent back over the centre line."""
+    conceded = returned = 0
+    for i, (start, velocity) in enumerate(shots):
+        env = MatchEnv(MatchConfig(steps=steps), seed=seed + i)
+        obs = env.reset(puck_position=start, puck_velocity=velocity)
+        players = {Side.LEFT: _player(kind), Side.RIGHT: _player("hold")}
+        _reset(players, obs)
+        sent_back = False
+        for _ in range(steps):
+            res = env.step(_guarded_commands(players, obs))
+            obs = res.observations
+            puck = res.puck_world
+            sent_back |= bool(puck.position[0] > 0.0 and puck.velocity[0] > 0.0)
+            if res.events.reset_reason is not None and int(res.events.reset_reason) != 0:
+                conceded += int(res.events.goal_by is Side.RIGHT)
+                break
+        returned += int(sent_back)
+    return conceded, returned
 
 
 def measure_predictor(n: int, seed: int, noise: float = 0.0) -> dict:
@@ -410,6 +444,7 @@ def main() -> None:
     ap.add_argument("--shots", type=int, default=0, help="single shots vs hold (conversion)")
     ap.add_argument("--aim", type=int, default=0, help="shots to fit the aim bias with")
     ap.add_argument("--saves", type=int, default=0, help="shots at the baseline's goal")
+    ap.add_argument("--fast-saves", type=int, default=0, help="faster and bank shots, per band")
     ap.add_argument("--noise", type=float, default=0.0, help="puck reading noise for --predictor")
     args = ap.parse_args()
     out: dict = {}
@@ -425,6 +460,9 @@ def main() -> None:
     if args.saves:
         out["saves"] = measure_saves(args.saves, args.seed)
         print(out["saves"])
+    if args.fast_saves:
+        out["fast_saves"] = measure_fast_saves(args.fast_saves, args.seed)
+        print(out["fast_saves"])
     if args.predictor:
         out["predictor"] = measure_predictor(args.predictor, args.seed, args.noise)
         print(out["predictor"])
