@@ -40,6 +40,15 @@ def test_when_unknown_dreamer_field_expect_validation_error():
         cfg.validate()
 
 
+def test_when_demo_planner_is_overridden_expect_planner_fields_checked():
+    cfg = apply_overrides(make_preset("cpu"), ["demo_planner.line_up_tolerance=0.08"])
+    cfg.validate()
+    assert cfg.demo_planner == {"line_up_tolerance": 0.08}
+    bad = apply_overrides(make_preset("cpu"), ["demo_planner.no_such_knob=1"])
+    with pytest.raises(ValueError, match=r"unknown PlannerConfig fields \['no_such_knob'\]"):
+        bad.validate()
+
+
 def test_when_config_is_saved_expect_identical_after_load(tmp_path):
     cfg = apply_overrides(make_preset("cpu"), ["noise.puck_std=0.003", "strategy=defensive"])
     save_config(cfg, tmp_path / "config.yaml")

@@ -25,3 +25,8 @@ def test_when_hold_fouls_and_demonstrator_shoots_from_rest_expect_goal_counted(c
 def test_when_matches_is_zero_expect_exit_2_with_message(capsys):
     assert main(["--matches", "0"]) == 2
     assert "--matches and --steps must be >= 1" in capsys.readouterr().err
+
+
+def test_when_planner_override_names_no_planner_field_expect_exit_2_with_message(capsys):
+    assert main(["--matches", "1", "--steps", "10", "--planner", "no_such_knob=1"]) == 2
+    assert "unknown PlannerConfig fields ['no_such_knob']" in capsys.readouterr().err

@@ -96,6 +96,16 @@ def test_when_demo_action_is_unknown_expect_clear_error():
         smoke(100, "demo_action=raw").validate()
 
 
+def test_when_demo_planner_is_set_expect_only_the_demonstrator_replanned(tmp_path):
+    from airhockey_policy.baseline.planner import PlannerConfig
+    from airhockey_training.workers import EnvWorker
+
+    worker = EnvWorker(smoke(100, "demo_planner.line_up_tolerance=0.08"), tmp_path, 0)
+    assert worker._demonstrator.policy.config.planner.line_up_tolerance == 0.08
+    opponent = worker._opponent("baseline", "baseline")  # the opponent keeps its own planner
+    assert opponent.config.planner.line_up_tolerance == PlannerConfig().line_up_tolerance
+
+
 @pytest.mark.parametrize("expert_labels", [False, True])
 def test_when_expert_labels_are_on_expect_learner_steps_labelled_by_demonstrator(
     tmp_path, expert_labels

@@ -23,7 +23,13 @@ import sys
 import numpy as np
 from airhockey_description.types import Strategy
 from airhockey_policy.agent.registry import make_policy
-from airhockey_training.config import DEMO_ACTIONS, STRATEGIES, NoiseConfig
+from airhockey_training.config import (
+    DEMO_ACTIONS,
+    STRATEGIES,
+    NoiseConfig,
+    TrainConfig,
+    apply_overrides,
+)
 from airhockey_training.env import EnvConfig, TrainingEnv
 from airhockey_training.workers import BaselineDemonstrator
 
@@ -31,7 +37,14 @@ PUCK_X = 8  # observation index of the oldest stacked puck x (robot frame, < 0: 
 
 
 def check(
-    strategy: Strategy, mode: str, opponent: str, matches: int, steps: int, noise: bool, seed: int
+    strategy: Strategy,
+    mode: str,
+    opponent: str,
+    matches: int,
+    steps: int,
+    noise: bool,
+    seed: int,
+    planner: dict | None = None,
 ) -> dict:
     """Play `matches` demonstrator matches; sum the learner's and the opponent's figures."""
     totals = dict.fromkeys(("goals", "fouls", "penalty_points", "opp_goals", "opp_fouls"), 0.0)
@@ -44,7 +57,7 @@ def check(
             noise=dataclasses.replace(NoiseConfig(), enabled=noise),
         )
         env = TrainingEnv(config, lambda: (opponent, make_policy(opponent)), seed=seed + match)
-        demo = BaselineDemonstrator(env, mode)
+        demo = BaselineDemonstrator(env, mode, planner)
         obs, first = env.reset(), True
         from_rest, before = obs[PUCK_X] < 0.0, _own(env)
         for _ in range(steps):
@@ -95,9 +108,23 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--steps", type=int, default=3000, help="control steps per match")
     parser.add_argument("--seed", type=int, default=0, help="match i uses seed + i")
     parser.add_argument("--no-noise", action="store_true", help="without the learner's noise")
+    parser.add_argument(
+        "--planner",
+        action="append",
+        default=[],
+        metavar="K=V",
+        help="a PlannerConfig override of the demonstrator (TrainConfig.demo_planner), e.g. "
+        "line_up_tolerance=0.08; repeatable",
+    )
     args = parser.parse_args(argv)
     if args.matches < 1 or args.steps < 1:
         print("demonstrator_check.py: --matches and --steps must be >= 1", file=sys.stderr)
+        return 2
+    try:
+        config = apply_overrides(TrainConfig(), [f"demo_planner.{kv}" for kv in args.planner])
+        config.validate()
+    except ValueError as exc:
+        print(f"demonstrator_check.py: {exc}", file=sys.stderr)
         return 2
     results = {}
     for name in args.strategy or STRATEGIES:
@@ -109,6 +136,7 @@ def main(argv: list[str] | None = None) -> int:
             args.steps,
             not args.no_noise,
             args.seed,
+            config.demo_planner,
         )
         results[name] = result
         m = result["per_match"]
@@ -125,6 +153,7 @@ def main(argv: list[str] | None = None) -> int:
                 "mode": args.mode,
                 "opponent": args.opponent,
                 "noise": not args.no_noise,
+                "planner": config.demo_planner,
                 "matches": args.matches,
                 "steps": args.steps,
                 "strategies": results,

@@ -65,6 +65,11 @@ class TrainConfig:
     # raw action that moves the EMA onto the target at once (exact motion, but a label that
     # saturates at +-1 whenever the filter is away from the target).
     demo_action: str = "inverse"
+    # PlannerConfig overrides of the demonstrator's baseline (never the baseline opponent's),
+    # e.g. {"line_up_tolerance": 0.08}: the baseline strikes only once its mallet sits within
+    # 5 mm of the run-up point, a precision a clone does not reach, so its DAgger labels on the
+    # clone's states would keep saying "line up" (training/runs/README.md, session 4).
+    demo_planner: dict[str, Any] = field(default_factory=dict)
     reward_shaping: float = 0.0  # potential-based shaping scale (shaping.py); 0 = sparse only
     # One fixed opponent instead of the self-play pool: an agent spec of the registry
     # (baseline, hold, a policy directory), e.g. the paper's "trained only against the baseline".
@@ -94,6 +99,13 @@ class TrainConfig:
             raise ValueError("workers = 0 needs backend 'inline'")
         if self.demo_action not in DEMO_ACTIONS:
             raise ValueError(f"demo_action must be one of {DEMO_ACTIONS}, got {self.demo_action!r}")
+        from airhockey_policy.baseline.planner import PlannerConfig
+
+        unknown = sorted(
+            set(self.demo_planner) - {f.name for f in dataclasses.fields(PlannerConfig)}
+        )
+        if unknown:
+            raise ValueError(f"demo_planner: unknown PlannerConfig fields {unknown}")
         if len(self.selfplay.prefill) != len(self.selfplay.prefill_strategies):
             raise ValueError("selfplay.prefill and selfplay.prefill_strategies differ in length")
         if self.fixed_opponent:
@@ -137,6 +149,11 @@ def _dataclass_type(f: dataclasses.Field) -> type | None:
     return {"NoiseConfig": NoiseConfig, "SelfPlayConfig": SelfPlayConfig}.get(str(f.type))
 
 
+# Dict sections whose keys are checked by validate() (DreamerConfig, PlannerConfig fields)
+# rather than by the override, so any of their fields can be set when the default is empty.
+OPEN_SECTIONS = ("dreamer", "demo_planner")
+
+
 def apply_overrides(config: TrainConfig, overrides: list[str]) -> TrainConfig:
     """Return a copy with `key=value` overrides applied (YAML-typed values, dotted keys)."""
     values = config.to_dict()
@@ -151,7 +168,8 @@ def apply_overrides(config: TrainConfig, overrides: list[str]) -> TrainConfig:
                 raise ValueError(f"override {key!r}: {part!r} is not a config section")
             target = target[part]
         leaf = parts[-1]
-        if target is not values.get("dreamer") and leaf not in target:
+        open_section = any(target is values.get(name) for name in OPEN_SECTIONS)
+        if not open_section and leaf not in target:
             raise ValueError(f"override {key!r}: unknown field {leaf!r}")
         value = yaml.safe_load(raw)
         old = target.get(leaf)

@@ -113,7 +113,7 @@ class EnvWorker:
         self.env = TrainingEnv(env_config, self._draw_opponent, seed=seed)
         self._actor: Any = None
         self._actor_version = -1
-        self._demonstrator = BaselineDemonstrator(self.env, config.demo_action)
+        self._demonstrator = BaselineDemonstrator(self.env, config.demo_action, config.demo_planner)
         self._episode_demo = False  # the demonstrator plays the current episode
         self._seed = seed
         self.obs: np.ndarray | None = None
@@ -227,14 +227,19 @@ class BaselineDemonstrator:
     """The scripted baseline on the learner's arm, acting through the learner's own pipeline
     (EMA filter, de-normalisation, guard), so demonstration steps obey the learned dynamics.
     Its mallet target becomes either the normalised target itself (`mode="target"`) or the raw
-    action that moves the filter onto it at once (`"inverse"`, `ActionFilter.invert`)."""
+    action that moves the filter onto it at once (`"inverse"`, `ActionFilter.invert`).
+    `planner`: PlannerConfig overrides for this baseline only (`TrainConfig.demo_planner`)."""
 
-    def __init__(self, env: Any, mode: str = "inverse") -> None:
+    def __init__(
+        self, env: Any, mode: str = "inverse", planner: dict[str, Any] | None = None
+    ) -> None:
         from airhockey_policy.agent.action import normalise
-        from airhockey_policy.baseline.agent import BaselinePolicy
+        from airhockey_policy.baseline.agent import BaselineConfig, BaselinePolicy
+        from airhockey_policy.baseline.planner import PlannerConfig
 
         self.env = env
-        self.policy = BaselinePolicy(env.kin)
+        config = BaselineConfig(planner=PlannerConfig(**(planner or {})))
+        self.policy = BaselinePolicy(env.kin, config)
         self._normalise = normalise
         self.mode = mode
 
