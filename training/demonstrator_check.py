@@ -56,7 +56,8 @@ def check(
             match_steps=steps + 1,  # the report is read after `steps`: the match still on
             noise=dataclasses.replace(NoiseConfig(), enabled=noise),
         )
-        env = TrainingEnv(config, lambda: (opponent, make_policy(opponent)), seed=seed + match)
+        rival = make_policy(opponent)  # one per match; each episode start resets it
+        env = TrainingEnv(config, lambda rival=rival: (opponent, rival), seed=seed + match)
         demo = BaselineDemonstrator(env, mode, planner)
         obs, first = env.reset(), True
         from_rest, before = obs[PUCK_X] < 0.0, _own(env)
