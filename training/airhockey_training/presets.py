@@ -39,15 +39,14 @@ def cpu() -> TrainConfig:
     train ratio 16 with batch 8 x 32 (one update per 16 env steps: the learner is the
     bottleneck, so a low ratio buys more experience per update, and small batches ~3x more
     updates per second), horizon 15 imagined from the last 8 steps of each replayed chunk,
-    learning rate 1e-4 with a
-    200-update warm-up (a few thousand updates per hour, not the reference's millions), the
-    first 20,000 env steps played by the baseline demonstrator (its normalised mallet target as
-    the action), which then goes on labelling the learner's own steps with the action it would
-    take (DAgger), and the actor clones those labels (behaviour-cloning weight 1) beside its
-    imagination loss, potential-based reward shaping
-    0.5 (puck towards the opponent, off one's own half; the optimal policy is unchanged), replay
-    1e6 steps, 1 M env steps; self-play snapshots every 200 episodes and history every 50, so
-    the pool grows and two-step finds 8 checkpoints per strategy within hours."""
+    learning rate 1e-4 with a 200-update warm-up (a few thousand updates per hour, not the
+    reference's millions), the first 20,000 env steps played by the baseline demonstrator (its
+    normalised mallet target as the action), which then goes on labelling the learner's own
+    steps with the action it would take (DAgger), and the actor clones those labels
+    (behaviour-cloning weight 1) beside its imagination loss, potential-based reward shaping 0.5
+    (puck towards the opponent, off one's own half; the optimal policy is unchanged), replay 1e6
+    steps, 1 M env steps; self-play snapshots every 200 episodes and history every 50, so the
+    pool grows and two-step finds 8 checkpoints per strategy within hours."""
     return TrainConfig(
         preset="cpu",
         device="cpu",
