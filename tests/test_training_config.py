@@ -41,12 +41,20 @@ def test_when_unknown_dreamer_field_expect_validation_error():
 
 
 def test_when_demo_planner_is_overridden_expect_planner_fields_checked():
-    cfg = apply_overrides(make_preset("cpu"), ["demo_planner.line_up_tolerance=0.08"])
+    cfg = apply_overrides(make_preset("cpu"), ["demo_planner.line_up_tolerance=0.05"])
     cfg.validate()
-    assert cfg.demo_planner == {"line_up_tolerance": 0.08}
+    assert cfg.demo_planner == {"line_up_tolerance": 0.05, "line_up_speed": 0.5}
     bad = apply_overrides(make_preset("cpu"), ["demo_planner.no_such_knob=1"])
     with pytest.raises(ValueError, match=r"unknown PlannerConfig fields \['no_such_knob'\]"):
         bad.validate()
+
+
+def test_when_cpu_preset_is_made_expect_a_line_up_the_clone_can_reach():
+    from airhockey_policy.baseline.planner import PlannerConfig
+
+    demo = make_preset("cpu").demo_planner
+    assert demo["line_up_tolerance"] > 10 * PlannerConfig().line_up_tolerance
+    assert demo["line_up_speed"] > PlannerConfig().line_up_speed
 
 
 def test_when_config_is_saved_expect_identical_after_load(tmp_path):

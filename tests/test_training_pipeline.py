@@ -100,8 +100,8 @@ def test_when_demo_planner_is_set_expect_only_the_demonstrator_replanned(tmp_pat
     from airhockey_policy.baseline.planner import PlannerConfig
     from airhockey_training.workers import EnvWorker
 
-    worker = EnvWorker(smoke(100, "demo_planner.line_up_tolerance=0.08"), tmp_path, 0)
-    assert worker._demonstrator.policy.config.planner.line_up_tolerance == 0.08
+    worker = EnvWorker(smoke(100, "demo_planner.line_up_tolerance=0.05"), tmp_path, 0)
+    assert worker._demonstrator.policy.config.planner.line_up_tolerance == 0.05
     opponent = worker._opponent("baseline", "baseline")  # the opponent keeps its own planner
     assert opponent.config.planner.line_up_tolerance == PlannerConfig().line_up_tolerance
 

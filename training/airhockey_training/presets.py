@@ -46,7 +46,11 @@ def cpu() -> TrainConfig:
     (behaviour-cloning weight 1) beside its imagination loss, potential-based reward shaping 0.5
     (puck towards the opponent, off one's own half; the optimal policy is unchanged), replay 1e6
     steps, 1 M env steps; self-play snapshots every 200 episodes and history every 50, so the
-    pool grows and two-step finds 8 checkpoints per strategy within hours."""
+    pool grows and two-step finds 8 checkpoints per strategy within hours. The demonstrator
+    strikes once within 8 cm of its run-up point below 0.5 m/s (the baseline's own planner waits
+    for 5 mm and 0.1 m/s): a clone stops a few cm short, and with the strict line-up its labels
+    never said strike, so it never hit a resting puck and fouled (session 4: 10 losses of 10 vs
+    the baseline, 3.0 own fouls per match; resumed with this line-up 8 draws, 2 losses, 2.0)."""
     return TrainConfig(
         preset="cpu",
         device="cpu",
@@ -58,6 +62,7 @@ def cpu() -> TrainConfig:
         demo_steps=20_000,
         expert_labels=True,
         demo_action="target",
+        demo_planner={"line_up_tolerance": 0.08, "line_up_speed": 0.5},
         reward_shaping=0.5,
         dreamer_size="size1m",
         dreamer={
