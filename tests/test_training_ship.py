@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 import json
+import shutil
 from pathlib import Path
 
 import pytest
 import yaml
-from airhockey_policy.agent.policy_files import write_policy_dir
+from airhockey_policy.agent.policy_files import META_FILE, write_policy_dir
 from airhockey_policy.dreamer.agent import DreamerAgent
 from airhockey_policy.dreamer.checkpoint import save_checkpoint
 from airhockey_policy.dreamer.config import preset
@@ -82,6 +83,43 @@ def test_when_run_is_shipped_expect_cards_evaluations_results_table_and_json_lin
     results = (dest / "RESULTS.md").read_text()
     assert "| ensemble | baseline | 1 |" in results
     assert f"--left ensemble:{dest}" in results or "--left ensemble:" in results
+
+
+def snapshot_of(run_dir: Path, episodes: int) -> Path:
+    """A history/ snapshot of the run's policy, as the trainer saves one every few episodes."""
+    snapshot = run_dir / "history" / f"ep{episodes:08d}"
+    shutil.copytree(run_dir / "policy", snapshot)
+    meta = json.loads((snapshot / META_FILE).read_text()) | {"episodes": episodes}
+    (snapshot / META_FILE).write_text(json.dumps(meta))
+    return snapshot
+
+
+def test_when_snapshot_is_chosen_expect_it_shipped_with_its_run_and_named_on_the_card(tmp_path):
+    run = tmp_path / "root" / "step1" / "balanced"
+    fake_run(run, "balanced", 0)
+    snapshot = snapshot_of(run, 2)
+    argv = ["--root", str(tmp_path / "root"), "--dest", str(tmp_path / "d"), "--no-eval"]
+    assert ship_main([*argv, "--snapshot", f"balanced={snapshot}"]) == 0
+    for name in ("balanced", "balanced_step1"):  # one run, one snapshot
+        shipped = json.loads((tmp_path / "d" / name / META_FILE).read_text())
+        assert shipped["episodes"] == 2
+        card = (tmp_path / "d" / name / CARD_FILE).read_text()
+        assert f"snapshot `{snapshot}`" in card
+        assert "1 episodes of its own" in card  # the episode log up to the snapshot only
+
+
+def test_when_snapshot_is_of_another_strategy_or_member_expect_exit_2(tmp_path, capsys):
+    for i, strategy in enumerate(("balanced", "aggressive")):
+        fake_run(tmp_path / "step1" / strategy, strategy, i)
+    other = snapshot_of(tmp_path / "step1" / "aggressive", 2)
+    argv = ["--root", str(tmp_path), "--dest", str(tmp_path / "d"), "--no-eval"]
+    assert ship_main([*argv, "--snapshot", f"balanced={other}"]) == 2
+    assert "is of strategy aggressive, balanced needs balanced" in capsys.readouterr().err
+    assert ship_main([*argv, "--snapshot", f"defensive={other}"]) == 2
+    assert "no member named ['defensive']" in capsys.readouterr().err
+    assert ship_main([*argv, "--snapshot", "balanced"]) == 2
+    assert "NAME=DIR" in capsys.readouterr().err
+    assert not (tmp_path / "d").exists()  # nothing shipped on a bad request
 
 
 def test_when_root_has_no_policy_expect_exit_2(tmp_path, capsys):

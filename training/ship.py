@@ -41,11 +41,30 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--workers", type=int, default=default_workers())
     parser.add_argument("--no-eval", action="store_true", help="copy and write cards only")
+    parser.add_argument(
+        "--snapshot",
+        action="append",
+        default=[],
+        metavar="NAME=DIR",
+        help="ship this policy directory of the member's run (e.g. <run>/history/ep00000300, "
+        "chosen on other seeds than the evaluation's) instead of its last policy; repeatable",
+    )
     args = parser.parse_args(argv)
     if args.matches < 1 or args.steps < 1 or args.workers < 1:
         print("ship.py: --matches, --steps and --workers must be >= 1", file=sys.stderr)
         return 2
-    members = plan(args.root)
+    if any("=" not in s for s in args.snapshot):
+        print(
+            "ship.py: --snapshot takes NAME=DIR, e.g. balanced=<run>/history/ep00000300",
+            file=sys.stderr,
+        )
+        return 2
+    snapshots = {k: Path(v) for k, v in (s.split("=", 1) for s in args.snapshot)}
+    try:
+        members = plan(args.root, snapshots)
+    except ValueError as err:
+        print(f"ship.py: {err}", file=sys.stderr)
+        return 2
     if not members:
         print(f"ship.py: no trained policy under {args.root}/step1 or step2", file=sys.stderr)
         return 2

@@ -12,7 +12,7 @@ from __future__ import annotations
 import json
 import os
 import platform
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import yaml
@@ -32,10 +32,11 @@ class Member:
     name: str
     run_dir: Path
     step: int  # 1 or 2 of the two-step procedure
+    snapshot: Path | None = None  # a saved policy of the run shipped instead of its last one
 
     @property
     def policy_dir(self) -> Path:
-        return self.run_dir / "policy"
+        return self.snapshot or self.run_dir / "policy"
 
 
 def _has_policy(run_dir: Path) -> bool:
@@ -44,8 +45,13 @@ def _has_policy(run_dir: Path) -> bool:
     return all((run_dir / f).is_file() for f in files)
 
 
-def plan(root: Path) -> list[Member]:
-    """The agents of a two-step root that can be shipped now (finished or not)."""
+def plan(root: Path, snapshots: dict[str, Path] | None = None) -> list[Member]:
+    """The agents of a two-step root that can be shipped now (finished or not).
+
+    `snapshots` maps a shipped name to a policy directory of the same run (e.g. one of its
+    history/ snapshots, chosen on held-out seeds) to ship instead of the run's last policy; a
+    member that shares the run (balanced_step1 before step 2) ships the same snapshot.
+    """
     root = Path(root)
     members: list[Member] = []
     step2 = root / "step2" / "balanced"
@@ -59,7 +65,30 @@ def plan(root: Path) -> list[Member]:
             members.append(Member(strategy, step1[strategy], 1))
     if _has_policy(step1["balanced"]):
         members.append(Member("balanced_step1", step1["balanced"], 1))
-    return members
+    return _with_snapshots(members, snapshots or {})
+
+
+def _with_snapshots(members: list[Member], snapshots: dict[str, Path]) -> list[Member]:
+    by_name = {m.name: m for m in members}
+    unknown = sorted(set(snapshots) - set(by_name))
+    if unknown:
+        raise ValueError(f"no member named {unknown} to take a snapshot (have {sorted(by_name)})")
+    chosen: dict[Path, Path] = {}  # run dir -> snapshot
+    for name, snapshot in snapshots.items():
+        member, snapshot = by_name[name], Path(snapshot)
+        if not all((snapshot / f).is_file() for f in (META_FILE, WEIGHTS_FILE)):
+            raise ValueError(f"snapshot {snapshot} has no {META_FILE} + {WEIGHTS_FILE}")
+        strategy = json.loads((snapshot / META_FILE).read_text()).get("strategy")
+        wanted = json.loads((member.policy_dir / META_FILE).read_text()).get("strategy")
+        if strategy != wanted:
+            raise ValueError(
+                f"snapshot {snapshot} is of strategy {strategy}, {name} needs {wanted}"
+            )
+        run = Path(member.run_dir).resolve()
+        if chosen.get(run, snapshot) != snapshot:
+            raise ValueError(f"{name}: two different snapshots of one run {run}")
+        chosen[run] = snapshot
+    return [replace(m, snapshot=chosen.get(Path(m.run_dir).resolve())) for m in members]
 
 
 def machine() -> str:
@@ -74,13 +103,14 @@ def machine() -> str:
     return f"{model}, {os.cpu_count()} cores, {platform.system()} {platform.machine()}"
 
 
-def _episode_summary(run_dir: Path, last: int = 100) -> str:
+def _episode_summary(run_dir: Path, upto: int | None, last: int = 100) -> str:
     from airhockey_training.curves import read_csv
 
     file = run_dir / "episodes.csv"
     if not file.is_file():
         return "no episode log"
-    own = [r for r in read_csv(file) if not r.opponent.endswith("[demo]")]
+    played = [r for r in read_csv(file) if upto is None or r.episode <= upto]
+    own = [r for r in played if not r.opponent.endswith("[demo]")]
     if not own:
         return "no episodes of its own yet"
     tail = own[-last:]
@@ -112,6 +142,9 @@ def model_card(member: Member, evaluation: dict | None, command: str | None) -> 
     keys = ("deter", "stoch", "classes", "units", "imag_horizon", "imag_last", "train_ratio")
     keys += ("batch_size", "batch_length", "lr")
     hyper = ", ".join(f"{k} {dreamer[k]}" for k in keys if k in dreamer)
+    shipped = "the run's last policy"
+    if member.snapshot is not None:
+        shipped = f"the run's snapshot `{member.snapshot}` (not its last policy)"
     opponents = "baseline + self-play snapshots"
     if config.get("selfplay", {}).get("prefill"):
         opponents += f" + {len(config['selfplay']['prefill'])} step-1 checkpoints"
@@ -127,8 +160,9 @@ def model_card(member: Member, evaluation: dict | None, command: str | None) -> 
         f"updates, {meta.get('episodes', '?')} episodes (run at its last checkpoint: "
         f"{progress['env_steps']} env steps, {progress['wall_s'] / 3600:.2f} h of training "
         "wall time)",
+        f"- shipped policy: {shipped}",
         f"- machine: {machine()}",
-        f"- learning: {_episode_summary(run)}",
+        f"- learning: {_episode_summary(run, meta.get('episodes') if member.snapshot else None)}",
         f"- source run: `{run}` (full config in its config.yaml)",
     ]
     if evaluation is not None:
