@@ -51,3 +51,23 @@ def test_when_agent_is_unknown_expect_exit_2_with_message(tmp_path):
     proc = subprocess.run(cmd, capture_output=True, text=True, timeout=120, env=os.environ)
     assert proc.returncode == 2
     assert "unknown policy" in proc.stderr
+
+
+@pytest.mark.parametrize("sample", [False, True])
+def test_when_sample_is_asked_expect_policies_built_sampling_and_summary_saying_so(
+    monkeypatch, sample
+):
+    import airhockey_policy.agent.registry as registry
+    from airhockey_training.evaluation import evaluate
+
+    built = []
+    make_policy = registry.make_policy
+
+    def recording(spec, **kwargs):
+        built.append((spec, kwargs.get("deterministic", True)))
+        return make_policy(spec, **kwargs)
+
+    monkeypatch.setattr(registry, "make_policy", recording)
+    summary, reports = evaluate("baseline", "hold", 1, 5, seed=2, workers=1, sample=sample)
+    assert built == [("baseline", not sample), ("hold", not sample)]
+    assert summary["sampled"] is sample and reports[0]["seed"] == 2

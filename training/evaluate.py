@@ -40,6 +40,12 @@ def main(argv: list[str] | None = None) -> int:
         help="do not hold late (> 20 ms) answers; times are still measured and reported",
     )
     parser.add_argument(
+        "--sample",
+        action="store_true",
+        help="learned agents sample their actions as in training (seeded per match) instead "
+        "of taking the policy's mode",
+    )
+    parser.add_argument(
         "--output", type=Path, help="results JSON (default runs/eval/<left>_vs_<right>.json)"
     )
     args = parser.parse_args(argv)
@@ -65,6 +71,7 @@ def main(argv: list[str] | None = None) -> int:
         args.seed,
         args.workers,
         enforce_compute_time=not args.no_compute_limit,
+        sample=args.sample,
     )
     summary["wall_s"] = round(time.perf_counter() - start, 2)
     summary["results"] = str(output)

@@ -27,6 +27,7 @@ class MatchSpec:
     seed: int
     index: int
     enforce_compute_time: bool = True  # late answers are held (tournament rule)
+    sample: bool = False  # learned agents sample their actions (as in training), not the mode
 
 
 def play_match(spec: MatchSpec) -> dict:
@@ -45,7 +46,13 @@ def play_match(spec: MatchSpec) -> dict:
     arms = {}
     for side, name in ((Side.LEFT, spec.left), (Side.RIGHT, spec.right)):
         kin = ArmKinematics()
-        policy = make_policy(name, kinematics=kin, seed=spec.seed, match_steps=spec.steps)
+        policy = make_policy(
+            name,
+            kinematics=kin,
+            seed=spec.seed,
+            match_steps=spec.steps,
+            deterministic=not spec.sample,
+        )
         arms[side] = GuardedPolicy(policy, kin)
         arms[side].reset(obs[side])
     times: dict[Side, list[float]] = {side: [] for side in Side}
@@ -79,11 +86,13 @@ def evaluate(
     seed: int = 0,
     workers: int = 1,
     enforce_compute_time: bool = True,
+    sample: bool = False,
 ) -> tuple[dict, list[dict]]:
     """Play the matches (in `workers` processes) and summarise them: (summary with
-    steps/seed/compute_limit, the per-match reports)."""
+    steps/seed/compute_limit/sampled, the per-match reports)."""
     specs = [
-        MatchSpec(left, right, steps, seed + i, i, enforce_compute_time) for i in range(matches)
+        MatchSpec(left, right, steps, seed + i, i, enforce_compute_time, sample)
+        for i in range(matches)
     ]
     if workers <= 1 or matches == 1:
         reports = [play_match(s) for s in specs]
@@ -93,6 +102,7 @@ def evaluate(
     summary = summarise(left, right, reports)
     summary["steps"], summary["seed"] = steps, seed
     summary["compute_limit"] = enforce_compute_time
+    summary["sampled"] = sample
     return summary, reports
 
 
