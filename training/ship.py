@@ -62,7 +62,7 @@ def main(argv: list[str] | None = None) -> int:
     snapshots = {k: Path(v) for k, v in (s.split("=", 1) for s in args.snapshot)}
     try:
         members = plan(args.root, snapshots)
-    except ValueError as err:
+    except (ValueError, FileNotFoundError) as err:
         print(f"ship.py: {err}", file=sys.stderr)
         return 2
     if not members:

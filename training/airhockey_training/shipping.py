@@ -17,7 +17,7 @@ from pathlib import Path
 
 import yaml
 from airhockey_description.files import atomic_copy_tree, atomic_write_text
-from airhockey_policy.agent.policy_files import META_FILE, WEIGHTS_FILE
+from airhockey_policy.agent.policy_files import META_FILE, WEIGHTS_FILE, read_policy_dir
 
 from airhockey_training.config import STRATEGIES
 
@@ -76,13 +76,12 @@ def _with_snapshots(members: list[Member], snapshots: dict[str, Path]) -> list[M
     chosen: dict[Path, Path] = {}  # run dir -> snapshot
     for name, snapshot in snapshots.items():
         member, snapshot = by_name[name], Path(snapshot)
-        if not all((snapshot / f).is_file() for f in (META_FILE, WEIGHTS_FILE)):
-            raise ValueError(f"snapshot {snapshot} has no {META_FILE} + {WEIGHTS_FILE}")
-        strategy = json.loads((snapshot / META_FILE).read_text()).get("strategy")
-        wanted = json.loads((member.policy_dir / META_FILE).read_text()).get("strategy")
+        strategy = read_policy_dir(snapshot).strategy  # raises on a broken policy directory
+        wanted = read_policy_dir(member.policy_dir).strategy
         if strategy != wanted:
             raise ValueError(
-                f"snapshot {snapshot} is of strategy {strategy}, {name} needs {wanted}"
+                f"snapshot {snapshot} is of strategy {strategy.name.lower()}, "
+                f"{name} needs {wanted.name.lower()}"
             )
         run = Path(member.run_dir).resolve()
         if chosen.get(run, snapshot) != snapshot:
