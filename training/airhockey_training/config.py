@@ -71,6 +71,9 @@ class TrainConfig:
     # clone's states would keep saying "line up" (training/runs/README.md, session 4).
     demo_planner: dict[str, Any] = field(default_factory=dict)
     reward_shaping: float = 0.0  # potential-based shaping scale (shaping.py); 0 = sparse only
+    # Share of puck placements replaced by a rest spot anywhere on the learner's half
+    # (starts.py): corners and rims the rules' start area never produces. 0 = the rules' only.
+    curriculum_starts: float = 0.0
     # One fixed opponent instead of the self-play pool: an agent spec of the registry
     # (baseline, hold, a policy directory), e.g. the paper's "trained only against the baseline".
     fixed_opponent: str = ""
@@ -106,6 +109,9 @@ class TrainConfig:
         )
         if unknown:
             raise ValueError(f"demo_planner: unknown PlannerConfig fields {unknown}")
+        from airhockey_training.starts import CurriculumStarts
+
+        CurriculumStarts(self.curriculum_starts)  # raises outside [0, 1]
         if len(self.selfplay.prefill) != len(self.selfplay.prefill_strategies):
             raise ValueError("selfplay.prefill and selfplay.prefill_strategies differ in length")
         if self.fixed_opponent:

@@ -31,6 +31,7 @@ from airhockey_training.arm import GuardedPolicy, MalletPolicy
 from airhockey_training.config import NoiseConfig
 from airhockey_training.noise import AgentNoise, sim_noise
 from airhockey_training.shaping import Shaping
+from airhockey_training.starts import CurriculumStarts
 
 OpponentDraw = Callable[[], tuple[str, MalletPolicy]]
 
@@ -42,6 +43,7 @@ class EnvConfig:
     max_episode_steps: int = 3_000  # 60 s without a puck reset: truncate the episode
     noise: NoiseConfig = field(default_factory=NoiseConfig)
     shaping: Shaping = field(default_factory=Shaping)  # off: the sparse rewards only
+    starts: CurriculumStarts = field(default_factory=CurriculumStarts)  # off: rules' placements
 
 
 @dataclass
@@ -95,6 +97,8 @@ class TrainingEnv:
         self._ep_length = 0
         self._truncated = False  # the last episode was cut mid-puck: keep the fault timer
         self._last_obs: np.ndarray | None = None  # the learner's previous observation vector
+        self._placed = True  # the puck was just placed (match start or a reset): a start spot
+        self._starts_rng = np.random.default_rng([seed, 2])
 
     @property
     def learner_view(self) -> ArmObservation | None:
@@ -114,7 +118,12 @@ class TrainingEnv:
         """Begin an episode (a new match first if the last one ended); returns the first obs."""
         if self._match_over or self._obs is None:
             self._new_match()
+            self._placed = True
         assert self._obs is not None
+        spot = self.config.starts.draw(self.side, self._starts_rng) if self._placed else None
+        if spot is not None:
+            self._obs = self._match.place_puck(spot)
+            self._learner_obs = self._obs[self.side]
         self.opponent_name, opponent = self._draw()
         self._opp.begin_episode(self._obs[self.side.other], opponent)
         self._has_opponent = True
@@ -157,6 +166,7 @@ class TrainingEnv:
         self._ep_reward += r
         self._ep_length += 1
         terminal = _is_reset(events.reset_reason)
+        self._placed = terminal
         self._match_over = bool(events.match_over)
         truncated = self._match_over or self._ep_length >= self.config.max_episode_steps
         self._truncated = truncated and not terminal

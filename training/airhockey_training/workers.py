@@ -91,6 +91,7 @@ class EnvWorker:
 
         from airhockey_training.env import EnvConfig, TrainingEnv
         from airhockey_training.shaping import Shaping
+        from airhockey_training.starts import CurriculumStarts
 
         self.config = config
         self.run_dir = Path(run_dir)
@@ -109,6 +110,7 @@ class EnvWorker:
             shaping=Shaping(
                 config.reward_shaping, preset(config.dreamer_size, **config.dreamer).discount
             ),
+            starts=CurriculumStarts(config.curriculum_starts),
         )
         self.env = TrainingEnv(env_config, self._draw_opponent, seed=seed)
         self._actor: Any = None

@@ -307,6 +307,16 @@ class MatchEnv:
         self.trajectory = [d.qpos.copy()] if self.config.record else []
         return self._observe()
 
+    def place_puck(
+        self, position: np.ndarray, velocity: np.ndarray | None = None
+    ) -> dict[Side, ArmObservation]:
+        """Move the puck mid-match (world x, y; velocity vx, vy[, yaw rate], default at rest);
+        the foul timer restarts as at any placement. Score, arms and time are untouched.
+        Returns the observations of the new state. For training curricula."""
+        self._place_puck(position, velocity)
+        mujoco.mj_kinematics(self.model, self.data)
+        return self._observe()
+
     def _place_puck(
         self,
         position: np.ndarray | None = None,
