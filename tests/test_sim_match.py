@@ -60,6 +60,22 @@ def test_when_reset_with_a_puck_state_expect_it_placed_in_world_frame():
     np.testing.assert_allclose(obs[Side.RIGHT].puck_velocity, [0.5, -0.2, 1.0])
 
 
+def test_when_puck_is_placed_mid_match_expect_score_kept_and_the_foul_timer_restarted():
+    env = MatchEnv(MatchConfig(steps=2000), seed=0)
+    env.reset(puck_position=[-0.5, 0.0])
+    for _ in range(100):
+        env.step(HOLD)
+    env.rules.score[Side.RIGHT] = 1  # a score the placement must not touch
+    assert env.status().fault_timer == pytest.approx(2.0, abs=0.05)
+    obs = env.place_puck(np.array([-0.85, 0.42]))
+    np.testing.assert_allclose(env.puck_state().position[:2], [-0.85, 0.42])
+    np.testing.assert_allclose(env.puck_state().velocity, 0.0)
+    np.testing.assert_allclose(obs[Side.LEFT].puck_position, [0.66, 0.42])
+    status = env.status()
+    assert status.fault_timer == 0.0 and status.fault_side is Side.LEFT
+    assert status.score[Side.RIGHT] == 1 and status.step == 100
+
+
 def test_when_reset_expect_initial_posture_with_the_mallet_at_home():
     env = MatchEnv(seed=0)
     obs = env.reset(seed=1)
