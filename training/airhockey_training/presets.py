@@ -47,10 +47,11 @@ def cpu() -> TrainConfig:
     (puck towards the opponent, off one's own half; the optimal policy is unchanged), replay 1e6
     steps, 1 M env steps; self-play snapshots every 200 episodes and history every 50, so the
     pool grows and two-step finds 8 checkpoints per strategy within hours. The demonstrator
-    strikes once within 8 cm of its run-up point below 0.5 m/s (the baseline's own planner waits
-    for 5 mm and 0.1 m/s): a clone stops a few cm short, and with the strict line-up its labels
+    strikes once within 15 cm of its run-up point below 0.5 m/s (the baseline's own planner
+    waits for 5 mm and 0.1 m/s): a clone stops short, and with the strict line-up its labels
     never said strike, so it never hit a resting puck and fouled (session 4: 10 losses of 10 vs
-    the baseline, 3.0 own fouls per match; resumed with this line-up 8 draws, 2 losses, 2.0).
+    the baseline, 3.0 own fouls per match; resumed with 8 cm: 8 draws, 2 losses, 2.0); 15 cm
+    (session 6) counts a clone that shadows the puck at the contact point as lined up too.
     Half of the puck placements are curriculum starts, at rest anywhere on the learner's half:
     its remaining fouls were pucks resting in the deep corners beside its goal, which the rules'
     start area never produces, so neither demonstration nor labels covered them."""
@@ -65,7 +66,7 @@ def cpu() -> TrainConfig:
         demo_steps=20_000,
         expert_labels=True,
         demo_action="target",
-        demo_planner={"line_up_tolerance": 0.08, "line_up_speed": 0.5},
+        demo_planner={"line_up_tolerance": 0.15, "line_up_speed": 0.5},
         reward_shaping=0.5,
         curriculum_starts=0.5,
         dreamer_size="size1m",

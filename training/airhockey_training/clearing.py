@@ -1,0 +1,95 @@
+"""Clearing trials: can an agent get a puck resting on its own half out before the foul?
+
+Its fouls decide most lost matches of the learned agents (a puck resting in a corner beside its
+own goal for 15 s; training/runs/README.md, session 6). One trial: a fresh match, the agent on
+the left arm against `opponent` on the right, the puck at rest at a curriculum spot
+(`starts.CurriculumStarts.spot`) of the left half; it ends when the puck crosses the centre line
+(cleared), at the agent's foul, at a goal either way, or after `limit_steps`.
+"""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+from dataclasses import dataclass
+
+import numpy as np
+
+OUTCOMES = ("cleared", "own_foul", "conceded", "scored", "other")
+START_AREA = (0.2, 0.7, 0.39)  # the rules' start placements: |x| in [0.2, 0.7] m, |y| <= 0.39
+
+
+@dataclass(frozen=True)
+class TrialSpec:
+    agent: str
+    opponent: str
+    seed: int
+    limit_steps: int = 800  # past the 750-step (15 s) foul
+    sample: bool = False
+
+
+def run_trial(spec: TrialSpec) -> dict:
+    """One trial; returns the spot (world x, y), the outcome and the steps it took."""
+    import torch
+    from airhockey_description.frames import Side
+    from airhockey_ik.kinematics import ArmKinematics
+    from airhockey_policy.agent.registry import make_policy
+    from airhockey_sim_bridge.sim.match import MatchConfig, MatchEnv
+
+    from airhockey_training.arm import GuardedPolicy
+    from airhockey_training.starts import CurriculumStarts
+
+    torch.set_num_threads(1)
+    spot = CurriculumStarts(1.0).spot(Side.LEFT, np.random.default_rng([spec.seed, 11]))
+    env = MatchEnv(MatchConfig(steps=spec.limit_steps), seed=spec.seed)
+    obs = env.reset(seed=spec.seed, puck_position=spot)
+    arms = {}
+    for side, name in ((Side.LEFT, spec.agent), (Side.RIGHT, spec.opponent)):
+        kin = ArmKinematics()
+        policy = make_policy(name, kinematics=kin, seed=spec.seed, deterministic=not spec.sample)
+        arms[side] = GuardedPolicy(policy, kin)
+        arms[side].reset(obs[side])
+    outcome, steps = "other", spec.limit_steps
+    for step in range(1, spec.limit_steps + 1):
+        result = env.step({side: arm.command(obs[side])[0] for side, arm in arms.items()})
+        obs, events = result.observations, result.events
+        if events.goal_by is not None:
+            outcome = "scored" if events.goal_by is Side.LEFT else "conceded"
+        elif events.foul_by is Side.LEFT:
+            outcome = "own_foul"
+        elif events.reset_reason is None and result.puck_world.position[0] > 0.0:
+            outcome = "cleared"
+        elif events.reset_reason is None and not events.match_over:
+            continue
+        steps = step
+        break
+    return {"seed": spec.seed, "spot": spot.tolist(), "outcome": outcome, "steps": steps}
+
+
+def in_start_area(spot: list[float]) -> bool:
+    lo, hi, y_max = START_AREA
+    return lo <= abs(spot[0]) <= hi and abs(spot[1]) <= y_max
+
+
+def summarise(trials: list[dict]) -> dict:
+    """Outcome counts overall, inside the rules' start area and beyond it (corners, rims)."""
+
+    def counts(group: list[dict]) -> dict:
+        out = {k: sum(t["outcome"] == k for t in group) for k in OUTCOMES}
+        out["trials"] = len(group)
+        cleared = [t["steps"] for t in group if t["outcome"] == "cleared"]
+        out["clear_s_mean"] = round(0.02 * float(np.mean(cleared)), 2) if cleared else None
+        return out
+
+    inside = [t for t in trials if in_start_area(t["spot"])]
+    beyond = [t for t in trials if not in_start_area(t["spot"])]
+    return {"all": counts(trials), "start_area": counts(inside), "beyond": counts(beyond)}
+
+
+def clearing_trials(
+    agent: str, opponent: str, trials: int, seed: int = 0, workers: int = 1, sample: bool = False
+) -> list[dict]:
+    specs = [TrialSpec(agent, opponent, seed + i, sample=sample) for i in range(trials)]
+    if workers <= 1 or trials == 1:
+        return [run_trial(s) for s in specs]
+    with mp.get_context("spawn").Pool(min(workers, trials)) as pool:
+        return pool.map(run_trial, specs, chunksize=1)

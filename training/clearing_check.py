@@ -1,0 +1,64 @@
+"""How often an agent clears a puck resting on its own half before its 15-s foul.
+
+  python training/clearing_check.py --agent balanced --trials 40
+  python training/clearing_check.py --agent runs/b/policy --opponent hold --seed 1000
+
+Each trial is a fresh match with the puck at rest at a uniform spot of the agent's (left) half,
+corners and rims included, against --opponent (default baseline). Prints the outcomes (cleared,
+own foul, conceded, scored, other) overall, inside the rules' start area and beyond it; the last
+stdout line is one JSON object (with every trial). AGENT is any spec of evaluate.py.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+
+from airhockey_training.clearing import clearing_trials, summarise
+from airhockey_training.workers import default_workers
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument("--agent", required=True, metavar="AGENT")
+    parser.add_argument("--opponent", default="baseline", metavar="AGENT")
+    parser.add_argument("--trials", type=int, default=40)
+    parser.add_argument("--seed", type=int, default=0, help="trial i uses seed + i")
+    parser.add_argument("--workers", type=int, default=default_workers())
+    parser.add_argument("--sample", action="store_true", help="learned agents sample actions")
+    args = parser.parse_args(argv)
+    if args.trials < 1 or args.workers < 1:
+        print("clearing_check.py: --trials and --workers must be >= 1", file=sys.stderr)
+        return 2
+    from airhockey_policy.agent.registry import make_policy
+
+    for spec in (args.agent, args.opponent):  # fail fast, before any process starts
+        try:
+            make_policy(spec)
+        except (ValueError, FileNotFoundError) as exc:
+            print(f"clearing_check.py: {exc}", file=sys.stderr)
+            return 2
+    start = time.perf_counter()
+    trials = clearing_trials(
+        args.agent, args.opponent, args.trials, args.seed, args.workers, args.sample
+    )
+    summary = summarise(trials)
+    for group in ("all", "start_area", "beyond"):
+        c = summary[group]
+        print(
+            f"{group:10s} {c['trials']:3d} trials: cleared {c['cleared']}, own fouls "
+            f"{c['own_foul']}, conceded {c['conceded']}, scored {c['scored']}, other "
+            f"{c['other']} (mean time to clear {c['clear_s_mean']} s)"
+        )
+    result = {"agent": args.agent, "opponent": args.opponent, "seed": args.seed}
+    result |= {"sampled": args.sample, "wall_s": round(time.perf_counter() - start, 1)}
+    print(json.dumps(result | summary | {"trials": trials}))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
