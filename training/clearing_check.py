@@ -4,9 +4,10 @@
   python training/clearing_check.py --agent runs/b/policy --opponent hold --seed 1000
 
 Each trial is a fresh match with the puck at rest at a uniform spot of the agent's (left) half,
-corners and rims included, against --opponent (default baseline). Prints the outcomes (cleared,
-own foul, conceded, scored, other) overall, inside the rules' start area and beyond it; the last
-stdout line is one JSON object (with every trial). AGENT is any spec of evaluate.py.
+corners and rims included, against --opponent (default baseline). Prints the outcomes
+(cleared, own foul, conceded, scored, stuck, other) overall, inside the rules' start area and
+beyond it; the last stdout line is one JSON object (with every trial). AGENT is any spec of
+evaluate.py.
 """
 
 from __future__ import annotations
@@ -51,8 +52,8 @@ def main(argv: list[str] | None = None) -> int:
         c = summary[group]
         print(
             f"{group:10s} {c['trials']:3d} trials: cleared {c['cleared']}, own fouls "
-            f"{c['own_foul']}, conceded {c['conceded']}, scored {c['scored']}, other "
-            f"{c['other']} (mean time to clear {c['clear_s_mean']} s)"
+            f"{c['own_foul']}, conceded {c['conceded']}, scored {c['scored']}, stuck "
+            f"{c['stuck']}, other {c['other']} (mean time to clear {c['clear_s_mean']} s)"
         )
     result = {"agent": args.agent, "opponent": args.opponent, "seed": args.seed}
     result |= {"sampled": args.sample, "wall_s": round(time.perf_counter() - start, 1)}

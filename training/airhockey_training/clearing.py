@@ -4,7 +4,8 @@ Its fouls decide most lost matches of the learned agents (a puck resting in a co
 own goal for 15 s; training/runs/README.md, session 6). One trial: a fresh match, the agent on
 the left arm against `opponent` on the right, the puck at rest at a curriculum spot
 (`starts.CurriculumStarts.spot`) of the left half; it ends when the puck crosses the centre line
-(cleared), at the agent's foul, at a goal either way, or after `limit_steps`.
+(cleared), at the agent's foul, at a goal either way, at a stuck-puck reset (pushed into the
+centre zone and left there: no foul, but no clear either), or after `limit_steps` (other).
 """
 
 from __future__ import annotations
@@ -14,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-OUTCOMES = ("cleared", "own_foul", "conceded", "scored", "other")
+OUTCOMES = ("cleared", "own_foul", "conceded", "scored", "stuck", "other")
 START_AREA = (0.2, 0.7, 0.39)  # the rules' start placements: |x| in [0.2, 0.7] m, |y| <= 0.39
 
 
@@ -34,6 +35,7 @@ def run_trial(spec: TrialSpec) -> dict:
     from airhockey_ik.kinematics import ArmKinematics
     from airhockey_policy.agent.registry import make_policy
     from airhockey_sim_bridge.sim.match import MatchConfig, MatchEnv
+    from airhockey_sim_bridge.sim.rules import ResetReason
 
     from airhockey_training.arm import GuardedPolicy
     from airhockey_training.starts import CurriculumStarts
@@ -56,6 +58,8 @@ def run_trial(spec: TrialSpec) -> dict:
             outcome = "scored" if events.goal_by is Side.LEFT else "conceded"
         elif events.foul_by is Side.LEFT:
             outcome = "own_foul"
+        elif events.reset_reason is ResetReason.STUCK:
+            outcome = "stuck"
         elif events.reset_reason is None and result.puck_world.position[0] > 0.0:
             outcome = "cleared"
         elif events.reset_reason is None and not events.match_over:
