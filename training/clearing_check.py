@@ -18,6 +18,7 @@ import sys
 import time
 
 from airhockey_training.clearing import clearing_trials, summarise
+from airhockey_training.evaluation import argument_error
 from airhockey_training.workers import default_workers
 
 
@@ -32,17 +33,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--workers", type=int, default=default_workers())
     parser.add_argument("--sample", action="store_true", help="learned agents sample actions")
     args = parser.parse_args(argv)
-    if args.trials < 1 or args.workers < 1:
-        print("clearing_check.py: --trials and --workers must be >= 1", file=sys.stderr)
+    counts = {"trials": args.trials, "workers": args.workers}
+    error = argument_error((args.agent, args.opponent), **counts)
+    if error is not None:
+        print(f"clearing_check.py: {error}", file=sys.stderr)
         return 2
-    from airhockey_policy.agent.registry import make_policy
-
-    for spec in (args.agent, args.opponent):  # fail fast, before any process starts
-        try:
-            make_policy(spec)
-        except (ValueError, FileNotFoundError) as exc:
-            print(f"clearing_check.py: {exc}", file=sys.stderr)
-            return 2
     start = time.perf_counter()
     trials = clearing_trials(
         args.agent, args.opponent, args.trials, args.seed, args.workers, args.sample

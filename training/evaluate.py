@@ -15,7 +15,7 @@ import time
 from pathlib import Path
 
 from airhockey_description.files import atomic_write_text
-from airhockey_training.evaluation import evaluate, plot_scores
+from airhockey_training.evaluation import argument_error, evaluate, plot_scores
 from airhockey_training.workers import default_workers
 
 
@@ -49,17 +49,11 @@ def main(argv: list[str] | None = None) -> int:
         "--output", type=Path, help="results JSON (default runs/eval/<left>_vs_<right>.json)"
     )
     args = parser.parse_args(argv)
-    if args.matches < 1 or args.steps < 1 or args.workers < 1:
-        print("evaluate.py: --matches, --steps and --workers must be >= 1", file=sys.stderr)
+    counts = {"matches": args.matches, "steps": args.steps, "workers": args.workers}
+    error = argument_error((args.left, args.right), **counts)
+    if error is not None:
+        print(f"evaluate.py: {error}", file=sys.stderr)
         return 2
-    from airhockey_policy.agent.registry import make_policy
-
-    for spec in (args.left, args.right):  # fail fast, before any process starts
-        try:
-            make_policy(spec)
-        except (ValueError, FileNotFoundError) as exc:
-            print(f"evaluate.py: {exc}", file=sys.stderr)
-            return 2
     default = Path("runs") / "eval" / f"{_slug(args.left)}_vs_{_slug(args.right)}.json"
     output = args.output or default
     start = time.perf_counter()

@@ -30,6 +30,23 @@ class MatchSpec:
     sample: bool = False  # learned agents sample their actions (as in training), not the mode
 
 
+def argument_error(agents: tuple[str, ...], **counts: int) -> str | None:
+    """Why a CLI's arguments are unusable (counts below 1, then the first agent spec that
+    cannot be built), or None: checked before any worker process starts."""
+    if any(value < 1 for value in counts.values()):
+        names = [f"--{name}" for name in counts]
+        listed = ", ".join(names[:-1]) + f" and {names[-1]}" if len(names) > 1 else names[0]
+        return f"{listed} must be >= 1"
+    from airhockey_policy.agent.registry import make_policy
+
+    for spec in agents:
+        try:
+            make_policy(spec)
+        except (ValueError, FileNotFoundError) as exc:
+            return str(exc)
+    return None
+
+
 def play_match(spec: MatchSpec) -> dict:
     """One match; returns the simulation's report plus per-arm inference times."""
     import torch
