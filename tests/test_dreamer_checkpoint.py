@@ -91,13 +91,14 @@ def test_when_config_differs_expect_error_naming_the_field(tmp_path):
 def test_when_resumed_with_new_loss_weight_expect_it_taken_and_weights_kept(tmp_path):
     agent = _trained_agent()
     save_checkpoint(tmp_path / "a.pt", agent)
-    faded = tiny_config(bc_scale=0.1, imag_horizon=7)
-    loaded = load_checkpoint(
-        tmp_path / "a.pt", expect_config=faded, may_change=("bc_scale", "imag_horizon")
-    )
+    faded = tiny_config(bc_scale=0.1, imag_horizon=7, replay_capacity=5000)
+    changed = ("bc_scale", "imag_horizon", "replay_capacity")
+    loaded = load_checkpoint(tmp_path / "a.pt", expect_config=faded, may_change=changed)
     assert loaded.config == faded and _same_weights(agent, loaded)
     with pytest.raises(CheckpointError, match="bc_scale"):  # not allowed to change: refused
-        load_checkpoint(tmp_path / "a.pt", expect_config=faded, may_change=("imag_horizon",))
+        load_checkpoint(
+            tmp_path / "a.pt", expect_config=faded, may_change=("imag_horizon", "replay_capacity")
+        )
     with pytest.raises(ValueError, match="cannot change at resume"):
         load_checkpoint(
             tmp_path / "a.pt", expect_config=tiny_config(deter=64), may_change=("deter",)

@@ -102,6 +102,21 @@ def test_when_saved_and_loaded_expect_identical_samples_and_counts(tmp_path):
     assert not list(tmp_path.glob("*.tmp"))
 
 
+def test_when_loaded_into_a_smaller_replay_expect_only_the_newest_steps_kept(tmp_path):
+    cfg = tiny_config()
+    replay = Replay(cfg, OBS, ACT, n_envs=1, capacity=60)
+    for t in range(50):
+        _add(replay, 0, t)
+    replay.save(tmp_path / "replay.npz")
+    smaller = Replay(cfg, OBS, ACT, n_envs=1, capacity=20)  # a resume that shrinks the replay
+    smaller.load(tmp_path / "replay.npz")
+    assert len(smaller) == 20
+    steps = smaller.sample(200)["obs"][:, :, 0]
+    assert steps.min() >= 30 and steps.max() == 49
+    _add(smaller, 0, 50)  # and it goes on as a ring from there
+    assert smaller.sample(200)["obs"][:, :, 0].max() == 50
+
+
 def test_when_loading_replay_of_other_shape_expect_clear_error(tmp_path):
     cfg = tiny_config()
     replay = filled_replay(cfg, steps=20, n_envs=1)

@@ -16,7 +16,16 @@ from .config import DreamerConfig
 FORMAT = "airhockey-dreamerv3/1"
 # Config fields a resumed learner may take new values of: they weigh or schedule the losses,
 # none changes a tensor shape, the replay layout or the optimiser's state.
-RESUME_MAY_CHANGE = ("bc_scale", "actent", "train_ratio", "imag_horizon", "imag_last")
+# Loss weights and schedule, and the replay's capacity (a smaller one keeps the newest steps:
+# a resumed run can drop experience labelled by an older demonstrator).
+RESUME_MAY_CHANGE = (
+    "bc_scale",
+    "actent",
+    "train_ratio",
+    "imag_horizon",
+    "imag_last",
+    "replay_capacity",
+)
 
 
 class CheckpointError(ValueError):
