@@ -52,9 +52,9 @@ def cpu() -> TrainConfig:
     never said strike, so it never hit a resting puck and fouled (session 4: 10 losses of 10 vs
     the baseline, 3.0 own fouls per match; resumed with 8 cm: 8 draws, 2 losses, 2.0); 15 cm
     (session 6) counts a clone that shadows the puck at the contact point as lined up too.
-    Half of the puck placements are curriculum starts, at rest anywhere on the learner's half:
-    its remaining fouls were pucks resting in the deep corners beside its goal, which the rules'
-    start area never produces, so neither demonstration nor labels covered them."""
+    A quarter of the puck placements are curriculum starts, at rest anywhere on the learner's
+    half (corners and rims the rules' start area never produces): session 6 halved the clones'
+    own fouls with them, and a half share eroded their defence."""
     return TrainConfig(
         preset="cpu",
         device="cpu",
@@ -68,7 +68,7 @@ def cpu() -> TrainConfig:
         demo_action="target",
         demo_planner={"line_up_tolerance": 0.15, "line_up_speed": 0.5},
         reward_shaping=0.5,
-        curriculum_starts=0.5,
+        curriculum_starts=0.25,
         dreamer_size="size1m",
         dreamer={
             "train_ratio": 16.0,
