@@ -31,6 +31,7 @@ from airhockey_training.config import (
     apply_overrides,
 )
 from airhockey_training.env import EnvConfig, TrainingEnv
+from airhockey_training.evaluation import argument_error
 from airhockey_training.workers import BaselineDemonstrator
 
 PUCK_X = 8  # observation index of the oldest stacked puck x (robot frame, < 0: own half)
@@ -118,8 +119,9 @@ def main(argv: list[str] | None = None) -> int:
         "line_up_tolerance=0.08; repeatable",
     )
     args = parser.parse_args(argv)
-    if args.matches < 1 or args.steps < 1:
-        print("demonstrator_check.py: --matches and --steps must be >= 1", file=sys.stderr)
+    error = argument_error((), matches=args.matches, steps=args.steps)
+    if error is not None:
+        print(f"demonstrator_check.py: {error}", file=sys.stderr)
         return 2
     try:
         config = apply_overrides(TrainConfig(), [f"demo_planner.{kv}" for kv in args.planner])

@@ -19,7 +19,7 @@ from pathlib import Path
 
 from airhockey_description.files import atomic_write_text
 from airhockey_policy.agent.policy_files import LEARNED
-from airhockey_training.evaluation import evaluate
+from airhockey_training.evaluation import argument_error, evaluate
 from airhockey_training.shipping import plan, record_evaluation, results_table, ship
 from airhockey_training.workers import default_workers
 
@@ -50,8 +50,9 @@ def main(argv: list[str] | None = None) -> int:
         "chosen on other seeds than the evaluation's) instead of its last policy; repeatable",
     )
     args = parser.parse_args(argv)
-    if args.matches < 1 or args.steps < 1 or args.workers < 1:
-        print("ship.py: --matches, --steps and --workers must be >= 1", file=sys.stderr)
+    error = argument_error((), matches=args.matches, steps=args.steps, workers=args.workers)
+    if error is not None:
+        print(f"ship.py: {error}", file=sys.stderr)
         return 2
     if any("=" not in s for s in args.snapshot):
         print(

@@ -10,13 +10,14 @@ centre zone and left there: no foul, but no clear either), or after `limit_steps
 
 from __future__ import annotations
 
-import multiprocessing as mp
 from dataclasses import dataclass
 
 import numpy as np
+from airhockey_sim_bridge.sim.rules import RulesConfig
+
+from airhockey_training.evaluation import guarded_arms, map_in_processes
 
 OUTCOMES = ("cleared", "own_foul", "conceded", "scored", "stuck", "other")
-START_AREA = (0.2, 0.7, 0.39)  # the rules' start placements: |x| in [0.2, 0.7] m, |y| <= 0.39
 
 
 @dataclass(frozen=True)
@@ -30,26 +31,18 @@ class TrialSpec:
 
 def run_trial(spec: TrialSpec) -> dict:
     """One trial; returns the spot (world x, y), the outcome and the steps it took."""
-    import torch
     from airhockey_description.frames import Side
-    from airhockey_ik.kinematics import ArmKinematics
-    from airhockey_policy.agent.registry import make_policy
     from airhockey_sim_bridge.sim.match import MatchConfig, MatchEnv
     from airhockey_sim_bridge.sim.rules import ResetReason
 
-    from airhockey_training.arm import GuardedPolicy
     from airhockey_training.starts import CurriculumStarts
 
-    torch.set_num_threads(1)
     spot = CurriculumStarts(1.0).spot(Side.LEFT, np.random.default_rng([spec.seed, 11]))
     env = MatchEnv(MatchConfig(steps=spec.limit_steps), seed=spec.seed)
     obs = env.reset(seed=spec.seed, puck_position=spot)
-    arms = {}
-    for side, name in ((Side.LEFT, spec.agent), (Side.RIGHT, spec.opponent)):
-        kin = ArmKinematics()
-        policy = make_policy(name, kinematics=kin, seed=spec.seed, deterministic=not spec.sample)
-        arms[side] = GuardedPolicy(policy, kin)
-        arms[side].reset(obs[side])
+    arms = guarded_arms(
+        obs, spec.agent, spec.opponent, seed=spec.seed, deterministic=not spec.sample
+    )
     outcome, steps = "other", spec.limit_steps
     for step in range(1, spec.limit_steps + 1):
         result = env.step({side: arm.command(obs[side])[0] for side, arm in arms.items()})
@@ -69,9 +62,11 @@ def run_trial(spec: TrialSpec) -> dict:
     return {"seed": spec.seed, "spot": spot.tolist(), "outcome": outcome, "steps": steps}
 
 
-def in_start_area(spot: list[float]) -> bool:
-    lo, hi, y_max = START_AREA
-    return lo <= abs(spot[0]) <= hi and abs(spot[1]) <= y_max
+def in_start_area(spot: list[float], rules: RulesConfig | None = None) -> bool:
+    """Whether a spot (world x, y) lies where the rules place new pucks."""
+    rules = rules or RulesConfig()
+    lo, hi = rules.start_x
+    return lo <= abs(spot[0]) <= hi and abs(spot[1]) <= rules.start_y
 
 
 def summarise(trials: list[dict]) -> dict:
@@ -93,7 +88,4 @@ def clearing_trials(
     agent: str, opponent: str, trials: int, seed: int = 0, workers: int = 1, sample: bool = False
 ) -> list[dict]:
     specs = [TrialSpec(agent, opponent, seed + i, sample=sample) for i in range(trials)]
-    if workers <= 1 or trials == 1:
-        return [run_trial(s) for s in specs]
-    with mp.get_context("spawn").Pool(min(workers, trials)) as pool:
-        return pool.map(run_trial, specs, chunksize=1)
+    return map_in_processes(run_trial, specs, workers)

@@ -97,7 +97,6 @@ class TrainingEnv:
         self._ep_length = 0
         self._truncated = False  # the last episode was cut mid-puck: keep the fault timer
         self._last_obs: np.ndarray | None = None  # the learner's previous observation vector
-        self._placed = True  # the puck was just placed (match start or a reset): a start spot
         self._starts_rng = np.random.default_rng([seed, 2])
 
     @property
@@ -116,11 +115,13 @@ class TrainingEnv:
 
     def reset(self) -> np.ndarray:
         """Begin an episode (a new match first if the last one ended); returns the first obs."""
+        # The puck was just placed (a new match, or the last episode ended at a reset): a
+        # curriculum spot may replace it; a truncated episode's puck plays on where it is.
+        placed = self._match_over or self._obs is None or not self._truncated
         if self._match_over or self._obs is None:
             self._new_match()
-            self._placed = True
         assert self._obs is not None
-        spot = self.config.starts.draw(self.side, self._starts_rng) if self._placed else None
+        spot = self.config.starts.draw(self.side, self._starts_rng) if placed else None
         if spot is not None:
             self._obs = self._match.place_puck(spot)
             self._learner_obs = self._obs[self.side]
@@ -166,7 +167,6 @@ class TrainingEnv:
         self._ep_reward += r
         self._ep_length += 1
         terminal = _is_reset(events.reset_reason)
-        self._placed = terminal
         self._match_over = bool(events.match_over)
         truncated = self._match_over or self._ep_length >= self.config.max_episode_steps
         self._truncated = truncated and not terminal

@@ -9,14 +9,18 @@ held and penalised, as in the tournament). The per-match report is the simulatio
 from __future__ import annotations
 
 import multiprocessing as mp
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any, TypeVar
 
 import numpy as np
 
 from airhockey_training.curves import save_png
 
 SIDES = ("left", "right")
+T = TypeVar("T")
+R = TypeVar("R")
 
 
 @dataclass(frozen=True)
@@ -47,31 +51,50 @@ def argument_error(agents: tuple[str, ...], **counts: int) -> str | None:
     return None
 
 
-def play_match(spec: MatchSpec) -> dict:
-    """One match; returns the simulation's report plus per-arm inference times."""
+def guarded_arms(obs: dict, left: str, right: str, **policy_options: Any) -> dict:
+    """Both arms' policies (registry specs) behind their own guards, reset on the match's
+    first observations; `policy_options` go to `make_policy` (seed, match_steps, ...). Sets
+    torch to one thread: each match process is one agent pair on one core."""
     import torch
     from airhockey_description.frames import Side
     from airhockey_ik.kinematics import ArmKinematics
     from airhockey_policy.agent.registry import make_policy
-    from airhockey_sim_bridge.sim.match import MatchConfig, MatchEnv
 
     from airhockey_training.arm import GuardedPolicy
 
     torch.set_num_threads(1)
+    arms = {}
+    for side, name in ((Side.LEFT, left), (Side.RIGHT, right)):
+        kin = ArmKinematics()
+        arms[side] = GuardedPolicy(make_policy(name, kinematics=kin, **policy_options), kin)
+        arms[side].reset(obs[side])
+    return arms
+
+
+def map_in_processes(fn: Callable[[T], R], specs: list[T], workers: int) -> list[R]:
+    """`fn` over the specs, in order, in up to `workers` spawned processes (in this one for a
+    single worker or spec)."""
+    if workers <= 1 or len(specs) == 1:
+        return [fn(s) for s in specs]
+    with mp.get_context("spawn").Pool(min(workers, len(specs))) as pool:
+        return pool.map(fn, specs, chunksize=1)
+
+
+def play_match(spec: MatchSpec) -> dict:
+    """One match; returns the simulation's report plus per-arm inference times."""
+    from airhockey_description.frames import Side
+    from airhockey_sim_bridge.sim.match import MatchConfig, MatchEnv
+
     env = MatchEnv(MatchConfig(steps=spec.steps), seed=spec.seed)
     obs = env.reset(seed=spec.seed)
-    arms = {}
-    for side, name in ((Side.LEFT, spec.left), (Side.RIGHT, spec.right)):
-        kin = ArmKinematics()
-        policy = make_policy(
-            name,
-            kinematics=kin,
-            seed=spec.seed,
-            match_steps=spec.steps,
-            deterministic=not spec.sample,
-        )
-        arms[side] = GuardedPolicy(policy, kin)
-        arms[side].reset(obs[side])
+    arms = guarded_arms(
+        obs,
+        spec.left,
+        spec.right,
+        seed=spec.seed,
+        match_steps=spec.steps,
+        deterministic=not spec.sample,
+    )
     times: dict[Side, list[float]] = {side: [] for side in Side}
     while True:
         commands, compute = {}, {}
@@ -111,11 +134,7 @@ def evaluate(
         MatchSpec(left, right, steps, seed + i, i, enforce_compute_time, sample)
         for i in range(matches)
     ]
-    if workers <= 1 or matches == 1:
-        reports = [play_match(s) for s in specs]
-    else:
-        with mp.get_context("spawn").Pool(min(workers, matches)) as pool:
-            reports = pool.map(play_match, specs, chunksize=1)
+    reports = map_in_processes(play_match, specs, workers)
     summary = summarise(left, right, reports)
     summary["steps"], summary["seed"] = steps, seed
     summary["compute_limit"] = enforce_compute_time

@@ -16,22 +16,25 @@ from dataclasses import dataclass
 import numpy as np
 from airhockey_description.frames import Side
 from airhockey_description.geometry import TABLE
+from airhockey_sim_bridge.sim.rules import RulesConfig
 
 RIM_MARGIN = 0.005  # m between the puck's edge and a rim
+FAR = TABLE.half_length - TABLE.puck_radius - RIM_MARGIN  # farthest spot from the centre line
+Y_MAX = TABLE.half_width - TABLE.puck_radius - RIM_MARGIN
 
 
 @dataclass(frozen=True)
 class CurriculumStarts:
     probability: float = 0.0  # share of rules placements replaced by a spot on the own half
-    min_centre_distance: float = 0.2  # m: the rules' own nearest start (clear of the stuck zone)
+    # m: the rules' own nearest start (clear of the stuck zone)
+    min_centre_distance: float = RulesConfig().start_x[0]
 
     def __post_init__(self) -> None:
         if not 0.0 <= self.probability <= 1.0:
             raise ValueError(f"curriculum start share must be in [0, 1], got {self.probability}")
-        far = TABLE.half_length - TABLE.puck_radius - RIM_MARGIN
-        if not TABLE.centre_zone <= self.min_centre_distance < far:
+        if not TABLE.centre_zone <= self.min_centre_distance < FAR:
             raise ValueError(
-                f"min_centre_distance must be in [{TABLE.centre_zone}, {far:.3f}) m, got "
+                f"min_centre_distance must be in [{TABLE.centre_zone}, {FAR:.3f}) m, got "
                 f"{self.min_centre_distance}"
             )
 
@@ -41,10 +44,8 @@ class CurriculumStarts:
 
     def spot(self, side: Side, rng: np.random.Generator) -> np.ndarray:
         """A uniform rest spot (world x, y) on `side`'s half."""
-        far = TABLE.half_length - TABLE.puck_radius - RIM_MARGIN
-        y_max = TABLE.half_width - TABLE.puck_radius - RIM_MARGIN
-        distance = rng.uniform(self.min_centre_distance, far)
-        return np.array([side.sign * distance, rng.uniform(-y_max, y_max)])
+        distance = rng.uniform(self.min_centre_distance, FAR)
+        return np.array([side.sign * distance, rng.uniform(-Y_MAX, Y_MAX)])
 
     def draw(self, side: Side, rng: np.random.Generator) -> np.ndarray | None:
         """The spot replacing this placement, or None (keep the rules' placement)."""
