@@ -30,3 +30,14 @@ def test_when_matches_is_zero_expect_exit_2_with_message(capsys):
 def test_when_planner_override_names_no_planner_field_expect_exit_2_with_message(capsys):
     assert main(["--matches", "1", "--steps", "10", "--planner", "no_such_knob=1"]) == 2
     assert "unknown PlannerConfig fields ['no_such_knob']" in capsys.readouterr().err
+
+
+def test_when_top_speed_is_asked_expect_aggressive_fastest_and_sideways_beyond_forward(capsys):
+    # The IK's velocity scale (aggressive 1.0, balanced 0.5, defensive 0.45) bounds every move;
+    # reaching forwards needs the slow shoulder and elbow, sideways mostly the base joint.
+    assert main(["--top-speed"]) == 0
+    speeds = json.loads(capsys.readouterr().out.strip().splitlines()[-1])["top_speed"]
+    for move in ("forward", "diagonal", "sideways"):
+        assert speeds["aggressive"][move] > speeds["balanced"][move] > speeds["defensive"][move]
+    for row in speeds.values():
+        assert 0.3 < row["forward"] < row["diagonal"] < row["sideways"] < 3.5

@@ -7,6 +7,7 @@
   python training/baseline_check.py --shots 40                          # goals per shot vs hold
   python training/baseline_check.py --saves 40                          # shots at its goal
   python training/baseline_check.py --fast-saves 30                     # faster and bank shots
+  python training/baseline_check.py --steep-saves 20                    # several rim bounces
 
 Each arm runs its policy and its own CommandGuard, as in deployment; the compute time of a step
 is policy.act + guard.step, measured per arm in wall time and in thread CPU time. The match is
@@ -358,6 +359,25 @@ def measure_fast_saves(n: int, seed: int) -> dict:
     return out
 
 
+def measure_steep_saves(n: int, seed: int) -> dict:
+    """Steep shots that bounce off both side rims on the way: from the far half at 2, 3 and
+    4 m/s, 50, 60 and 70 deg (+-5) off the table's long axis, either way; goals conceded per
+    cell (n shots each) by a holding mallet and by the baseline. Its predictor models each
+    bounce, and its errors grow with the number of bounces: does that open the goal?"""
+    out: dict = {"shots_per_cell": n}
+    for speed in (2.0, 3.0, 4.0):
+        for angle in (50.0, 60.0, 70.0):
+            rng = np.random.default_rng(seed)
+            shots = []
+            for _ in range(n):
+                start = np.array([rng.uniform(0.1, 0.6), rng.uniform(-0.35, 0.35)])
+                a = math.radians(angle + rng.uniform(-5.0, 5.0)) * rng.choice([-1.0, 1.0])
+                shots.append((start, speed * np.array([-math.cos(a), math.sin(a)])))
+            cell = f"{speed:.0f} m/s {angle:.0f} deg"
+            out[cell] = {kind: _defend(kind, shots, seed, 250)[0] for kind in ("hold", "baseline")}
+    return out
+
+
 def _defend(kind: str, shots: list, seed: int, steps: int) -> tuple[int, int]:
     """Play each (start, velocity) shot at the left goal, `kind` defending against hold:
     goals conceded and shots sent back over the centre line."""
@@ -445,6 +465,7 @@ def main() -> None:
     ap.add_argument("--aim", type=int, default=0, help="shots to fit the aim bias with")
     ap.add_argument("--saves", type=int, default=0, help="shots at the baseline's goal")
     ap.add_argument("--fast-saves", type=int, default=0, help="faster and bank shots, per band")
+    ap.add_argument("--steep-saves", type=int, default=0, help="shots off both rims, per cell")
     ap.add_argument("--noise", type=float, default=0.0, help="puck reading noise for --predictor")
     args = ap.parse_args()
     out: dict = {}
@@ -463,6 +484,9 @@ def main() -> None:
     if args.fast_saves:
         out["fast_saves"] = measure_fast_saves(args.fast_saves, args.seed)
         print(out["fast_saves"])
+    if args.steep_saves:
+        out["steep_saves"] = measure_steep_saves(args.steep_saves, args.seed)
+        print(out["steep_saves"])
     if args.predictor:
         out["predictor"] = measure_predictor(args.predictor, args.seed, args.noise)
         print(out["predictor"])

@@ -7,10 +7,13 @@ control steps against `--opponent`:
 
   python training/demonstrator_check.py --opponent hold --matches 10 --steps 3000
   python training/demonstrator_check.py --strategy aggressive --no-noise
+  python training/demonstrator_check.py --top-speed    # how fast each pipeline moves the mallet
 
 Reports goals, own fouls and penalty points per match for the learner's arm and the opponent,
 and the shots from rest: episodes whose puck starts on the learner's half, by how they ended
-(goal, own foul, other). The last stdout line is one JSON object.
+(goal, own foul, other). `--top-speed` instead measures the peak mallet speed each strategy's
+pipeline reaches on a step of its target, forwards, diagonally and sideways: what bounds the
+shots a demonstrator or a clone can play. The last stdout line is one JSON object.
 """
 
 from __future__ import annotations
@@ -23,6 +26,7 @@ import sys
 import numpy as np
 from airhockey_description.types import Strategy
 from airhockey_policy.agent.registry import make_policy
+from airhockey_policy.baseline.predictor import CONTROL_DT
 from airhockey_training.config import (
     DEMO_ACTIONS,
     STRATEGIES,
@@ -88,6 +92,36 @@ def check(
     return {"per_match": per_match, "wins": wins, "losses": losses, "shots_from_rest": shots}
 
 
+# Target steps (robot frame, from -> to) of the top-speed check: forwards along the table,
+# diagonally across it, sideways.
+SPEED_MOVES = {
+    "forward": ((0.7, 0.0), (1.36, 0.0)),
+    "diagonal": ((0.7, -0.3), (1.3, 0.3)),
+    "sideways": ((0.8, -0.4), (0.8, 0.4)),
+}
+
+
+def top_speeds(strategy: Strategy, settle: int = 40, steps: int = 60) -> dict[str, float]:
+    """Peak mallet speed (m/s, true state) per target step of SPEED_MOVES, the action moving
+    the EMA filter onto the target at once (`ActionFilter.invert`), no noise, opponent holding."""
+    config = EnvConfig(strategy=strategy, noise=dataclasses.replace(NoiseConfig(), enabled=False))
+    rival = make_policy("hold")
+    env = TrainingEnv(config, lambda: ("hold", rival), seed=0)
+    env.reset()
+    out = {}
+    for name, (start, end) in SPEED_MOVES.items():
+        for _ in range(settle):
+            env.step(env.filter.invert(np.array(start)).astype(np.float32))
+        last, peak = env.mallet_position(), 0.0
+        for _ in range(steps):
+            env.step(env.filter.invert(np.array(end)).astype(np.float32))
+            now = env.mallet_position()
+            peak = max(peak, float(np.hypot(*(now - last))) / CONTROL_DT)
+            last = now
+        out[name] = round(peak, 2)
+    return out
+
+
 def _own(env: TrainingEnv) -> tuple[int, int]:
     """The learner arm's goals and fouls so far in the match."""
     arm = env.report()["arms"][env.side.value]
@@ -118,7 +152,19 @@ def main(argv: list[str] | None = None) -> int:
         help="a PlannerConfig override of the demonstrator (TrainConfig.demo_planner), e.g. "
         "line_up_tolerance=0.08; repeatable",
     )
+    parser.add_argument(
+        "--top-speed", action="store_true", help="peak mallet speeds per strategy, no matches"
+    )
     args = parser.parse_args(argv)
+    if args.top_speed:
+        speeds = {name: top_speeds(Strategy[name.upper()]) for name in args.strategy or STRATEGIES}
+        for name, row in speeds.items():
+            print(
+                f"{name:10s} peak mallet speed (m/s): "
+                + ", ".join(f"{k} {v}" for k, v in row.items())
+            )
+        print(json.dumps({"top_speed": speeds, "moves": SPEED_MOVES}))
+        return 0
     error = argument_error((), matches=args.matches, steps=args.steps)
     if error is not None:
         print(f"demonstrator_check.py: {error}", file=sys.stderr)

@@ -201,3 +201,8 @@ class TrainingEnv:
 
     def report(self) -> dict:
         return self._match.report()
+
+    def mallet_position(self) -> np.ndarray:
+        """The learner's true (noise-free) mallet xy, robot frame: for measurements, not for
+        the agent, which sees only its noisy observation."""
+        return self._match.ee_position(self.side)[:2].copy()
