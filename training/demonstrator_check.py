@@ -50,6 +50,7 @@ def check(
     noise: bool,
     seed: int,
     planner: dict | None = None,
+    push: float = 0.0,
 ) -> dict:
     """Play `matches` demonstrator matches; sum the learner's and the opponent's figures."""
     totals = dict.fromkeys(("goals", "fouls", "penalty_points", "opp_goals", "opp_fouls"), 0.0)
@@ -63,7 +64,7 @@ def check(
         )
         rival = make_policy(opponent)  # one per match; each episode start resets it
         env = TrainingEnv(config, lambda rival=rival: (opponent, rival), seed=seed + match)
-        demo = BaselineDemonstrator(env, mode, planner)
+        demo = BaselineDemonstrator(env, mode, planner, push)
         obs, first = env.reset(), True
         from_rest, before = obs[PUCK_X] < 0.0, _own(env)
         for _ in range(steps):
@@ -153,6 +154,13 @@ def main(argv: list[str] | None = None) -> int:
         "line_up_tolerance=0.08; repeatable",
     )
     parser.add_argument(
+        "--push",
+        type=float,
+        default=0.0,
+        metavar="M",
+        help="TrainConfig.demo_push: slow pucks pushed by the memoryless rule, M m past the puck",
+    )
+    parser.add_argument(
         "--top-speed", action="store_true", help="peak mallet speeds per strategy, no matches"
     )
     args = parser.parse_args(argv)
@@ -170,7 +178,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"demonstrator_check.py: {error}", file=sys.stderr)
         return 2
     try:
-        config = apply_overrides(TrainConfig(), [f"demo_planner.{kv}" for kv in args.planner])
+        overrides = [f"demo_planner.{kv}" for kv in args.planner] + [f"demo_push={args.push}"]
+        config = apply_overrides(TrainConfig(), overrides)
         config.validate()
     except ValueError as exc:
         print(f"demonstrator_check.py: {exc}", file=sys.stderr)
@@ -186,6 +195,7 @@ def main(argv: list[str] | None = None) -> int:
             not args.no_noise,
             args.seed,
             config.demo_planner,
+            config.demo_push,
         )
         results[name] = result
         m = result["per_match"]
@@ -203,6 +213,7 @@ def main(argv: list[str] | None = None) -> int:
                 "opponent": args.opponent,
                 "noise": not args.no_noise,
                 "planner": config.demo_planner,
+                "push": config.demo_push,
                 "matches": args.matches,
                 "steps": args.steps,
                 "strategies": results,

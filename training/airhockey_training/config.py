@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -70,6 +71,10 @@ class TrainConfig:
     # 5 mm of the run-up point, a precision a clone does not reach, so its DAgger labels on the
     # clone's states would keep saying "line up" (training/runs/README.md, session 4).
     demo_planner: dict[str, Any] = field(default_factory=dict)
+    # > 0: where the demonstrator's baseline would SMASH or PREPARE a slow puck, it follows the
+    # memoryless push rule instead (pusher.py), driving its target this far (m) past the puck: a
+    # label a clone can match from one observation. 0 = the baseline's own line-up and strike.
+    demo_push: float = 0.0
     reward_shaping: float = 0.0  # potential-based shaping scale (shaping.py); 0 = sparse only
     # Share of puck placements replaced by a rest spot anywhere on the learner's half
     # (starts.py): corners and rims the rules' start area never produces. 0 = the rules' only.
@@ -109,6 +114,8 @@ class TrainConfig:
         )
         if unknown:
             raise ValueError(f"demo_planner: unknown PlannerConfig fields {unknown}")
+        if not (math.isfinite(self.demo_push) and 0.0 <= self.demo_push <= 0.5):
+            raise ValueError(f"demo_push must be in [0, 0.5] m, got {self.demo_push!r}")
         from airhockey_training.starts import CurriculumStarts
 
         CurriculumStarts(self.curriculum_starts)  # raises outside [0, 1]
