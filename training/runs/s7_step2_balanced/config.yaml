@@ -1,0 +1,105 @@
+strategy: balanced
+preset: cpu
+seed: 3
+device: cpu
+total_steps: 400000
+workers: 1
+backend: mp
+torch_threads: 1
+prefill_steps: 5000
+demo_steps: 20000
+expert_labels: true
+demo_action: target
+demo_planner:
+  line_up_tolerance: 0.15
+  line_up_speed: 0.5
+demo_push: 0.15
+reward_shaping: 0.5
+curriculum_starts: 0.25
+fixed_opponent: ''
+match_steps: 45000
+max_episode_steps: 3000
+dreamer_size: size1m
+dreamer:
+  train_ratio: 16.0
+  batch_size: 8
+  batch_length: 32
+  imag_horizon: 15
+  imag_last: 8
+  lr: 0.0001
+  warmup: 200
+  bc_scale: 1.0
+  replay_capacity: 1000000
+  replay_mem_gb: 2.0
+noise:
+  enabled: true
+  own_mallet_std: 0.0005
+  opponent_mallet_std: 0.01
+  puck_std: 0.002
+  puck_yaw_std: 0.002
+  action_std: 0.0005
+  tracking_hazard_rate: 5.0e-06
+  tracking_hold_steps:
+  - 2
+  - 4
+selfplay:
+  enabled: true
+  capacity: 26
+  snapshot_every_episodes: 200
+  prefill:
+  - runs/s6/step1/balanced/history/ep00000050
+  - runs/s6/step1/balanced/history/ep00000100
+  - runs/s6/step1/balanced/history/ep00000150
+  - runs/s6/step1/balanced/history/ep00000200
+  - runs/s6/step1/balanced/history/ep00000250
+  - runs/s6/step1/balanced/history/ep00000300
+  - runs/s6/step1/balanced/history/ep00000350
+  - runs/s6/step1/balanced/history/ep00000400
+  - runs/s6/step1/aggressive/history/ep00000050
+  - runs/s6/step1/aggressive/history/ep00000100
+  - runs/s6/step1/aggressive/history/ep00000150
+  - runs/s6/step1/aggressive/history/ep00000200
+  - runs/s6/step1/aggressive/history/ep00000250
+  - runs/s6/step1/aggressive/history/ep00000300
+  - runs/s6/step1/aggressive/history/ep00000350
+  - runs/s6/step1/aggressive/history/ep00000400
+  - runs/s6/step1/defensive/history/ep00000050
+  - runs/s6/step1/defensive/history/ep00000100
+  - runs/s6/step1/defensive/history/ep00000150
+  - runs/s6/step1/defensive/history/ep00000200
+  - runs/s6/step1/defensive/history/ep00000300
+  - runs/s6/step1/defensive/history/ep00000350
+  - runs/s6/step1/defensive/history/ep00000400
+  - runs/s6/step1/defensive/history/ep00000450
+  prefill_strategies:
+  - balanced
+  - balanced
+  - balanced
+  - balanced
+  - balanced
+  - balanced
+  - balanced
+  - balanced
+  - aggressive
+  - aggressive
+  - aggressive
+  - aggressive
+  - aggressive
+  - aggressive
+  - aggressive
+  - aggressive
+  - defensive
+  - defensive
+  - defensive
+  - defensive
+  - defensive
+  - defensive
+  - defensive
+  - defensive
+chunk_steps: 64
+save_replay: true
+checkpoint_every_s: 600.0
+sync_every_updates: 25
+history_every_episodes: 50
+log_every_steps: 1000
+score_window: 100
