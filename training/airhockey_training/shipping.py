@@ -128,7 +128,9 @@ def _cloning(config: dict) -> str:
     if not scale:
         return "off"
     labels = "DAgger labels on every step" if config.get("expert_labels") else "demo steps only"
-    return f"weight {scale}, {labels}, demo_action={config.get('demo_action')}"
+    push = config.get("demo_push", 0.0)
+    teacher = f", demo_push={push} (memoryless push labels for slow pucks)" if push else ""
+    return f"weight {scale}, {labels}, demo_action={config.get('demo_action')}{teacher}"
 
 
 def model_card(member: Member, evaluation: dict | None, command: str | None) -> str:
