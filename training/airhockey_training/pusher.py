@@ -27,14 +27,11 @@ class PushConfig:
 
 
 def push_target(
-    mallet: np.ndarray,
-    puck: np.ndarray,
-    config: PushConfig | None = None,
-    aim: np.ndarray | None = None,
+    mallet: np.ndarray, puck: np.ndarray, config: PushConfig | None = None
 ) -> np.ndarray:
-    """Mallet target (robot frame) that pushes `puck` towards `aim` (the opponent goal centre).
+    """Mallet target (robot frame) that pushes `puck` towards the opponent goal centre.
 
-    By where the mallet is relative to the line from the aim through the puck: level with or
+    By where the mallet is relative to the line from the goal centre through the puck: level with or
     ahead of the puck, go round it on the side the mallet is already on (first out beside it,
     then back past it, so the way round never crosses the puck); behind it but off the line,
     the line-up point just behind it; on the line behind it, drive through, `through` past the
@@ -42,8 +39,7 @@ def push_target(
     """
     c = config or PushConfig()
     mallet, puck = np.asarray(mallet, dtype=float), np.asarray(puck, dtype=float)
-    goal = np.array([GOAL_X, 0.0]) if aim is None else np.asarray(aim, dtype=float)
-    u = goal - puck
+    u = np.array([GOAL_X, 0.0]) - puck
     u /= max(float(np.hypot(*u)), 1e-9)
     normal = np.array([-u[1], u[0]])
     rel = mallet - puck

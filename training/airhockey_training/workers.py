@@ -248,7 +248,7 @@ class BaselineDemonstrator:
         from airhockey_policy.baseline.planner import PlannerConfig
         from airhockey_policy.baseline.tactics import Tactic
 
-        from airhockey_training.pusher import PushConfig
+        from airhockey_training.pusher import PushConfig, push_target
 
         self.env = env
         config = BaselineConfig(planner=PlannerConfig(**(planner or {})))
@@ -256,6 +256,7 @@ class BaselineDemonstrator:
         self._normalise = normalise
         self.mode = mode
         self._push = PushConfig(through=push) if push > 0.0 else None
+        self._push_target = push_target
         self._push_tactics = (Tactic.SMASH, Tactic.PREPARE)
 
     def act(self, obs: np.ndarray, is_first: np.ndarray) -> np.ndarray:
@@ -272,15 +273,14 @@ class BaselineDemonstrator:
         return action.astype(np.float32)[None]
 
     def _pushing(self, view: Any, fallback: np.ndarray) -> np.ndarray:
-        """The push rule's target from what the learner observes (its noisy readings); the
-        baseline's own target when a reading is unusable."""
-        from airhockey_training.pusher import push_target
-
-        q = np.asarray(view.joint_positions, dtype=float)
+        """The push rule's target from what the learner observes (its noisy readings: the
+        mallet the baseline just measured from them); the baseline's own target when a reading
+        is unusable."""
+        mallet = self.policy.measured_mallet
         puck = np.asarray(view.puck_position, dtype=float)[:2]
-        if q.shape != (7,) or not (np.all(np.isfinite(q)) and np.all(np.isfinite(puck))):
+        if mallet is None or not np.all(np.isfinite(puck)):
             return fallback
-        return push_target(self.env.kin.fk(q)[:2], puck, self._push)
+        return self._push_target(mallet, puck, self._push)
 
 
 class RandomActor:

@@ -59,6 +59,8 @@ class BaselinePolicy:
         self._swing_at: float | None = None  # path time at which a DEFEND swing starts
         self._slow_steps = 0
         self._last_mallet: np.ndarray | None = None
+        # The mallet xy read at the last act() (FK of its joint reading), None if unusable.
+        self.measured_mallet: np.ndarray | None = None
         self._mallet_speed = 0.0
 
     @property
@@ -81,10 +83,11 @@ class BaselinePolicy:
         self._shot = None
         self._swing_at = None
         self._last_mallet = None
+        self.measured_mallet = None
         self._mallet_speed = 0.0
 
     def act(self, obs: ArmObservation) -> MalletTargetCommand:
-        mallet = self._mallet(obs)
+        mallet = self.measured_mallet = self._mallet(obs)
         if mallet is None:  # unusable joint reading: keep the last target (the guard holds)
             return MalletTargetCommand(self._target.copy(), self.strategy)
         if self._last_mallet is not None:
