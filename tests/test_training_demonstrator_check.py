@@ -41,3 +41,22 @@ def test_when_top_speed_is_asked_expect_aggressive_fastest_and_sideways_beyond_f
         assert speeds["aggressive"][move] > speeds["balanced"][move] > speeds["defensive"][move]
     for row in speeds.values():
         assert 0.3 < row["forward"] < row["diagonal"] < row["sideways"] < 3.5
+
+
+def test_when_aggressive_demonstrator_serves_against_hold_expect_every_serve_scored(capsys):
+    # Resting pucks in the start area of the learner's half, hold in front of its goal: the
+    # demonstrator's straight shots get past a static goalkeeper from every one of these spots.
+    argv = ["--strategy", "aggressive", "--no-noise", "--serves", "3", "--serve-steps", "400"]
+    assert main(argv) == 0
+    report = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert report["serves"]["aggressive"] == {"goal": 3, "conceded": 0, "own_foul": 0, "none": 0}
+
+
+def test_when_serve_steps_is_zero_expect_exit_2_with_message(capsys):
+    assert main(["--serves", "2", "--serve-steps", "0"]) == 2
+    assert "--serves and --serve-steps must be >= 1" in capsys.readouterr().err
+
+
+def test_when_push_rule_names_no_push_field_expect_exit_2_with_message(capsys):
+    assert main(["--serves", "1", "--push", "0.1", "--push-rule", "aim_x=1"]) == 2
+    assert "unknown or misplaced PushConfig fields ['aim_x']" in capsys.readouterr().err

@@ -9,6 +9,19 @@ from airhockey_policy.hold import HoldPolicy
 from airhockey_training.env import EnvConfig, TrainingEnv
 
 
+def test_when_reset_is_given_a_puck_spot_expect_the_puck_there_at_rest_on_either_side():
+    spot = np.array([1.1, -0.2])  # the learner's robot frame: its own half
+    sides = set()
+    for seed in range(6):
+        env = TrainingEnv(EnvConfig(), lambda: ("hold", HoldPolicy()), seed=seed)
+        env.reset(puck_spot=spot)
+        view = env.learner_view
+        np.testing.assert_allclose(view.puck_position, spot, atol=0.01)  # observation noise
+        np.testing.assert_allclose(view.puck_velocity[:2], 0.0, atol=1e-9)
+        sides.add(env.side)
+    assert len(sides) == 2
+
+
 @pytest.mark.slow
 def test_when_puck_rests_until_a_foul_expect_terminal_episode_with_the_fouls_reward():
     env = TrainingEnv(

@@ -9,7 +9,7 @@ from airhockey_policy.baseline.planner import CONTACT_DISTANCE, GOAL_X
 from airhockey_policy.hold import HoldPolicy
 from airhockey_training.config import TrainConfig
 from airhockey_training.env import EnvConfig, TrainingEnv
-from airhockey_training.pusher import PushConfig, push_target
+from airhockey_training.pusher import RIM_Y, PushConfig, push_config, push_target
 from airhockey_training.starts import CurriculumStarts
 
 PUCK = np.array([1.0, 0.0])  # on the learner's half, straight in front of the opponent goal
@@ -65,6 +65,36 @@ def test_when_the_rule_is_followed_from_anywhere_expect_the_mallet_to_reach_the_
             mallet = mallet + step * min(1.0, 0.01 / max(np.hypot(*step), 1e-9))
             assert np.hypot(*(mallet - PUCK)) > CONTACT_DISTANCE
         assert target[0] > PUCK[0], f"never lined up, stuck at {mallet}"
+
+
+@pytest.mark.parametrize("puck_y", [0.2, -0.2])
+def test_when_bank_image_is_set_expect_the_push_aimed_at_the_goal_seen_in_the_far_rims(puck_y):
+    puck = np.array([1.0, puck_y])
+    aim = np.array([GOAL_X, -np.sign(puck_y) * 5.0 * RIM_Y])  # away from the puck's side
+    u = (aim - puck) / np.hypot(*(aim - puck))
+    target = push_target(puck - u * 0.12, puck, PushConfig(bank_image=5.0, through=0.3))
+    np.testing.assert_allclose(target, puck + 0.3 * u, atol=1e-12)
+
+
+def test_when_bank_image_is_four_expect_the_geometric_double_bank_of_the_goal_centre():
+    # Unfolding the two bounces: the goal centre mirrored in one rim, then in the other.
+    mirrored_once = 2.0 * RIM_Y - 0.0
+    mirrored_twice = 2.0 * (-RIM_Y) - mirrored_once
+    aim = PushConfig(bank_image=4.0).aim(np.array([1.0, 0.1]))
+    assert aim[1] == pytest.approx(mirrored_twice)
+
+
+def test_when_push_rule_names_an_unknown_field_expect_validation_error():
+    with pytest.raises(ValueError, match="no_such_field"):
+        TrainConfig(demo_push=0.1, demo_push_rule={"no_such_field": 1.0}).validate()
+    with pytest.raises(ValueError, match="through"):  # demo_push itself sets it
+        push_config(0.1, {"through": 0.2})
+
+
+@pytest.mark.parametrize("bad", [-0.2, float("inf")])
+def test_when_push_rule_value_is_negative_or_not_finite_expect_validation_error(bad):
+    with pytest.raises(ValueError, match="finite and >= 0"):
+        TrainConfig(demo_push=0.1, demo_push_rule={"behind": bad}).validate()
 
 
 @pytest.mark.parametrize("bad", [-0.1, float("nan"), 0.6])

@@ -8,6 +8,9 @@ control steps against `--opponent`:
   python training/demonstrator_check.py --opponent hold --matches 10 --steps 3000
   python training/demonstrator_check.py --strategy aggressive --no-noise
   python training/demonstrator_check.py --top-speed    # how fast each pipeline moves the mallet
+  python training/demonstrator_check.py --strategy aggressive --opponent baseline --push 0.3 \
+      --push-rule bank_image=5 --push-rule behind=0.2   # the double-bank teacher
+  python training/demonstrator_check.py --strategy aggressive --opponent baseline --serves 40
 
 Reports goals, own fouls and penalty points per match for the learner's arm and the opponent,
 and the shots from rest: episodes whose puck starts on the learner's half, by how they ended
@@ -24,9 +27,11 @@ import json
 import sys
 
 import numpy as np
+from airhockey_description.frames import BASE_OFFSET_X
 from airhockey_description.types import Strategy
 from airhockey_policy.agent.registry import make_policy
 from airhockey_policy.baseline.predictor import CONTROL_DT
+from airhockey_sim_bridge.sim.rules import RulesConfig
 from airhockey_training.config import (
     DEMO_ACTIONS,
     STRATEGIES,
@@ -51,6 +56,7 @@ def check(
     seed: int,
     planner: dict | None = None,
     push: float = 0.0,
+    push_rule: dict | None = None,
 ) -> dict:
     """Play `matches` demonstrator matches; sum the learner's and the opponent's figures."""
     totals = dict.fromkeys(("goals", "fouls", "penalty_points", "opp_goals", "opp_fouls"), 0.0)
@@ -64,7 +70,7 @@ def check(
         )
         rival = make_policy(opponent)  # one per match; each episode start resets it
         env = TrainingEnv(config, lambda rival=rival: (opponent, rival), seed=seed + match)
-        demo = BaselineDemonstrator(env, mode, planner, push)
+        demo = BaselineDemonstrator(env, mode, planner, push, push_rule)
         obs, first = env.reset(), True
         from_rest, before = obs[PUCK_X] < 0.0, _own(env)
         for _ in range(steps):
@@ -91,6 +97,61 @@ def check(
         losses += me["score"] < them["score"]
     per_match = {key: round(value / matches, 2) for key, value in totals.items()}
     return {"per_match": per_match, "wins": wins, "losses": losses, "shots_from_rest": shots}
+
+
+SERVE_OUTCOMES = ("goal", "conceded", "own_foul", "none")
+
+
+def serves(
+    strategy: Strategy,
+    mode: str,
+    opponent: str,
+    count: int,
+    steps: int,
+    noise: bool,
+    seed: int,
+    planner: dict | None = None,
+    push: float = 0.0,
+    push_rule: dict | None = None,
+) -> dict[str, int]:
+    """`count` serves: a resting puck in the rules' start area of the learner's half, played by
+    the demonstrator for up to `steps` control steps. How each ended: the learner's goal, a
+    goal conceded, its own foul, or none of these in time (the rally goes on). In matches of
+    3000 steps against the baseline the opening serve is often the only puck of the match."""
+    rules = RulesConfig()
+    rng = np.random.default_rng(seed)
+    config = EnvConfig(
+        strategy=strategy,
+        match_steps=10**9,
+        noise=dataclasses.replace(NoiseConfig(), enabled=noise),
+    )
+    rival = make_policy(opponent)
+    env = TrainingEnv(config, lambda: (opponent, rival), seed=seed)
+    demo = BaselineDemonstrator(env, mode, planner, push, push_rule)
+    out = dict.fromkeys(SERVE_OUTCOMES, 0)
+    for _ in range(count):
+        spot = (BASE_OFFSET_X - rng.uniform(*rules.start_x), rng.uniform(-1, 1) * rules.start_y)
+        obs, first = env.reset(puck_spot=np.array(spot)), True
+        before = (*_own(env), _goals(env, env.side.other))
+        outcome = "none"
+        for _ in range(steps):
+            step = env.step(demo.act(obs[None], np.array([first]))[0])
+            obs, first = step.obs, False
+            if step.is_last:
+                goals, fouls = _own(env)
+                conceded = _goals(env, env.side.other) > before[2]
+                outcome = (
+                    "goal"
+                    if goals > before[0]
+                    else "conceded"
+                    if conceded
+                    else "own_foul"
+                    if fouls > before[1]
+                    else "none"
+                )
+                break
+        out[outcome] += 1
+    return out
 
 
 # Target steps (robot frame, from -> to) of the top-speed check: forwards along the table,
@@ -121,6 +182,10 @@ def top_speeds(strategy: Strategy, settle: int = 40, steps: int = 60) -> dict[st
             last = now
         out[name] = round(peak, 2)
     return out
+
+
+def _goals(env: TrainingEnv, side) -> int:
+    return env.report()["arms"][side.value]["goals"]
 
 
 def _own(env: TrainingEnv) -> tuple[int, int]:
@@ -161,6 +226,23 @@ def main(argv: list[str] | None = None) -> int:
         help="TrainConfig.demo_push: slow pucks pushed by the memoryless rule, M m past the puck",
     )
     parser.add_argument(
+        "--push-rule",
+        action="append",
+        default=[],
+        metavar="K=V",
+        help="a PushConfig override of that rule (TrainConfig.demo_push_rule), e.g. "
+        "bank_image=5 (double-bank shots) or behind=0.2 (run-up); repeatable",
+    )
+    parser.add_argument(
+        "--serves",
+        type=int,
+        default=0,
+        metavar="N",
+        help="instead of matches: N resting pucks in the start area of the learner's half, "
+        "each played for up to --serve-steps; how they ended",
+    )
+    parser.add_argument("--serve-steps", type=int, default=500, help="control steps per serve")
+    parser.add_argument(
         "--top-speed", action="store_true", help="peak mallet speeds per strategy, no matches"
     )
     args = parser.parse_args(argv)
@@ -179,11 +261,35 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     try:
         overrides = [f"demo_planner.{kv}" for kv in args.planner] + [f"demo_push={args.push}"]
+        overrides += [f"demo_push_rule.{kv}" for kv in args.push_rule]
         config = apply_overrides(TrainConfig(), overrides)
         config.validate()
     except ValueError as exc:
         print(f"demonstrator_check.py: {exc}", file=sys.stderr)
         return 2
+    if args.serves:
+        error = argument_error((), **{"serves": args.serves, "serve-steps": args.serve_steps})
+        if error is not None:
+            print(f"demonstrator_check.py: {error}", file=sys.stderr)
+            return 2
+        rows = {}
+        for name in args.strategy or STRATEGIES:
+            rows[name] = serves(
+                Strategy[name.upper()],
+                args.mode,
+                args.opponent,
+                args.serves,
+                args.serve_steps,
+                not args.no_noise,
+                args.seed,
+                config.demo_planner,
+                config.demo_push,
+                config.demo_push_rule,
+            )
+            print(f"{name:10s} {args.serves} serves vs {args.opponent}: {rows[name]}", flush=True)
+        summary = {"push": config.demo_push, "push_rule": config.demo_push_rule, "mode": args.mode}
+        print(json.dumps({"serves": rows, "opponent": args.opponent, **summary}))
+        return 0
     results = {}
     for name in args.strategy or STRATEGIES:
         result = check(
@@ -196,6 +302,7 @@ def main(argv: list[str] | None = None) -> int:
             args.seed,
             config.demo_planner,
             config.demo_push,
+            config.demo_push_rule,
         )
         results[name] = result
         m = result["per_match"]
@@ -214,6 +321,7 @@ def main(argv: list[str] | None = None) -> int:
                 "noise": not args.no_noise,
                 "planner": config.demo_planner,
                 "push": config.demo_push,
+                "push_rule": config.demo_push_rule,
                 "matches": args.matches,
                 "steps": args.steps,
                 "strategies": results,

@@ -75,6 +75,9 @@ class TrainConfig:
     # memoryless push rule instead (pusher.py), driving its target this far (m) past the puck: a
     # label a clone can match from one observation. 0 = the baseline's own line-up and strike.
     demo_push: float = 0.0
+    # PushConfig overrides of that rule (pusher.py), e.g. {"bank_image": 5.0, "behind": 0.2}:
+    # double-bank shots from a 0.2 m run-up, the one kind of shot found to beat the baseline.
+    demo_push_rule: dict[str, Any] = field(default_factory=dict)
     reward_shaping: float = 0.0  # potential-based shaping scale (shaping.py); 0 = sparse only
     # Share of puck placements replaced by a rest spot anywhere on the learner's half
     # (starts.py): corners and rims the rules' start area never produces. 0 = the rules' only.
@@ -116,6 +119,9 @@ class TrainConfig:
             raise ValueError(f"demo_planner: unknown PlannerConfig fields {unknown}")
         if not (math.isfinite(self.demo_push) and 0.0 <= self.demo_push <= 0.5):
             raise ValueError(f"demo_push must be in [0, 0.5] m, got {self.demo_push!r}")
+        from airhockey_training.pusher import push_config
+
+        push_config(self.demo_push, self.demo_push_rule)  # raises on unknown or bad fields
         from airhockey_training.starts import CurriculumStarts
 
         CurriculumStarts(self.curriculum_starts)  # raises outside [0, 1]
@@ -164,7 +170,7 @@ def _dataclass_type(f: dataclasses.Field) -> type | None:
 
 # Dict sections whose keys are checked by validate() (DreamerConfig, PlannerConfig fields)
 # rather than by the override, so any of their fields can be set when the default is empty.
-OPEN_SECTIONS = ("dreamer", "demo_planner")
+OPEN_SECTIONS = ("dreamer", "demo_planner", "demo_push_rule")
 
 
 def apply_overrides(config: TrainConfig, overrides: list[str]) -> TrainConfig:

@@ -113,8 +113,10 @@ class TrainingEnv:
 
     # -- episodes ----------------------------------------------------------------------------
 
-    def reset(self) -> np.ndarray:
-        """Begin an episode (a new match first if the last one ended); returns the first obs."""
+    def reset(self, puck_spot: np.ndarray | None = None) -> np.ndarray:
+        """Begin an episode (a new match first if the last one ended); returns the first obs.
+        `puck_spot` (x, y in the learner's robot frame) puts the episode's puck there at rest:
+        for measurements that start from chosen serves."""
         # The puck was just placed (a new match, or the last episode ended at a reset): a
         # curriculum spot may replace it; a truncated episode's puck plays on where it is.
         placed = self._match_over or self._obs is None or not self._truncated
@@ -122,6 +124,9 @@ class TrainingEnv:
             self._new_match()
         assert self._obs is not None
         spot = self.config.starts.draw(self.side, self._starts_rng) if placed else None
+        if puck_spot is not None:
+            robot = np.array([puck_spot[0], puck_spot[1], 0.0], dtype=float)
+            spot = BASE_FRAMES[self.side].to_world(robot)[:2]
         if spot is not None:
             self._obs = self._match.place_puck(spot)
             self._learner_obs = self._obs[self.side]

@@ -6,14 +6,25 @@ does not show. A clone of it averages those labels and shadows the resting puck 
 hitting it, which is where its own fouls come from (training/runs/README.md, sessions 4 and 6).
 This rule's target is a function of the mallet and puck positions alone, so a clone can match it
 from what it observes. The demonstrator uses it only where the baseline would SMASH or PREPARE.
+
+`bank_image` aims the push at the goal seen in the side rims instead: a double bank. Against the
+baseline, straight and single-bank shots never score (`baseline_check.py --fast-saves`), but a
+double bank whose second bounce lands about its defend line is not defended (the predicted
+crossing lies at the rim, outside the DEFEND window) and slides in behind its READY mallet
+(`baseline_check.py --bank-goals`, `strike_search.py`; training/runs/README.md, session 8).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
+from dataclasses import dataclass, fields
+from typing import Any
 
 import numpy as np
+from airhockey_description.geometry import TABLE
 from airhockey_policy.baseline.planner import CONTACT_DISTANCE, GOAL_X
+
+RIM_Y = TABLE.half_width - TABLE.puck_radius  # puck centre against a side rim, robot frame
 
 
 @dataclass(frozen=True)
@@ -24,14 +35,40 @@ class PushConfig:
     line_width: float = 0.025  # off the push line by at most this much counts as on it
     behind: float = 0.03  # gap between mallet and puck at the line-up point
     around: float = 0.03  # gap kept beside the puck while going round it
+    # 0: aim at the goal centre. > 0: at the goal's image `bank_image` x RIM_Y off the table's
+    # axis, on the side away from the puck: 4 is the geometric image of a double bank; the
+    # rims' restitution flattens each bounce, so a larger value aims steeper to compensate.
+    bank_image: float = 0.0
+
+    def aim(self, puck: np.ndarray) -> np.ndarray:
+        """Where the push is aimed at (robot frame) for a puck at `puck`."""
+        if self.bank_image <= 0.0:
+            return np.array([GOAL_X, 0.0])
+        away = -1.0 if puck[1] > 0.0 else 1.0
+        return np.array([GOAL_X, away * self.bank_image * RIM_Y])
+
+
+def push_config(through: float, overrides: dict[str, Any] | None = None) -> PushConfig:
+    """The rule of `TrainConfig.demo_push` (`through`) and `demo_push_rule` (other fields)."""
+    overrides = dict(overrides or {})
+    unknown = sorted(set(overrides) - ({f.name for f in fields(PushConfig)} - {"through"}))
+    if unknown:
+        raise ValueError(f"demo_push_rule: unknown or misplaced PushConfig fields {unknown}")
+    config = PushConfig(through=through, **overrides)
+    values = [getattr(config, f.name) for f in fields(PushConfig)]
+    if not all(isinstance(v, (int, float)) and math.isfinite(v) and v >= 0.0 for v in values):
+        raise ValueError(
+            f"demo_push_rule: every PushConfig field must be finite and >= 0: {config}"
+        )
+    return config
 
 
 def push_target(
     mallet: np.ndarray, puck: np.ndarray, config: PushConfig | None = None
 ) -> np.ndarray:
-    """Mallet target (robot frame) that pushes `puck` towards the opponent goal centre.
+    """Mallet target (robot frame) that pushes `puck` towards the aim (`PushConfig.aim`).
 
-    By where the mallet is relative to the line from the goal centre through the puck: level with or
+    By where the mallet is relative to the line from the aim through the puck: level with or
     ahead of the puck, go round it on the side the mallet is already on (first out beside it,
     then back past it, so the way round never crosses the puck); behind it but off the line,
     the line-up point just behind it; on the line behind it, drive through, `through` past the
@@ -39,7 +76,7 @@ def push_target(
     """
     c = config or PushConfig()
     mallet, puck = np.asarray(mallet, dtype=float), np.asarray(puck, dtype=float)
-    u = np.array([GOAL_X, 0.0]) - puck
+    u = c.aim(puck) - puck
     u /= max(float(np.hypot(*u)), 1e-9)
     normal = np.array([-u[1], u[0]])
     rel = mallet - puck

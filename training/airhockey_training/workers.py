@@ -116,7 +116,11 @@ class EnvWorker:
         self._actor: Any = None
         self._actor_version = -1
         self._demonstrator = BaselineDemonstrator(
-            self.env, config.demo_action, config.demo_planner, config.demo_push
+            self.env,
+            config.demo_action,
+            config.demo_planner,
+            config.demo_push,
+            config.demo_push_rule,
         )
         self._episode_demo = False  # the demonstrator plays the current episode
         self._seed = seed
@@ -234,7 +238,8 @@ class BaselineDemonstrator:
     action that moves the filter onto it at once (`"inverse"`, `ActionFilter.invert`).
     `planner`: PlannerConfig overrides for this baseline only (`TrainConfig.demo_planner`).
     `push` > 0: where the baseline would SMASH or PREPARE a slow puck, the memoryless push rule
-    (`pusher.push_target`, driving `push` m past the puck) gives the target instead."""
+    (`pusher.push_target`, driving `push` m past the puck) gives the target instead;
+    `push_rule`: that rule's other PushConfig fields (`TrainConfig.demo_push_rule`)."""
 
     def __init__(
         self,
@@ -242,20 +247,21 @@ class BaselineDemonstrator:
         mode: str = "inverse",
         planner: dict[str, Any] | None = None,
         push: float = 0.0,
+        push_rule: dict[str, Any] | None = None,
     ) -> None:
         from airhockey_policy.agent.action import normalise
         from airhockey_policy.baseline.agent import BaselineConfig, BaselinePolicy
         from airhockey_policy.baseline.planner import PlannerConfig
         from airhockey_policy.baseline.tactics import Tactic
 
-        from airhockey_training.pusher import PushConfig, push_target
+        from airhockey_training.pusher import push_config, push_target
 
         self.env = env
         config = BaselineConfig(planner=PlannerConfig(**(planner or {})))
         self.policy = BaselinePolicy(env.kin, config)
         self._normalise = normalise
         self.mode = mode
-        self._push = PushConfig(through=push) if push > 0.0 else None
+        self._push = push_config(push, push_rule) if push > 0.0 else None
         self._push_target = push_target
         self._push_tactics = (Tactic.SMASH, Tactic.PREPARE)
 
