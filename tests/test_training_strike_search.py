@@ -6,7 +6,16 @@ import json
 
 import numpy as np
 import pytest
-from strike_search import HOLD_STEPS, WAYPOINTS, Serve, main, plan_actions, play_plan, serve_spots
+from strike_search import (
+    HOLD_STEPS,
+    WAYPOINTS,
+    Serve,
+    main,
+    plan_actions,
+    play_plan,
+    serve_spots,
+    start,
+)
 
 
 def test_when_plan_values_are_out_of_range_expect_targets_clipped_and_holds_bounded():
@@ -47,3 +56,16 @@ def test_when_search_runs_against_hold_expect_a_scoring_strike_found(capsys):
     report = json.loads(capsys.readouterr().out.strip().splitlines()[-1])["strike_search"]
     assert report["serves"] == 1 and report["rows"][0]["rollouts"] == 64
     assert report["serves_with_goals"] == 1
+
+
+@pytest.mark.slow
+def test_when_rally_is_one_expect_the_search_to_start_at_the_opponents_return():
+    # The demonstrator serves, the baseline sends the puck back: the start state has the puck
+    # just over the centre line on the learner's half, coming towards it.
+    spot = serve_spots(1, seed=0)[0]
+    env = start(Serve("aggressive", "baseline", spot, seed=0, iterations=1, population=1, rally=1))
+    assert env is not None
+    view = env.learner_view
+    assert 1.3 < view.puck_position[0] <= 1.51
+    assert view.puck_velocity[0] < -0.3
+    assert view.step > 50  # the serve and its return were played first

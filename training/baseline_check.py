@@ -8,6 +8,7 @@
   python training/baseline_check.py --saves 40                          # shots at its goal
   python training/baseline_check.py --fast-saves 30                     # faster and bank shots
   python training/baseline_check.py --steep-saves 20                    # several rim bounces
+  python training/baseline_check.py --bank-goals 10                     # on-target steep shots
 
 Each arm runs its policy and its own CommandGuard, as in deployment; the compute time of a step
 is policy.act + guard.step, measured per arm in wall time and in thread CPU time. The match is
@@ -378,6 +379,29 @@ def measure_steep_saves(n: int, seed: int) -> dict:
     return out
 
 
+def measure_bank_goals(starts: int, seed: int, speeds: tuple[float, ...] = (2.0, 3.0)) -> dict:
+    """Which steep shots get past the baseline? From `starts` spots on the far half, at each
+    speed, every angle of 40-66 deg (2 deg apart) off the table's long axis, either way: first
+    the shots a holding mallet concedes (they reach the goal: mostly double banks), then how
+    many of those the baseline concedes too. `--steep-saves` draws angles at random instead;
+    this asks what share of the shots that are on target it fails to stop."""
+    rng = np.random.default_rng(seed)
+    points = [np.array([rng.uniform(0.15, 0.6), rng.uniform(-0.3, 0.3)]) for _ in range(starts)]
+    angles = np.radians(np.arange(40.0, 67.0, 2.0))
+    out: dict = {"starts": starts, "angles_deg": "40-66 step 2, either way"}
+    for speed in speeds:
+        shots = [
+            (p, speed * np.array([-math.cos(a), sign * math.sin(a)]))
+            for p in points
+            for a in angles
+            for sign in (1.0, -1.0)
+        ]
+        on_target = [shot for shot in shots if _defend("hold", [shot], seed, 300)[0]]
+        beaten = sum(_defend("baseline", [shot], seed, 300)[0] for shot in on_target)
+        out[f"{speed:.0f} m/s"] = {"shots": len(shots), "hold": len(on_target), "baseline": beaten}
+    return out
+
+
 def _defend(kind: str, shots: list, seed: int, steps: int) -> tuple[int, int]:
     """Play each (start, velocity) shot at the left goal, `kind` defending against hold:
     goals conceded and shots sent back over the centre line."""
@@ -466,6 +490,7 @@ def main() -> None:
     ap.add_argument("--saves", type=int, default=0, help="shots at the baseline's goal")
     ap.add_argument("--fast-saves", type=int, default=0, help="faster and bank shots, per band")
     ap.add_argument("--steep-saves", type=int, default=0, help="shots off both rims, per cell")
+    ap.add_argument("--bank-goals", type=int, default=0, help="starts of on-target steep shots")
     ap.add_argument("--noise", type=float, default=0.0, help="puck reading noise for --predictor")
     args = ap.parse_args()
     out: dict = {}
@@ -487,6 +512,9 @@ def main() -> None:
     if args.steep_saves:
         out["steep_saves"] = measure_steep_saves(args.steep_saves, args.seed)
         print(out["steep_saves"])
+    if args.bank_goals:
+        out["bank_goals"] = measure_bank_goals(args.bank_goals, args.seed)
+        print(out["bank_goals"])
     if args.predictor:
         out["predictor"] = measure_predictor(args.predictor, args.seed, args.noise)
         print(out["predictor"])

@@ -1,6 +1,7 @@
 """Can any strike through a strategy's pipeline score from a serve? A cross-entropy search.
 
   python training/strike_search.py --strategy aggressive --opponent baseline --serves 10
+  python training/strike_search.py --rally 1      # from the puck's first return instead
 
 The question behind it: the learned agents never score against the baseline, and hand-made
 shots (`baseline_check.py --fast-saves`, `--steep-saves`) say straight and single-bank shots
@@ -11,6 +12,10 @@ corner; it is played through the strategy's whole pipeline (EMA filter, workspac
 scale, guard), without noise, against the opponent for `HORIZON` steps. The cross-entropy
 method keeps the best eighth of each population. Its objective: 10 for a goal, plus the
 furthest the puck got past the opponent mallet (m, along the table), so near misses guide it.
+
+With `--rally K` the search starts later: from each serve the baseline demonstrator plays the
+learner's arm until the opponent has sent the puck back over the centre line K times (the
+states of a rally, a moving puck and an opponent out of its ready pose), then the plan begins.
 
 Per serve it prints the best objective and how many of the rollouts scored; a serve with goals
 proves a scoring strike exists there (replay `best_plan` to see it). The last stdout line is
@@ -35,11 +40,13 @@ from airhockey_sim_bridge.sim.rules import RulesConfig
 from airhockey_training.config import STRATEGIES, NoiseConfig
 from airhockey_training.env import EnvConfig, TrainingEnv
 from airhockey_training.evaluation import argument_error, map_in_processes
+from airhockey_training.workers import BaselineDemonstrator
 
 WAYPOINTS = 4  # targets per plan
 HOLD_STEPS = (1, 25)  # control steps each target is held
 HORIZON = 160  # control steps a rollout lasts at most (3.2 s)
 SETTLE = 15  # steps at the home corner before the plan starts (the opponent gets ready)
+RALLY_STEPS = 3000  # at most this long to reach the rally's start state
 HOME = np.array([-1.0, 0.0])  # normalised action: the back of the workspace, centred
 GOAL_BONUS = 10.0
 
@@ -52,6 +59,7 @@ class Serve:
     seed: int
     iterations: int
     population: int
+    rally: int = 0  # returns by the opponent, played by the demonstrator, before the plan
 
 
 def serve_spots(count: int, seed: int) -> list[tuple[float, float]]:
@@ -72,8 +80,8 @@ def plan_actions(theta: np.ndarray) -> list[np.ndarray]:
     return actions
 
 
-def play_plan(serve: Serve, theta: np.ndarray) -> tuple[float, bool]:
-    """One rollout of a plan from the serve: (objective, scored)."""
+def start(serve: Serve) -> TrainingEnv | None:
+    """A fresh, seeded environment in the serve's start state (None: the rally ended first)."""
     config = EnvConfig(
         strategy=Strategy[serve.strategy.upper()],
         match_steps=10**6,
@@ -81,9 +89,31 @@ def play_plan(serve: Serve, theta: np.ndarray) -> tuple[float, bool]:
     )
     rival = make_policy(serve.opponent)
     env = TrainingEnv(config, lambda: (serve.opponent, rival), seed=serve.seed)
-    env.reset(puck_spot=np.array(serve.spot))
-    for _ in range(SETTLE):
-        env.step(HOME)
+    obs = env.reset(puck_spot=np.array(serve.spot))
+    if serve.rally == 0:
+        for _ in range(SETTLE):
+            env.step(HOME)
+        return env
+    demo, first, returns = BaselineDemonstrator(env, "inverse"), True, 0
+    before = float(env.learner_view.puck_position[0])
+    for _ in range(RALLY_STEPS):
+        out = env.step(demo.act(obs[None], np.array([first]))[0])
+        obs, first = out.obs, False
+        if out.is_last:
+            return None
+        now = float(env.learner_view.puck_position[0])
+        returns += int(before > BASE_OFFSET_X >= now)  # crossed into the learner's half
+        if returns == serve.rally:
+            return env
+        before = now
+    return None
+
+
+def play_plan(serve: Serve, theta: np.ndarray) -> tuple[float, bool]:
+    """One rollout of a plan from the serve: (objective, scored)."""
+    env = start(serve)
+    if env is None:
+        raise ValueError(f"serve {serve.spot}: the rally ended before return {serve.rally}")
     actions = plan_actions(theta)
     goals = env.report()["arms"][env.side.value]["goals"]
     furthest = -np.inf
@@ -99,6 +129,8 @@ def play_plan(serve: Serve, theta: np.ndarray) -> tuple[float, bool]:
 
 def search(serve: Serve) -> dict:
     """Cross-entropy search over plans for one serve."""
+    if start(serve) is None:
+        return {"spot": [round(v, 4) for v in serve.spot], "skipped": "no such rally state"}
     rng = np.random.default_rng(serve.seed)
     mean = np.tile([0.0, 0.0, 10.0], WAYPOINTS)
     std = np.tile([0.6, 0.6, 6.0], WAYPOINTS)
@@ -132,6 +164,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--serves", type=int, default=10, help="rest spots searched")
     parser.add_argument("--iterations", type=int, default=10, help="cross-entropy iterations")
     parser.add_argument("--population", type=int, default=64, help="plans per iteration")
+    parser.add_argument(
+        "--rally", type=int, default=0, metavar="K", help="start at the opponent's K-th return"
+    )
     parser.add_argument("--seed", type=int, default=0, help="spots and search noise")
     parser.add_argument("--workers", type=int, default=2, help="processes, one serve each")
     args = parser.parse_args(argv)
@@ -146,7 +181,15 @@ def main(argv: list[str] | None = None) -> int:
         print(f"strike_search.py: {error}", file=sys.stderr)
         return 2
     specs = [
-        Serve(args.strategy, args.opponent, spot, args.seed + i, args.iterations, args.population)
+        Serve(
+            args.strategy,
+            args.opponent,
+            spot,
+            args.seed + i,
+            args.iterations,
+            args.population,
+            args.rally,
+        )
         for i, spot in enumerate(serve_spots(args.serves, args.seed))
     ]
     print(
@@ -156,16 +199,20 @@ def main(argv: list[str] | None = None) -> int:
     )
     start = time.perf_counter()
     rows = map_in_processes(search, specs, args.workers)
+    skipped = [row for row in rows if "skipped" in row]
+    rows = [row for row in rows if "skipped" not in row]
     for row in rows:
         print(
             f"serve at ({row['spot'][0]:.2f}, {row['spot'][1]:+.2f}): best {row['best']:.3f}, "
             f"{row['goals']} goals in {row['rollouts']} rollouts"
         )
     with_goals = sum(row["goals"] > 0 for row in rows)
-    print(f"{with_goals} of {len(rows)} serves have a scoring strike")
+    print(f"{with_goals} of {len(rows)} serves have a scoring strike ({len(skipped)} skipped)")
     summary = {
         "strategy": args.strategy,
         "opponent": args.opponent,
+        "rally": args.rally,
+        "skipped": len(skipped),
         "serves_with_goals": with_goals,
         "serves": len(rows),
         "wall_s": round(time.perf_counter() - start, 1),
