@@ -25,6 +25,7 @@ import argparse
 import dataclasses
 import json
 import sys
+from dataclasses import dataclass
 
 import numpy as np
 from airhockey_description.frames import BASE_OFFSET_X
@@ -46,31 +47,49 @@ from airhockey_training.workers import BaselineDemonstrator
 PUCK_X = 8  # observation index of the oldest stacked puck x (robot frame, < 0: own half)
 
 
+@dataclass(frozen=True)
+class Teacher:
+    """The demonstrator's settings: TrainConfig's demo_action, demo_planner, demo_push and
+    demo_push_rule."""
+
+    mode: str = "target"
+    planner: dict | None = None
+    push: float = 0.0
+    push_rule: dict | None = None
+
+
+def _demonstrated(
+    strategy: Strategy, teacher: Teacher, opponent: str, match_steps: int, noise: bool, seed: int
+) -> tuple[TrainingEnv, BaselineDemonstrator]:
+    """A training env against `opponent` (a fresh policy, reset at each episode start) and the
+    demonstrator that plays its learner arm."""
+    config = EnvConfig(
+        strategy=strategy,
+        match_steps=match_steps,
+        noise=dataclasses.replace(NoiseConfig(), enabled=noise),
+    )
+    rival = make_policy(opponent)
+    env = TrainingEnv(config, lambda: (opponent, rival), seed=seed)
+    demo = BaselineDemonstrator(env, teacher.mode, teacher.planner, teacher.push, teacher.push_rule)
+    return env, demo
+
+
 def check(
     strategy: Strategy,
-    mode: str,
+    teacher: Teacher,
     opponent: str,
     matches: int,
     steps: int,
     noise: bool,
     seed: int,
-    planner: dict | None = None,
-    push: float = 0.0,
-    push_rule: dict | None = None,
 ) -> dict:
     """Play `matches` demonstrator matches; sum the learner's and the opponent's figures."""
     totals = dict.fromkeys(("goals", "fouls", "penalty_points", "opp_goals", "opp_fouls"), 0.0)
     wins = losses = 0
     shots = {"goal": 0, "own_foul": 0, "other": 0}
     for match in range(matches):
-        config = EnvConfig(
-            strategy=strategy,
-            match_steps=steps + 1,  # the report is read after `steps`: the match still on
-            noise=dataclasses.replace(NoiseConfig(), enabled=noise),
-        )
-        rival = make_policy(opponent)  # one per match; each episode start resets it
-        env = TrainingEnv(config, lambda rival=rival: (opponent, rival), seed=seed + match)
-        demo = BaselineDemonstrator(env, mode, planner, push, push_rule)
+        # `steps` + 1: the report is read after `steps`, with the match still on
+        env, demo = _demonstrated(strategy, teacher, opponent, steps + 1, noise, seed + match)
         obs, first = env.reset(), True
         from_rest, before = obs[PUCK_X] < 0.0, _own(env)
         for _ in range(steps):
@@ -104,30 +123,19 @@ SERVE_OUTCOMES = ("goal", "conceded", "own_foul", "none")
 
 def serves(
     strategy: Strategy,
-    mode: str,
+    teacher: Teacher,
     opponent: str,
     count: int,
     steps: int,
     noise: bool,
     seed: int,
-    planner: dict | None = None,
-    push: float = 0.0,
-    push_rule: dict | None = None,
 ) -> dict[str, int]:
     """`count` serves: a resting puck in the rules' start area of the learner's half, played by
     the demonstrator for up to `steps` control steps. How each ended: the learner's goal, a
-    goal conceded, its own foul, or none of these in time (the rally goes on). In matches of
-    3000 steps against the baseline the opening serve is often the only puck of the match."""
+    goal conceded, its own foul, or none of these in time (the rally goes on)."""
     rules = RulesConfig()
     rng = np.random.default_rng(seed)
-    config = EnvConfig(
-        strategy=strategy,
-        match_steps=10**9,
-        noise=dataclasses.replace(NoiseConfig(), enabled=noise),
-    )
-    rival = make_policy(opponent)
-    env = TrainingEnv(config, lambda: (opponent, rival), seed=seed)
-    demo = BaselineDemonstrator(env, mode, planner, push, push_rule)
+    env, demo = _demonstrated(strategy, teacher, opponent, 10**9, noise, seed)
     out = dict.fromkeys(SERVE_OUTCOMES, 0)
     for _ in range(count):
         spot = (BASE_OFFSET_X - rng.uniform(*rules.start_x), rng.uniform(-1, 1) * rules.start_y)
@@ -267,6 +275,7 @@ def main(argv: list[str] | None = None) -> int:
     except ValueError as exc:
         print(f"demonstrator_check.py: {exc}", file=sys.stderr)
         return 2
+    teacher = Teacher(args.mode, config.demo_planner, config.demo_push, config.demo_push_rule)
     if args.serves:
         error = argument_error((), **{"serves": args.serves, "serve-steps": args.serve_steps})
         if error is not None:
@@ -276,15 +285,12 @@ def main(argv: list[str] | None = None) -> int:
         for name in args.strategy or STRATEGIES:
             rows[name] = serves(
                 Strategy[name.upper()],
-                args.mode,
+                teacher,
                 args.opponent,
                 args.serves,
                 args.serve_steps,
                 not args.no_noise,
                 args.seed,
-                config.demo_planner,
-                config.demo_push,
-                config.demo_push_rule,
             )
             print(f"{name:10s} {args.serves} serves vs {args.opponent}: {rows[name]}", flush=True)
         summary = {"push": config.demo_push, "push_rule": config.demo_push_rule, "mode": args.mode}
@@ -294,15 +300,12 @@ def main(argv: list[str] | None = None) -> int:
     for name in args.strategy or STRATEGIES:
         result = check(
             Strategy[name.upper()],
-            args.mode,
+            teacher,
             args.opponent,
             args.matches,
             args.steps,
             not args.no_noise,
             args.seed,
-            config.demo_planner,
-            config.demo_push,
-            config.demo_push_rule,
         )
         results[name] = result
         m = result["per_match"]
