@@ -146,3 +146,18 @@ def test_when_baseline_would_smash_expect_the_demonstrators_label_to_be_the_push
         out = env.step(action)
         obs, first = out.obs, False
     assert pushed > 20
+
+
+def test_when_a_run_used_a_bank_push_rule_expect_its_model_card_to_name_it():
+    from airhockey_training.shipping import _cloning
+
+    config = {
+        "dreamer": {"bc_scale": 1.0},
+        "expert_labels": True,
+        "demo_action": "target",
+        "demo_push": 0.3,
+        "demo_push_rule": {"bank_image": 5, "behind": 0.2},
+    }
+    text = _cloning(config)
+    assert "demo_push=0.3" in text and "demo_push_rule bank_image=5, behind=0.2" in text
+    assert "demo_push_rule" not in _cloning({**config, "demo_push_rule": {}})

@@ -128,8 +128,10 @@ def _cloning(config: dict) -> str:
     if not scale:
         return "off"
     labels = "DAgger labels on every step" if config.get("expert_labels") else "demo steps only"
-    push = config.get("demo_push", 0.0)
+    push, rule = config.get("demo_push", 0.0), config.get("demo_push_rule") or {}
     teacher = f", demo_push={push} (memoryless push labels for slow pucks)" if push else ""
+    if push and rule:
+        teacher += ", demo_push_rule " + ", ".join(f"{k}={v}" for k, v in sorted(rule.items()))
     return f"weight {scale}, {labels}, demo_action={config.get('demo_action')}{teacher}"
 
 
