@@ -56,3 +56,11 @@ def test_when_run_expect_the_summary_as_the_last_json_line(capsys):
     last = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     assert last["agent"] == "hold" and last["all"]["own_foul"] == 1
     assert len(last["trials"]) == 1
+
+
+@pytest.mark.slow
+def test_when_trial_is_a_serve_expect_a_start_area_spot_and_play_on_to_the_goal():
+    # The baseline serving against hold: past the centre line the trial goes on, to its goal.
+    trial = run_trial(TrialSpec("baseline", "hold", seed=2, limit_steps=500, serve=True))
+    assert in_start_area(trial["spot"])
+    assert trial["outcome"] == "scored"

@@ -6,6 +6,10 @@ the left arm against `opponent` on the right, the puck at rest at a curriculum s
 (`starts.CurriculumStarts.spot`) of the left half; it ends when the puck crosses the centre line
 (cleared), at the agent's foul, at a goal either way, at a stuck-puck reset (pushed into the
 centre zone and left there: no foul, but no clear either), or after `limit_steps` (other).
+
+A serve trial (`serve=True`) asks whether the agent scores from a serve instead: the puck rests
+at a spot of the rules' start area, and play goes on past the centre line until a goal either
+way, a foul of either side (`own_foul`, `opp_foul`), a stuck puck, or `limit_steps`.
 """
 
 from __future__ import annotations
@@ -13,11 +17,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from airhockey_sim_bridge.sim.rules import RulesConfig
+from airhockey_sim_bridge.sim.rules import Rules, RulesConfig
 
 from airhockey_training.evaluation import guarded_arms, map_in_processes
 
-OUTCOMES = ("cleared", "own_foul", "conceded", "scored", "stuck", "other")
+OUTCOMES = ("cleared", "own_foul", "opp_foul", "conceded", "scored", "stuck", "other")
 
 
 @dataclass(frozen=True)
@@ -27,6 +31,7 @@ class TrialSpec:
     seed: int
     limit_steps: int = 800  # past the 750-step (15 s) foul
     sample: bool = False
+    serve: bool = False  # a start-area spot; play on past the centre line
 
 
 def run_trial(spec: TrialSpec) -> dict:
@@ -37,7 +42,11 @@ def run_trial(spec: TrialSpec) -> dict:
 
     from airhockey_training.starts import CurriculumStarts
 
-    spot = CurriculumStarts(1.0).spot(Side.LEFT, np.random.default_rng([spec.seed, 11]))
+    rng = np.random.default_rng([spec.seed, 11])
+    if spec.serve:
+        spot = Rules().start_position(Side.LEFT, rng)
+    else:
+        spot = CurriculumStarts(1.0).spot(Side.LEFT, rng)
     env = MatchEnv(MatchConfig(steps=spec.limit_steps), seed=spec.seed)
     obs = env.reset(seed=spec.seed, puck_position=spot)
     arms = guarded_arms(
@@ -51,9 +60,11 @@ def run_trial(spec: TrialSpec) -> dict:
             outcome = "scored" if events.goal_by is Side.LEFT else "conceded"
         elif events.foul_by is Side.LEFT:
             outcome = "own_foul"
+        elif events.foul_by is Side.RIGHT:
+            outcome = "opp_foul"
         elif events.reset_reason is ResetReason.STUCK:
             outcome = "stuck"
-        elif events.reset_reason is None and result.puck_world.position[0] > 0.0:
+        elif events.reset_reason is None and result.puck_world.position[0] > 0.0 and not spec.serve:
             outcome = "cleared"
         elif events.reset_reason is None and not events.match_over:
             continue
@@ -85,7 +96,16 @@ def summarise(trials: list[dict]) -> dict:
 
 
 def clearing_trials(
-    agent: str, opponent: str, trials: int, seed: int = 0, workers: int = 1, sample: bool = False
+    agent: str,
+    opponent: str,
+    trials: int,
+    seed: int = 0,
+    workers: int = 1,
+    sample: bool = False,
+    serve: bool = False,
+    limit_steps: int = 800,
 ) -> list[dict]:
-    specs = [TrialSpec(agent, opponent, seed + i, sample=sample) for i in range(trials)]
+    specs = [
+        TrialSpec(agent, opponent, seed + i, limit_steps, sample, serve) for i in range(trials)
+    ]
     return map_in_processes(run_trial, specs, workers)
