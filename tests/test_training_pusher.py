@@ -91,6 +91,11 @@ def test_when_push_rule_names_an_unknown_field_expect_validation_error():
         push_config(0.1, {"through": 0.2})
 
 
+def test_when_push_rule_is_set_without_demo_push_expect_validation_error():
+    with pytest.raises(ValueError, match="no effect unless demo_push > 0"):
+        TrainConfig(demo_push_rule={"bank_image": 5.0}).validate()
+
+
 @pytest.mark.parametrize("bad", [-0.2, float("inf")])
 def test_when_push_rule_value_is_negative_or_not_finite_expect_validation_error(bad):
     with pytest.raises(ValueError, match="finite and >= 0"):

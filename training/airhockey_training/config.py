@@ -122,6 +122,8 @@ class TrainConfig:
         from airhockey_training.pusher import push_config
 
         push_config(self.demo_push, self.demo_push_rule)  # raises on unknown or bad fields
+        if self.demo_push_rule and self.demo_push == 0.0:
+            raise ValueError("demo_push_rule has no effect unless demo_push > 0")
         from airhockey_training.starts import CurriculumStarts
 
         CurriculumStarts(self.curriculum_starts)  # raises outside [0, 1]
