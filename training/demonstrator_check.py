@@ -28,11 +28,9 @@ import sys
 from dataclasses import dataclass
 
 import numpy as np
-from airhockey_description.frames import BASE_OFFSET_X
 from airhockey_description.types import Strategy
 from airhockey_policy.agent.registry import make_policy
 from airhockey_policy.baseline.predictor import CONTROL_DT
-from airhockey_sim_bridge.sim.rules import RulesConfig
 from airhockey_training.config import (
     DEMO_ACTIONS,
     STRATEGIES,
@@ -42,6 +40,7 @@ from airhockey_training.config import (
 )
 from airhockey_training.env import EnvConfig, TrainingEnv
 from airhockey_training.evaluation import argument_error
+from airhockey_training.starts import serve_spot
 from airhockey_training.workers import BaselineDemonstrator
 
 PUCK_X = 8  # observation index of the oldest stacked puck x (robot frame, < 0: own half)
@@ -133,30 +132,18 @@ def serves(
     """`count` serves: a resting puck in the rules' start area of the learner's half, played by
     the demonstrator for up to `steps` control steps. How each ended: the learner's goal, a
     goal conceded, its own foul, or none of these in time (the rally goes on)."""
-    rules = RulesConfig()
     rng = np.random.default_rng(seed)
     env, demo = _demonstrated(strategy, teacher, opponent, 10**9, noise, seed)
     out = dict.fromkeys(SERVE_OUTCOMES, 0)
     for _ in range(count):
-        spot = (BASE_OFFSET_X - rng.uniform(*rules.start_x), rng.uniform(-1, 1) * rules.start_y)
-        obs, first = env.reset(puck_spot=np.array(spot)), True
+        obs, first = env.reset(puck_spot=serve_spot(rng)), True
         before = (*_own(env), _goals(env, env.side.other))
         outcome = "none"
         for _ in range(steps):
             step = env.step(demo.act(obs[None], np.array([first]))[0])
             obs, first = step.obs, False
             if step.is_last:
-                goals, fouls = _own(env)
-                conceded = _goals(env, env.side.other) > before[2]
-                outcome = (
-                    "goal"
-                    if goals > before[0]
-                    else "conceded"
-                    if conceded
-                    else "own_foul"
-                    if fouls > before[1]
-                    else "none"
-                )
+                outcome = _serve_outcome(env, before)
                 break
         out[outcome] += 1
     return out
@@ -190,6 +177,16 @@ def top_speeds(strategy: Strategy, settle: int = 40, steps: int = 60) -> dict[st
             last = now
         out[name] = round(peak, 2)
     return out
+
+
+def _serve_outcome(env: TrainingEnv, before: tuple[int, int, int]) -> str:
+    """How a serve's episode ended, from the (own goals, own fouls, opponent goals) before it."""
+    goals, fouls = _own(env)
+    if goals > before[0]:
+        return "goal"
+    if _goals(env, env.side.other) > before[2]:
+        return "conceded"
+    return "own_foul" if fouls > before[1] else "none"
 
 
 def _goals(env: TrainingEnv, side) -> int:

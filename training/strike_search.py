@@ -36,10 +36,10 @@ import numpy as np
 from airhockey_description.frames import BASE_OFFSET_X
 from airhockey_description.types import Strategy
 from airhockey_policy.agent.registry import make_policy
-from airhockey_sim_bridge.sim.rules import RulesConfig
 from airhockey_training.config import STRATEGIES, NoiseConfig
 from airhockey_training.env import EnvConfig, TrainingEnv
 from airhockey_training.evaluation import argument_error, map_in_processes
+from airhockey_training.starts import serve_spot
 from airhockey_training.workers import BaselineDemonstrator
 
 WAYPOINTS = 4  # targets per plan
@@ -64,11 +64,8 @@ class Serve:
 
 def serve_spots(count: int, seed: int) -> list[tuple[float, float]]:
     """Rest spots drawn from the rules' start area of the learner's half (robot frame)."""
-    rules, rng = RulesConfig(), np.random.default_rng(seed)
-    return [
-        (BASE_OFFSET_X - rng.uniform(*rules.start_x), rng.uniform(-1, 1) * rules.start_y)
-        for _ in range(count)
-    ]
+    rng = np.random.default_rng(seed)
+    return [tuple(float(v) for v in serve_spot(rng)) for _ in range(count)]
 
 
 def plan_actions(theta: np.ndarray) -> list[np.ndarray]:

@@ -14,9 +14,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from airhockey_description.frames import Side
+from airhockey_description.frames import BASE_FRAMES, Side
 from airhockey_description.geometry import TABLE
-from airhockey_sim_bridge.sim.rules import RulesConfig
+from airhockey_sim_bridge.sim.rules import Rules, RulesConfig
 
 RIM_MARGIN = 0.005  # m between the puck's edge and a rim
 FAR = TABLE.half_length - TABLE.puck_radius - RIM_MARGIN  # farthest spot from the centre line
@@ -52,3 +52,10 @@ class CurriculumStarts:
         if not self.enabled or rng.random() >= self.probability:
             return None
         return self.spot(side, rng)
+
+
+def serve_spot(rng: np.random.Generator) -> np.ndarray:
+    """A rules' start placement on the learner's half, in its robot frame (x, y): the serve a
+    measurement replays with `TrainingEnv.reset(puck_spot=...)`."""
+    world = Rules().start_position(Side.LEFT, rng)
+    return BASE_FRAMES[Side.LEFT].to_robot(np.array([world[0], world[1], 0.0]))[:2]
