@@ -14,9 +14,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from airhockey_description.frames import BASE_FRAMES, Side
+from airhockey_description.frames import BASE_OFFSET_X, Side
 from airhockey_description.geometry import TABLE
-from airhockey_sim_bridge.sim.rules import Rules, RulesConfig
+from airhockey_sim_bridge.sim.rules import RulesConfig
 
 RIM_MARGIN = 0.005  # m between the puck's edge and a rim
 FAR = TABLE.half_length - TABLE.puck_radius - RIM_MARGIN  # farthest spot from the centre line
@@ -55,7 +55,12 @@ class CurriculumStarts:
 
 
 def serve_spot(rng: np.random.Generator) -> np.ndarray:
-    """A rules' start placement on the learner's half, in its robot frame (x, y): the serve a
-    measurement replays with `TrainingEnv.reset(puck_spot=...)`."""
-    world = Rules().start_position(Side.LEFT, rng)
-    return BASE_FRAMES[Side.LEFT].to_robot(np.array([world[0], world[1], 0.0]))[:2]
+    """A spot of the rules' start area (RulesConfig) on the learner's half, in its robot frame
+    (x, y): the serve a measurement replays with `TrainingEnv.reset(puck_spot=...)`. Drawn in
+    the robot frame directly; the recorded serve figures (training/runs/s8_scoring) use exactly
+    these draws, and contact-rich play turns even a 1e-17 m change of the spot into different
+    outcomes."""
+    rules = RulesConfig()
+    return np.array(
+        [BASE_OFFSET_X - rng.uniform(*rules.start_x), rng.uniform(-1.0, 1.0) * rules.start_y]
+    )
