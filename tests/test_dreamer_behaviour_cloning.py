@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import torch
-from airhockey_policy.dreamer.agent import DreamerAgent
+from airhockey_policy.dreamer.agent import DreamerAgent, bc_weights
 from airhockey_policy.dreamer.distributions import BoundedNormal
 from airhockey_policy.dreamer.replay import Replay
 from dreamer_fixtures import (
@@ -70,6 +70,35 @@ def test_when_bc_is_off_expect_no_bc_loss_term():
 def test_when_bc_scale_is_invalid_expect_clear_error(value):
     with pytest.raises(ValueError, match="bc_scale"):
         tiny_config(bc_scale=value)
+
+
+@pytest.mark.parametrize("value", [-1.0, float("nan"), float("inf")])
+def test_when_bc_keyframe_is_invalid_expect_clear_error(value):
+    with pytest.raises(ValueError, match="bc_keyframe"):
+        tiny_config(bc_keyframe=value)
+
+
+def test_when_label_departs_from_previous_action_expect_keyframe_weight():
+    # One sequence of 4 steps: a first step, a copy of the previous action, a 0.5 change, and
+    # an unlabelled step with a large change.
+    demo = torch.tensor([[True, True, True, False]])
+    label = torch.tensor([[[0.9, 0.0], [0.2, 0.1], [0.5, -0.3], [1.0, 1.0]]])
+    prev = torch.tensor([[[-0.9, 0.0], [0.2, 0.1], [0.2, 0.1], [-1.0, -1.0]]])
+    first = torch.tensor([[True, False, False, False]])
+    weight = bc_weights(demo, label, prev, first, keyframe=2.0)
+    assert torch.allclose(weight, torch.tensor([[1.0, 1.0, 2.0, 0.0]]))
+    uniform = bc_weights(demo, label, prev, first, keyframe=0.0)
+    assert torch.equal(uniform, demo.float())
+
+
+def test_when_keyframe_weighting_is_on_expect_actor_still_clones():
+    cfg = tiny_config(bc_scale=1.0, bc_keyframe=4.0)
+    agent = DreamerAgent(cfg, OBS, ACT, seed=0)
+    replay = _replay(cfg, demo=True)
+    for _ in range(60):
+        metrics = agent.update(replay)
+    assert np.abs(_actor_mean(agent, replay) - DEMO_ACTION).max() < 0.1
+    assert np.isfinite(metrics["loss_bc"])
 
 
 def test_when_demonstrated_action_is_malformed_expect_rejected():

@@ -26,6 +26,7 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import partial
 
 import mujoco
 import numpy as np
@@ -494,30 +495,22 @@ def main() -> None:
     ap.add_argument("--noise", type=float, default=0.0, help="puck reading noise for --predictor")
     args = ap.parse_args()
     out: dict = {}
-    if args.rim:
-        out["rim"] = measure_rim(args.rim, args.seed)
-        print(out["rim"])
-    if args.shots:
-        out["conversion"] = measure_conversion(args.shots, args.seed)
-        print(out["conversion"])
-    if args.aim:
-        out["aim"] = measure_aim(args.aim, args.seed)
-        print(out["aim"])
-    if args.saves:
-        out["saves"] = measure_saves(args.saves, args.seed)
-        print(out["saves"])
-    if args.fast_saves:
-        out["fast_saves"] = measure_fast_saves(args.fast_saves, args.seed)
-        print(out["fast_saves"])
-    if args.steep_saves:
-        out["steep_saves"] = measure_steep_saves(args.steep_saves, args.seed)
-        print(out["steep_saves"])
-    if args.bank_goals:
-        out["bank_goals"] = measure_bank_goals(args.bank_goals, args.seed)
-        print(out["bank_goals"])
-    if args.predictor:
-        out["predictor"] = measure_predictor(args.predictor, args.seed, args.noise)
-        print(out["predictor"])
+    # (flag, output key, measurement): each flag's value is the measurement's count.
+    measurements = (
+        ("rim", "rim", measure_rim),
+        ("shots", "conversion", measure_conversion),
+        ("aim", "aim", measure_aim),
+        ("saves", "saves", measure_saves),
+        ("fast_saves", "fast_saves", measure_fast_saves),
+        ("steep_saves", "steep_saves", measure_steep_saves),
+        ("bank_goals", "bank_goals", measure_bank_goals),
+        ("predictor", "predictor", partial(measure_predictor, noise=args.noise)),
+    )
+    for flag, key, measure in measurements:
+        count = getattr(args, flag)
+        if count:
+            out[key] = measure(count, args.seed)
+            print(out[key])
     if args.hold:
         reps = run_series(
             {Side.LEFT: "baseline", Side.RIGHT: "hold"}, args.hold, args.steps, args.seed

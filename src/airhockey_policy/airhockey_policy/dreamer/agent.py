@@ -26,6 +26,18 @@ def resolve_device(device: str | torch.device | None) -> torch.device:
     return torch.device(device)
 
 
+def bc_weights(
+    demo: Tensor, label: Tensor, prev_action: Tensor, is_first: Tensor, keyframe: float
+) -> Tensor:
+    """Cloning weight per step (B, T): 0 unlabelled, else 1 + keyframe * |label - prev_action|
+    (the action that led to the step; none at an episode's first step, which weighs 1)."""
+    weight = demo.float()
+    if keyframe > 0.0:
+        change = torch.linalg.vector_norm(label - prev_action, dim=-1) * (~is_first).float()
+        weight = weight * (1.0 + keyframe * change)
+    return weight
+
+
 class TrainRatio:
     """Turns environment steps into due updates: `ratio` replayed steps per environment step,
     each update replaying batch_size x batch_length steps; fractions carry over."""
@@ -181,7 +193,9 @@ class DreamerAgent:
             )
             if cfg.bc_scale > 0.0:
                 demo = d["demo"][:, c:]
-                losses["bc"] = self._bc_loss(post.feat.detach(), d["demo_action"][:, c:], demo)
+                label = d["demo_action"][:, c:]
+                weight = bc_weights(demo, label, prev_action, is_first, cfg.bc_keyframe)
+                losses["bc"] = self._bc_loss(post.feat.detach(), label, weight)
                 metrics["demo_fraction"] = demo.float().mean()
         scales = {
             "dyn": cfg.dyn_scale,
@@ -200,12 +214,12 @@ class DreamerAgent:
         metrics["loss_wm"] = sum(scales[k] * means[k] for k in ("dyn", "rep", "rec", "rew", "con"))
         return total, metrics, post
 
-    def _bc_loss(self, feat: Tensor, action: Tensor, demo: Tensor) -> Tensor:
-        """Mean negative log-likelihood of the demonstrated actions (B, T, A) under the actor at
-        the posterior features (B, T, F) of the steps where `demo` (B, T); 0 without any."""
+    def _bc_loss(self, feat: Tensor, action: Tensor, weight: Tensor) -> Tensor:
+        """Weighted mean negative log-likelihood of the demonstrated actions (B, T, A) under the
+        actor at the posterior features (B, T, F); `weight` (B, T) is 0 on unlabelled steps, and
+        the loss 0 without any labelled one."""
         cfg = self.config
         logp = BoundedNormal(self.actor.net(feat), cfg.minstd, cfg.maxstd).log_prob(action)
-        weight = demo.float()
         return -(logp * weight).sum() / weight.sum().clamp(min=1.0)
 
     def _imagine_policy(self, feat: Tensor, raw: list[Tensor]) -> Tensor:

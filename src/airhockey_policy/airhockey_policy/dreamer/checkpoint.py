@@ -20,6 +20,7 @@ FORMAT = "airhockey-dreamerv3/1"
 # a resumed run can drop experience labelled by an older demonstrator).
 RESUME_MAY_CHANGE = (
     "bc_scale",
+    "bc_keyframe",
     "actent",
     "train_ratio",
     "imag_horizon",

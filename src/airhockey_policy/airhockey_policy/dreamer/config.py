@@ -60,6 +60,12 @@ class DreamerConfig:
     # maximises the likelihood of a demonstrator's actions, on the posterior features of the
     # replayed steps it chose, with this weight. A warm start for budgets far below the paper's.
     bc_scale: float = 0.0
+    # Keyframe weighting of that term (0 = uniform): a demonstrated step weighs
+    # 1 + bc_keyframe * |label - previous action| (normalised units), so that the steps where
+    # the teacher asks for something other than what the agent just did, the strike starts and
+    # the states where a clone stalls, are not drowned by the many steps where copying its own
+    # previous action already matches the label (the copycat problem of cloning with memory).
+    bc_keyframe: float = 0.0
     # Optimiser (one LaProp for all parameters).
     lr: float = 4e-5
     eps: float = 1e-20
@@ -96,6 +102,8 @@ class DreamerConfig:
             raise ValueError("imag_last must be in [0, batch_length] (0 = every replayed step)")
         if not (math.isfinite(self.bc_scale) and self.bc_scale >= 0.0):
             raise ValueError(f"bc_scale must be >= 0, got {self.bc_scale}")
+        if not (math.isfinite(self.bc_keyframe) and self.bc_keyframe >= 0.0):
+            raise ValueError(f"bc_keyframe must be >= 0, got {self.bc_keyframe}")
         if self.replay_context not in (0, 1):
             raise ValueError("replay_context must be 0 or 1")
 
