@@ -4,8 +4,10 @@ from __future__ import annotations
 
 import json
 
+import numpy as np
 import pytest
-from demonstrator_check import main
+from airhockey_policy.agent.registry import CHECKPOINTS_DIR
+from demonstrator_check import CloneGap, main
 
 
 @pytest.mark.slow
@@ -60,3 +62,39 @@ def test_when_serve_steps_is_zero_expect_exit_2_with_message(capsys):
 def test_when_push_rule_names_no_push_field_expect_exit_2_with_message(capsys):
     assert main(["--serves", "1", "--push", "0.1", "--push-rule", "aim_x=1"]) == 2
     assert "unknown or misplaced PushConfig fields ['aim_x']" in capsys.readouterr().err
+
+
+def test_when_clone_holds_still_while_label_moves_expect_stall_and_jump_counted():
+    gap = CloneGap()
+    mallet = np.array([0.8, 0.0])
+    gap.add(mallet, np.array([0.81, 0.0]), np.array([1.0, 0.0]))  # stall: asks 0.2 m, does 1 cm
+    gap.add(mallet, np.array([0.95, 0.0]), np.array([1.0, 0.3]))  # moves; label jumps 0.3 m
+    gap.add(mallet, np.array([0.80, 0.0]), np.array([0.95, 0.3]))  # label 0.34 m away: stall
+    summary = gap.summary()
+    assert summary["steps"] == 3
+    assert summary["stall_share"] == round(2 / 3, 4)
+    assert summary["label_jump_share"] == round(1 / 3, 4)
+    assert summary["label_error_median_m"] == round(float(np.hypot(0.05, 0.3)), 4)
+
+
+def test_when_shipped_clone_serves_expect_clone_gap_over_every_step(capsys):
+    clone = CHECKPOINTS_DIR / "aggressive"
+    argv = ["--strategy", "aggressive", "--serves", "1", "--serve-steps", "20"]
+    argv += ["--clone", str(clone)]
+    assert main(argv) == 0
+    row = json.loads(capsys.readouterr().out.strip().splitlines()[-1])["serves"]["aggressive"]
+    assert row["clone_gap"]["steps"] == 20
+    assert 0.0 <= row["clone_gap"]["stall_share"] <= 1.0
+    assert row["none"] == 1
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--clone", "x"], "--clone needs --serves"),
+        (["--serves", "1", "--clone", "/no/such/policy"], "does not exist"),
+    ],
+)
+def test_when_clone_is_unusable_expect_exit_2_with_message(capsys, argv, message):
+    assert main(argv) == 2
+    assert message in capsys.readouterr().err

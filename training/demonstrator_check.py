@@ -11,12 +11,18 @@ control steps against `--opponent`:
   python training/demonstrator_check.py --strategy aggressive --opponent baseline --push 0.3 \
       --push-rule bank_image=5 --push-rule behind=0.2   # the double-bank teacher
   python training/demonstrator_check.py --strategy aggressive --opponent baseline --serves 40
+  python training/demonstrator_check.py --strategy aggressive --serves 10 --clone runs/a/policy
 
 Reports goals, own fouls and penalty points per match for the learner's arm and the opponent,
 and the shots from rest: episodes whose puck starts on the learner's half, by how they ended
 (goal, own foul, other). `--top-speed` instead measures the peak mallet speed each strategy's
 pipeline reaches on a step of its target, forwards, diagonally and sideways: what bounds the
-shots a demonstrator or a clone can play. The last stdout line is one JSON object.
+shots a demonstrator or a clone can play. `--serves N --clone POLICY` lets a trained clone
+(a policy directory) play the serves while the demonstrator labels every step beside it, as in
+DAgger, and adds how far the clone's targets are from the labels: the median distance, the share
+of steps where the clone stalls (its target within 3 cm of its own mallet while the label is
+over 10 cm away) and the share where the label itself jumps by over 10 cm from one step to the
+next (a teacher that no single-mode policy can follow). The last stdout line is one JSON object.
 """
 
 from __future__ import annotations
@@ -25,10 +31,13 @@ import argparse
 import dataclasses
 import json
 import sys
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
 
 import numpy as np
 from airhockey_description.types import Strategy
+from airhockey_policy.agent.action import denormalise
 from airhockey_policy.agent.registry import make_policy
 from airhockey_policy.baseline.predictor import CONTROL_DT
 from airhockey_training.config import (
@@ -118,6 +127,35 @@ def check(
 
 
 SERVE_OUTCOMES = ("goal", "conceded", "own_foul", "none")
+STALL_NEAR = 0.03  # m: a clone target this close to its own mallet holds it still...
+FAR = 0.10  # m: ...while the label is this far from it; also a label jump between two steps
+
+
+@dataclass
+class CloneGap:
+    """How far a clone's targets are from its teacher's labels, step by step (metres)."""
+
+    errors: list[float] = field(default_factory=list)
+    stalls: int = 0
+    jumps: int = 0
+    last_label: np.ndarray | None = None
+
+    def add(self, mallet: np.ndarray, target: np.ndarray, label: np.ndarray) -> None:
+        self.errors.append(float(np.hypot(*(target - label))))
+        own, asked = np.hypot(*(target - mallet)), np.hypot(*(label - mallet))
+        self.stalls += bool(own < STALL_NEAR and asked > FAR)
+        if self.last_label is not None:
+            self.jumps += bool(np.hypot(*(label - self.last_label)) > FAR)
+        self.last_label = label
+
+    def summary(self) -> dict[str, float]:
+        n = max(len(self.errors), 1)
+        return {
+            "steps": len(self.errors),
+            "label_error_median_m": round(float(np.median(self.errors or [0.0])), 4),
+            "stall_share": round(self.stalls / n, 4),
+            "label_jump_share": round(self.jumps / n, 4),
+        }
 
 
 def serves(
@@ -128,25 +166,60 @@ def serves(
     steps: int,
     noise: bool,
     seed: int,
-) -> dict[str, int]:
+    clone: Path | None = None,
+) -> dict[str, Any]:
     """`count` serves: a resting puck in the rules' start area of the learner's half, played by
-    the demonstrator for up to `steps` control steps. How each ended: the learner's goal, a
-    goal conceded, its own foul, or none of these in time (the rally goes on)."""
+    the demonstrator (or by `clone`, a policy directory, with the demonstrator labelling beside
+    it) for up to `steps` control steps. How each ended: the learner's goal, a goal conceded,
+    its own foul, or none of these in time (the rally goes on); with a clone also its
+    `CloneGap` summary under "clone_gap"."""
     rng = np.random.default_rng(seed)
     env, demo = _demonstrated(strategy, teacher, opponent, 10**9, noise, seed)
-    out = dict.fromkeys(SERVE_OUTCOMES, 0)
+    actor, gap = (_clone_actor(clone, seed), CloneGap()) if clone is not None else (None, None)
+    out: dict[str, Any] = dict.fromkeys(SERVE_OUTCOMES, 0)
     for _ in range(count):
         obs, first = env.reset(puck_spot=serve_spot(rng)), True
         before = (*_own(env), _goals(env, env.side.other))
         outcome = "none"
         for _ in range(steps):
-            step = env.step(demo.act(obs[None], np.array([first]))[0])
+            is_first = np.array([first])
+            action = label = demo.act(obs[None], is_first)[0]
+            if actor is not None:
+                action = np.asarray(actor.act(obs[None], is_first), np.float32).reshape(-1)[:2]
+                gap.add(
+                    env.mallet_position()[:2],
+                    denormalise(action, strategy),
+                    denormalise(label, strategy),
+                )
+            step = env.step(action)
             obs, first = step.obs, False
             if step.is_last:
                 outcome = _serve_outcome(env, before)
                 break
         out[outcome] += 1
+    if gap is not None:
+        out["clone_gap"] = gap.summary()
     return out
+
+
+def _clone_error(clone: Path, serves: int, seed: int) -> str | None:
+    """Why `--clone` cannot be used (None: it can)."""
+    if not serves:
+        return "--clone needs --serves"
+    try:
+        _clone_actor(clone, seed)
+    except (FileNotFoundError, ValueError, RuntimeError) as exc:
+        return f"--clone {clone}: {exc}"
+    return None
+
+
+def _clone_actor(policy_dir: Path, seed: int) -> Any:
+    """The clone's deterministic (mode) policy, as evaluations run it."""
+    from airhockey_policy.agent.policy_files import read_policy_dir
+    from airhockey_policy.dreamer.inference import Policy
+
+    files = read_policy_dir(policy_dir)
+    return Policy(files.weights, n_envs=1, seed=seed, deterministic=True, device="cpu")
 
 
 # Target steps (robot frame, from -> to) of the top-speed check: forwards along the table,
@@ -248,6 +321,12 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument("--serve-steps", type=int, default=500, help="control steps per serve")
     parser.add_argument(
+        "--clone",
+        type=Path,
+        metavar="POLICY",
+        help="with --serves: this policy directory plays, the demonstrator labels beside it",
+    )
+    parser.add_argument(
         "--top-speed", action="store_true", help="peak mallet speeds per strategy, no matches"
     )
     args = parser.parse_args(argv)
@@ -273,6 +352,11 @@ def main(argv: list[str] | None = None) -> int:
         print(f"demonstrator_check.py: {exc}", file=sys.stderr)
         return 2
     teacher = Teacher(args.mode, config.demo_planner, config.demo_push, config.demo_push_rule)
+    if args.clone is not None:
+        error = _clone_error(args.clone, args.serves, args.seed)
+        if error is not None:
+            print(f"demonstrator_check.py: {error}", file=sys.stderr)
+            return 2
     if args.serves:
         error = argument_error((), **{"serves": args.serves, "serve-steps": args.serve_steps})
         if error is not None:
@@ -288,6 +372,7 @@ def main(argv: list[str] | None = None) -> int:
                 args.serve_steps,
                 not args.no_noise,
                 args.seed,
+                args.clone,
             )
             print(f"{name:10s} {args.serves} serves vs {args.opponent}: {rows[name]}", flush=True)
         summary = {"push": config.demo_push, "push_rule": config.demo_push_rule, "mode": args.mode}

@@ -1,8 +1,10 @@
 """One name -> policy factory for evaluation, training opponents and the policy node.
 
-Specs: `baseline`, `hold`, `ensemble` (or `ensemble:<root>` with <root>/<strategy>/ policy
-directories, e.g. freshly trained ones), a strategy name (`balanced`, `aggressive`, `defensive`:
-the shipped checkpoint of that strategy) or a path to a policy directory (see `policy_files`).
+Specs: `baseline`, `baseline_challenge` (the same with the challenge's own, mismatched puck
+constants: `baseline.predictor.CHALLENGE_PUCK_MODEL`), `hold`, `ensemble` (or
+`ensemble:<root>` with <root>/<strategy>/ policy directories, e.g. freshly trained ones), a
+strategy name (`balanced`, `aggressive`, `defensive`: the shipped checkpoint of that strategy)
+or a path to a policy directory (see `policy_files`).
 Shipped checkpoints live in `airhockey_policy/checkpoints/<strategy>/`; the environment variable
 AIRHOCKEY_CHECKPOINTS points at another root with the same layout.
 """
@@ -18,7 +20,7 @@ from airhockey_description.types import ArmObservation, MalletTargetCommand
 from airhockey_policy.agent.policy_files import LEARNED, META_FILE, WEIGHTS_FILE
 
 CHECKPOINTS_DIR = Path(__file__).resolve().parent.parent / "checkpoints"
-NAMED = ("baseline", "hold", "ensemble", *LEARNED)
+NAMED = ("baseline", "baseline_challenge", "hold", "ensemble", *LEARNED)
 
 
 class MalletPolicy(Protocol):
@@ -67,6 +69,11 @@ def make_policy(
         from airhockey_policy.baseline.agent import BaselinePolicy
 
         return BaselinePolicy(kinematics)
+    if spec == "baseline_challenge":
+        from airhockey_policy.baseline.agent import BaselineConfig, BaselinePolicy
+        from airhockey_policy.baseline.predictor import CHALLENGE_PUCK_MODEL
+
+        return BaselinePolicy(kinematics, BaselineConfig(model=CHALLENGE_PUCK_MODEL))
     if spec == "hold":
         from airhockey_policy.hold import HoldPolicy
 
