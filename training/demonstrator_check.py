@@ -166,16 +166,16 @@ def serves(
     steps: int,
     noise: bool,
     seed: int,
-    clone: Path | None = None,
+    clone: Any | None = None,
 ) -> dict[str, Any]:
     """`count` serves: a resting puck in the rules' start area of the learner's half, played by
-    the demonstrator (or by `clone`, a policy directory, with the demonstrator labelling beside
-    it) for up to `steps` control steps. How each ended: the learner's goal, a goal conceded,
-    its own foul, or none of these in time (the rally goes on); with a clone also its
-    `CloneGap` summary under "clone_gap"."""
+    the demonstrator (or by `clone`, a loaded policy from `clone_actor`, with the demonstrator
+    labelling beside it) for up to `steps` control steps. How each ended: the learner's goal, a
+    goal conceded, its own foul, or none of these in time (the rally goes on); with a clone
+    also its `CloneGap` summary under "clone_gap"."""
     rng = np.random.default_rng(seed)
     env, demo = _demonstrated(strategy, teacher, opponent, 10**9, noise, seed)
-    actor, gap = (_clone_actor(clone, seed), CloneGap()) if clone is not None else (None, None)
+    gap = CloneGap() if clone is not None else None
     out: dict[str, Any] = dict.fromkeys(SERVE_OUTCOMES, 0)
     for _ in range(count):
         obs, first = env.reset(puck_spot=serve_spot(rng)), True
@@ -184,8 +184,8 @@ def serves(
         for _ in range(steps):
             is_first = np.array([first])
             action = label = demo.act(obs[None], is_first)[0]
-            if actor is not None:
-                action = np.asarray(actor.act(obs[None], is_first), np.float32).reshape(-1)[:2]
+            if clone is not None:
+                action = np.asarray(clone.act(obs[None], is_first), np.float32).reshape(-1)[:2]
                 gap.add(
                     env.mallet_position()[:2],
                     denormalise(action, strategy),
@@ -202,18 +202,7 @@ def serves(
     return out
 
 
-def _clone_error(clone: Path, serves: int, seed: int) -> str | None:
-    """Why `--clone` cannot be used (None: it can)."""
-    if not serves:
-        return "--clone needs --serves"
-    try:
-        _clone_actor(clone, seed)
-    except (FileNotFoundError, ValueError, RuntimeError) as exc:
-        return f"--clone {clone}: {exc}"
-    return None
-
-
-def _clone_actor(policy_dir: Path, seed: int) -> Any:
+def clone_actor(policy_dir: Path, seed: int) -> Any:
     """The clone's deterministic (mode) policy, as evaluations run it."""
     from airhockey_policy.agent.policy_files import read_policy_dir
     from airhockey_policy.dreamer.inference import Policy
@@ -352,10 +341,14 @@ def main(argv: list[str] | None = None) -> int:
         print(f"demonstrator_check.py: {exc}", file=sys.stderr)
         return 2
     teacher = Teacher(args.mode, config.demo_planner, config.demo_push, config.demo_push_rule)
+    clone = None
     if args.clone is not None:
-        error = _clone_error(args.clone, args.serves, args.seed)
-        if error is not None:
-            print(f"demonstrator_check.py: {error}", file=sys.stderr)
+        try:
+            if not args.serves:
+                raise ValueError("--clone needs --serves")
+            clone = clone_actor(args.clone, args.seed)
+        except (FileNotFoundError, ValueError, RuntimeError) as exc:
+            print(f"demonstrator_check.py: --clone {args.clone}: {exc}", file=sys.stderr)
             return 2
     if args.serves:
         error = argument_error((), **{"serves": args.serves, "serve-steps": args.serve_steps})
@@ -372,7 +365,7 @@ def main(argv: list[str] | None = None) -> int:
                 args.serve_steps,
                 not args.no_noise,
                 args.seed,
-                args.clone,
+                clone,
             )
             print(f"{name:10s} {args.serves} serves vs {args.opponent}: {rows[name]}", flush=True)
         summary = {"push": config.demo_push, "push_rule": config.demo_push_rule, "mode": args.mode}
