@@ -86,7 +86,7 @@ def test_when_opponent_is_fixed_expect_every_episode_against_it_and_bad_spec_ref
     config.validate()
     chunk = EnvWorker(config, tmp_path, 0).collect(120, -1)
     assert len(chunk.episodes) >= 2  # the smoke preset truncates episodes at 50 steps
-    assert {opponent for _, _, opponent in chunk.episodes} == {"hold"}
+    assert {end.opponent for end in chunk.episodes} == {"hold"}
     with pytest.raises(ValueError, match="fixed_opponent"):
         smoke(100, "fixed_opponent=no_such_agent").validate()
 

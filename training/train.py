@@ -1,7 +1,10 @@
 """Train one DreamerV3 air hockey agent (shared/SPEC.md section 7).
 
 Resumes automatically: run it again with the same --run-dir after an interruption (Ctrl-C or
-SIGTERM checkpoint cleanly; a kill resumes from the last periodic checkpoint).
+SIGTERM checkpoint cleanly; a kill resumes from the last periodic checkpoint). --task picks what
+an episode is (tasks.py): the tournament (default) or a qualifying task (hit, defend), pure RL
+against hold. A resumed run may change its task: the same learner is fine-tuned on the new
+task (its replay starts empty; progress.json lists the change).
 """
 
 from __future__ import annotations
@@ -14,6 +17,7 @@ from pathlib import Path
 
 from airhockey_training.config import STRATEGIES, apply_overrides, load_config
 from airhockey_training.presets import PRESETS, describe, make_preset
+from airhockey_training.tasks import TASK_NAMES, TOURNAMENT, with_task
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
@@ -24,6 +28,12 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     )
     parser.add_argument("--strategy", choices=STRATEGIES, default="balanced")
     parser.add_argument("--preset", choices=list(PRESETS), default="cpu")
+    parser.add_argument(
+        "--task",
+        choices=TASK_NAMES,
+        help=f"what an episode is (default {TOURNAMENT}; a resumed run keeps its own unless "
+        "given: a change fine-tunes the run's learner on the new task)",
+    )
     parser.add_argument("--run-dir", type=Path, required=True, help="where the run lives")
     parser.add_argument("--workers", type=int, help="environment worker processes")
     parser.add_argument("--backend", choices=("inline", "mp", "ray"))
@@ -57,9 +67,12 @@ def build_config(args: argparse.Namespace):
                 f"{base.strategy}/{base.preset}",
                 file=sys.stderr,
             )
+        if args.task is not None and args.task != base.task:
+            base = with_task(base, args.task)
     else:
         base = make_preset(args.preset)
         base.strategy = args.strategy
+        base = with_task(base, args.task or TOURNAMENT)
     return apply_overrides(base, overrides)
 
 

@@ -48,6 +48,11 @@ class SelfPlayConfig:
 
 @dataclass
 class TrainConfig:
+    # What an episode is (tasks.py): "tournament" (one puck of a match against the pool), or a
+    # qualifying task ("hit", "defend") with its own start, end, success and reward.
+    task: str = "tournament"
+    # Field overrides of the task's rules (tasks.py), e.g. {"max_steps": 300, "approach": 2.0}.
+    task_rules: dict[str, Any] = field(default_factory=dict)
     strategy: str = "balanced"
     preset: str = "cpu"
     seed: int = 0
@@ -102,6 +107,14 @@ class TrainConfig:
     def validate(self) -> None:
         if self.strategy not in STRATEGIES:
             raise ValueError(f"strategy must be one of {STRATEGIES}, got {self.strategy!r}")
+        from airhockey_training.tasks import TOURNAMENT, make_task
+
+        make_task(self.task, self.task_rules)  # raises on unknown tasks or rule fields
+        if self.task != TOURNAMENT and (self.reward_shaping or self.curriculum_starts):
+            raise ValueError(
+                f"task {self.task!r} has its own starts and shaping: reward_shaping and "
+                "curriculum_starts must be 0"
+            )
         if self.backend not in BACKENDS:
             raise ValueError(f"backend must be one of {BACKENDS}, got {self.backend!r}")
         if self.workers < 0 or self.total_steps <= 0 or self.match_steps <= 0:
@@ -170,9 +183,9 @@ def _dataclass_type(f: dataclasses.Field) -> type | None:
     return {"NoiseConfig": NoiseConfig, "SelfPlayConfig": SelfPlayConfig}.get(str(f.type))
 
 
-# Dict sections whose keys are checked by validate() (DreamerConfig, PlannerConfig fields)
+# Dict sections whose keys are checked by validate() (DreamerConfig, PlannerConfig, task fields)
 # rather than by the override, so any of their fields can be set when the default is empty.
-OPEN_SECTIONS = ("dreamer", "demo_planner", "demo_push_rule")
+OPEN_SECTIONS = ("dreamer", "demo_planner", "demo_push_rule", "task_rules")
 
 
 def apply_overrides(config: TrainConfig, overrides: list[str]) -> TrainConfig:

@@ -4,7 +4,8 @@ The learner plays one arm (drawn per match), the opponent the other; both go thr
 CommandGuard, exactly as in deployment. One episode is one puck: it ends at the next puck reset
 (goal, foul, stuck, out of bounds), at the end of the match, or after `max_episode_steps`
 (a truncation). Noise and loss of tracking apply to the learner only (SPEC 6); the opponent is
-drawn from the pool at every episode start (SPEC 7).
+drawn from the pool at every episode start (SPEC 7). With a task (`EnvConfig.task`, tasks.py)
+every episode is a fresh match instead, started, ended, judged and rewarded by the task.
 
 The network's raw action is what the replay stores; the EMA and de-normalisation are part of
 the environment dynamics, as in deployment (`airhockey_policy.agent.action`).
@@ -32,6 +33,7 @@ from airhockey_training.config import NoiseConfig
 from airhockey_training.noise import AgentNoise, sim_noise
 from airhockey_training.shaping import Shaping
 from airhockey_training.starts import CurriculumStarts
+from airhockey_training.tasks import EpisodeState, Task
 
 OpponentDraw = Callable[[], tuple[str, MalletPolicy]]
 
@@ -44,6 +46,7 @@ class EnvConfig:
     noise: NoiseConfig = field(default_factory=NoiseConfig)
     shaping: Shaping = field(default_factory=Shaping)  # off: the sparse rewards only
     starts: CurriculumStarts = field(default_factory=CurriculumStarts)  # off: rules' placements
+    task: Task | None = None  # None: the tournament (episode = one puck of a long match)
 
 
 @dataclass
@@ -55,6 +58,7 @@ class StepOutput:
     episode_reward: float  # the sparse rewards of the episode so far (no shaping)
     episode_length: int
     opponent: str
+    success: bool = False  # the task's success (the tournament: the learner scored)
 
 
 class _Idle:
@@ -98,6 +102,8 @@ class TrainingEnv:
         self._truncated = False  # the last episode was cut mid-puck: keep the fault timer
         self._last_obs: np.ndarray | None = None  # the learner's previous observation vector
         self._starts_rng = np.random.default_rng([seed, 2])
+        self._task_rng = np.random.default_rng([seed, 3])
+        self._episode = EpisodeState(self.side)
 
     @property
     def learner_view(self) -> ArmObservation | None:
@@ -117,25 +123,19 @@ class TrainingEnv:
         """Begin an episode (a new match first if the last one ended); returns the first obs.
         `puck_spot` (x, y in the learner's robot frame) puts the episode's puck there at rest:
         for measurements that start from chosen serves."""
-        # The puck was just placed (a new match, or the last episode ended at a reset): a
-        # curriculum spot may replace it; a truncated episode's puck plays on where it is.
-        placed = self._match_over or self._obs is None or not self._truncated
-        if self._match_over or self._obs is None:
-            self._new_match()
+        if self.config.task is not None:
+            self._task_start(self.config.task, puck_spot)
+            keep_fault_timer = False
+        else:
+            self._tournament_start(puck_spot)
+            keep_fault_timer = self._truncated and not self._match_over
         assert self._obs is not None
-        spot = self.config.starts.draw(self.side, self._starts_rng) if placed else None
-        if puck_spot is not None:
-            robot = np.array([puck_spot[0], puck_spot[1], 0.0], dtype=float)
-            spot = BASE_FRAMES[self.side].to_world(robot)[:2]
-        if spot is not None:
-            self._obs = self._match.place_puck(spot)
-            self._learner_obs = self._obs[self.side]
         self.opponent_name, opponent = self._draw()
         self._opp.begin_episode(self._obs[self.side.other], opponent)
         self._has_opponent = True
         learner = self._learner_obs
         assert learner is not None
-        self.builder.reset(learner, keep_fault_timer=self._truncated and not self._match_over)
+        self.builder.reset(learner, keep_fault_timer=keep_fault_timer)
         q = np.asarray(learner.joint_positions, dtype=float)
         self.filter.reset(self.kin.fk(q)[:2] if np.all(np.isfinite(q)) else None)
         if self._guard.latched:
@@ -144,6 +144,50 @@ class TrainingEnv:
         self._ep_length = 0
         self._last_obs = self.builder.build(learner, self.noise.own_mallet_offset())
         return self._last_obs
+
+    def _tournament_start(self, puck_spot: np.ndarray | None) -> None:
+        # The puck was just placed (a new match, or the last episode ended at a reset): a
+        # curriculum spot may replace it; a truncated episode's puck plays on where it is.
+        placed = self._match_over or self._obs is None or not self._truncated
+        if self._match_over or self._obs is None:
+            self._new_match()
+        spot = self.config.starts.draw(self.side, self._starts_rng) if placed else None
+        if puck_spot is not None:
+            spot = self._to_world(puck_spot)
+        if spot is not None:
+            self._place(spot)
+
+    def _task_start(self, task: Task, puck_spot: np.ndarray | None) -> None:
+        """Every task episode is a fresh match (arms at their initial posture), its puck where
+        the task puts it (`puck_spot`: there at rest instead)."""
+        self._new_match()
+        start = task.start(self._task_rng)
+        mallet = task.mallet_start(self._task_rng)
+        if puck_spot is not None:
+            start = start._replace(position=np.asarray(puck_spot), velocity=np.zeros(2))
+        spot = self._to_world(start.position)
+        if mallet is not None:  # the puck waits at rest while the learner's arm moves there
+            self._place(spot)
+            self._drive_mallet(mallet, task.preroll_steps)
+        velocity = BASE_FRAMES[self.side].vec_to_world(np.append(start.velocity, 0.0))
+        self._place(spot, velocity[:2])
+        self._episode = EpisodeState(self.side)
+
+    def _drive_mallet(self, target: np.ndarray, steps: int) -> None:
+        """Move the learner's mallet towards `target` (robot xy) through its guard, the
+        opponent holding still: a task's episode can start with the arm away from home."""
+        for _ in range(steps):
+            arm = self._obs[self.side]
+            cmd = self._guard.step(target, arm.joint_positions, arm.joint_velocities).command
+            self._obs = self._match.step({self.side: cmd}).observations
+
+    def _to_world(self, robot_xy: np.ndarray) -> np.ndarray:
+        robot = np.array([robot_xy[0], robot_xy[1], 0.0], dtype=float)
+        return BASE_FRAMES[self.side].to_world(robot)[:2]
+
+    def _place(self, spot: np.ndarray, velocity: np.ndarray | None = None) -> None:
+        self._obs = self._match.place_puck(spot, velocity)
+        self._learner_obs = self._obs[self.side]
 
     def _new_match(self) -> None:
         self.side = Side.LEFT if self._rng.random() < 0.5 else Side.RIGHT
@@ -168,19 +212,27 @@ class TrainingEnv:
         self._obs = result.observations
         self._learner_obs = self._obs[side]
         events = result.events
-        r = strategy_reward(self.strategy, side, events.goal_by, events.foul_by)
+        task = self.config.task
+        if task is None:
+            r = strategy_reward(self.strategy, side, events.goal_by, events.foul_by)
+            terminal = _is_reset(events.reset_reason)
+            success = events.goal_by is side
+            max_steps = self.config.max_episode_steps
+        else:
+            r, terminal, success = task.judge(self._episode, events, result.puck_world)
+            max_steps = task.max_steps
         self._ep_reward += r
         self._ep_length += 1
-        terminal = _is_reset(events.reset_reason)
         self._match_over = bool(events.match_over)
-        truncated = self._match_over or self._ep_length >= self.config.max_episode_steps
+        truncated = self._match_over or self._ep_length >= max_steps
         self._truncated = truncated and not terminal
         seen = self._learner_obs
         if terminal and events.puck_at_event is not None:
             seen = self._terminal_view(seen, events.puck_at_event)
         obs = self.builder.build(seen, self.noise.own_mallet_offset())
         assert self._last_obs is not None
-        shaped = r + self.config.shaping.reward(self._last_obs, obs, terminal)
+        shaping = self.config.shaping if task is None else task
+        shaped = r + shaping.reward(self._last_obs, obs, terminal)
         self._last_obs = obs
         return StepOutput(
             obs=obs,
@@ -190,6 +242,7 @@ class TrainingEnv:
             episode_reward=self._ep_reward,
             episode_length=self._ep_length,
             opponent=self.opponent_name,
+            success=success,
         )
 
     def _terminal_view(self, obs: ArmObservation, puck) -> ArmObservation:

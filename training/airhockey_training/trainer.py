@@ -16,9 +16,10 @@ from __future__ import annotations
 
 import json
 import signal
+import sys
 import time
 from collections import deque
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -37,6 +38,9 @@ class Progress:
     episodes: int = 0
     policy_version: int = -1
     wall_s: float = 0.0  # training time summed over sessions
+    task: str = "tournament"  # the task the run trains on now (tasks.py)
+    # Each task change at a resume: {"from", "to", "env_steps", "updates", "episodes"}.
+    task_changes: list[dict] = field(default_factory=list)
 
 
 @dataclass(frozen=True)
@@ -113,6 +117,7 @@ class Trainer:
         self.resumed = self.paths.progress.exists()
         if self.resumed:
             self._restore()
+        self.progress.task = config.task
         save_config(config, self.paths.config)
         self.pool = OpponentPool.open(self.paths.pool, config.selfplay.capacity, seed=config.seed)
         if not self.resumed:
@@ -125,6 +130,26 @@ class Trainer:
         from airhockey_policy.dreamer.checkpoint import RESUME_MAY_CHANGE, load_checkpoint
 
         self.progress = load_progress(self.paths.progress)
+        # A task change fine-tunes the same learner (observation and action are the same in
+        # every task) on the new task's episodes: the replay is not restored, as its rewards
+        # and episode ends are the old task's.
+        changed = self.progress.task != self.config.task
+        if changed:
+            p = self.progress
+            p.task_changes.append(
+                {
+                    "from": p.task,
+                    "to": self.config.task,
+                    "env_steps": p.env_steps,
+                    "updates": p.updates,
+                    "episodes": p.episodes,
+                }
+            )
+            print(
+                f"task {p.task} -> {self.config.task}: fine-tuning the learner from {p.env_steps} "
+                f"env steps, {p.updates} updates, with an empty replay",
+                file=sys.stderr,
+            )
         if self.paths.learner.exists():
             self.agent = load_checkpoint(
                 self.paths.learner,
@@ -133,7 +158,7 @@ class Trainer:
                 expect_dims=(OBS_DIM, ACT_DIM),
                 may_change=RESUME_MAY_CHANGE,
             )
-        if self.paths.replay.exists():
+        if self.paths.replay.exists() and not changed:
             self.replay.load(self.paths.replay)
         if self.paths.episodes.exists():
             self.records = read_csv(self.paths.episodes)
@@ -155,7 +180,7 @@ class Trainer:
         atomic_write_text(self.paths.progress, json.dumps(asdict(self.progress), indent=1))
 
     def plot(self) -> None:
-        title = f"{self.config.strategy} ({self.config.preset} preset)"
+        title = f"{self.config.strategy}, {self.config.task} ({self.config.preset} preset)"
         plot_curve(self.records, self.paths.curve, title, window=self.config.score_window)
 
     def export_policy(self) -> Path:
@@ -197,12 +222,23 @@ class Trainer:
             )
         steps_before = self.progress.env_steps
         self.progress.env_steps += chunk.env_steps
-        for k, (reward, length, opponent) in enumerate(chunk.episodes):
-            self.progress.episodes += 1
+        p = self.progress
+        for k, end in enumerate(chunk.episodes):
+            p.episodes += 1
             step = steps_before + int(chunk.env_steps * (k + 1) / len(chunk.episodes))
-            wall = self.progress.wall_s + time.perf_counter() - start_wall
+            wall = p.wall_s + time.perf_counter() - start_wall
             self.records.append(
-                EpisodeRecord(step, self.progress.episodes, reward, length, opponent, wall)
+                EpisodeRecord(
+                    step,
+                    p.episodes,
+                    end.reward,
+                    end.length,
+                    end.opponent,
+                    wall,
+                    p.updates,
+                    self.config.task,
+                    end.success,
+                )
             )
             self._on_episode()
 
@@ -241,7 +277,9 @@ class Trainer:
         last_log_time, last_log_updates = start, prog.updates
         metrics_sum: dict[str, float] = {}
         metrics_n = 0
-        recent = deque((r.reward for r in self.records[-cfg.score_window :]), cfg.score_window)
+        window = [r for r in self.records[-cfg.score_window :] if r.task == cfg.task]
+        recent = deque((r.reward for r in window), cfg.score_window)
+        hits = deque((bool(r.success) for r in window), cfg.score_window)
         bar = self._bar()
         previous = signal.getsignal(signal.SIGTERM)
         signal.signal(signal.SIGTERM, self._request_stop)
@@ -272,8 +310,10 @@ class Trainer:
                         bar.update(chunk.env_steps)
                     for r in new:
                         recent.append(r.reward)
+                        hits.append(bool(r.success))
                         writer.add_scalar("episode/reward", r.reward, r.env_step)
                         writer.add_scalar("episode/length", r.length, r.env_step)
+                        writer.add_scalar("episode/success", float(r.success), r.env_step)
                 if due > 0 and self.replay.can_sample():
                     out = self.agent.update(self.replay)
                     due -= 1
@@ -289,9 +329,12 @@ class Trainer:
                     env_rate = (prog.env_steps - last_log_step) / dt
                     upd_rate = (prog.updates - last_log_updates) / dt
                     score = float(np.mean(recent)) if recent else float("nan")
+                    success = float(np.mean(hits)) if hits else float("nan")
                     writer.add_scalar("speed/env_steps_per_s", env_rate, prog.env_steps)
                     writer.add_scalar("speed/updates_per_s", upd_rate, prog.env_steps)
                     writer.add_scalar("episode/recent_score", score, prog.env_steps)
+                    writer.add_scalar("episode/recent_success", success, prog.env_steps)
+                    writer.add_scalar("episode/recent_success_by_update", success, prog.updates)
                     writer.add_scalar("replay/steps", len(self.replay), prog.env_steps)
                     writer.add_scalar("selfplay/pool_size", len(self.pool), prog.env_steps)
                     for k, v in metrics_sum.items():
@@ -303,6 +346,7 @@ class Trainer:
                             upd_s=f"{upd_rate:.2f}",
                             eps=prog.episodes,
                             score=f"{score:+.3f}",
+                            success=f"{success:.2f}",
                             pool=len(self.pool),
                         )
                     else:  # --no-progress (logs to a file): one plain line per log interval
@@ -310,7 +354,7 @@ class Trainer:
                             f"{cfg.strategy}: {prog.env_steps}/{cfg.total_steps} env steps, "
                             f"{env_rate:.0f} steps/s, {upd_rate:.2f} updates/s, {prog.updates} "
                             f"updates, {prog.episodes} episodes, recent score {score:+.3f}, "
-                            f"pool {len(self.pool)}",
+                            f"{cfg.task} success {success:.2f}, pool {len(self.pool)}",
                             flush=True,
                         )
                     last_log_step, last_log_time = prog.env_steps, now

@@ -20,7 +20,7 @@ import traceback
 from collections import OrderedDict
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Protocol
+from typing import Any, NamedTuple, Protocol
 
 import numpy as np
 
@@ -29,6 +29,15 @@ from airhockey_training.selfplay import BASELINE, POOL_FILE, OpponentPool
 
 OBS_DIM, ACT_DIM = 40, 2
 DEMO_TAG = "[demo]"  # appended to the opponent name of episodes the demonstrator played
+
+
+class EpisodeEnd(NamedTuple):
+    """How one episode ended, for the episode log."""
+
+    reward: float  # the sparse episode reward (no shaping)
+    length: int
+    opponent: str
+    success: bool  # the task's success (the tournament: the learner scored)
 
 
 @dataclass
@@ -46,14 +55,14 @@ class Chunk:
     demo: np.ndarray  # (n,) bool: the demonstrator labelled the step
     demo_action: np.ndarray  # (n, 2): its label (the action it chose or would have chosen)
     env_steps: int  # simulation steps played (records minus the extra terminal records)
-    episodes: list[tuple[float, int, str]] = field(default_factory=list)  # reward, length, opp
+    episodes: list[EpisodeEnd] = field(default_factory=list)
     wall_s: float = 0.0
 
 
 class ChunkBuilder:
     def __init__(self) -> None:
         self.rows: list[tuple] = []
-        self.episodes: list[tuple[float, int, str]] = []
+        self.episodes: list[EpisodeEnd] = []
 
     def add(self, obs, action, reward, first, last, terminal, label=None) -> None:
         """`label`: the demonstrator's action for this step, if it labelled it."""
@@ -92,6 +101,7 @@ class EnvWorker:
         from airhockey_training.env import EnvConfig, TrainingEnv
         from airhockey_training.shaping import Shaping
         from airhockey_training.starts import CurriculumStarts
+        from airhockey_training.tasks import make_task
 
         self.config = config
         self.run_dir = Path(run_dir)
@@ -102,15 +112,15 @@ class EnvWorker:
         self._opponents: OrderedDict[str, Any] = OrderedDict()
         self._pool: OpponentPool | None = None
         self._pool_mtime = -1.0
+        discount = preset(config.dreamer_size, **config.dreamer).discount
         env_config = EnvConfig(
             strategy=Strategy[config.strategy.upper()],
             match_steps=config.match_steps,
             max_episode_steps=config.max_episode_steps,
             noise=config.noise,
-            shaping=Shaping(
-                config.reward_shaping, preset(config.dreamer_size, **config.dreamer).discount
-            ),
+            shaping=Shaping(config.reward_shaping, discount),
             starts=CurriculumStarts(config.curriculum_starts),
+            task=make_task(config.task, config.task_rules, discount),
         )
         self.env = TrainingEnv(env_config, self._draw_opponent, seed=seed)
         self._actor: Any = None
@@ -220,7 +230,8 @@ class EnvWorker:
             if step.is_last:
                 out.add(step.obs, np.zeros(ACT_DIM), step.reward, False, True, step.is_terminal)
                 opponent = step.opponent + (DEMO_TAG if self._episode_demo else "")
-                out.episodes.append((step.episode_reward, step.episode_length, opponent))
+                end = EpisodeEnd(step.episode_reward, step.episode_length, opponent, step.success)
+                out.episodes.append(end)
                 self.obs, self.first, self.reward = self.env.reset(), True, 0.0
             else:
                 self.obs, self.first, self.reward = step.obs, False, step.reward

@@ -1,0 +1,188 @@
+"""Training tasks (tasks.py): hit and defend episodes, their rewards, runs that change task."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+
+import numpy as np
+import pytest
+from airhockey_description.frames import BASE_OFFSET_X
+from airhockey_policy.agent.observation import X_HALF_RANGE, Y_HALF_RANGE
+from airhockey_policy.hold import HoldPolicy
+from airhockey_training.config import apply_overrides
+from airhockey_training.env import EnvConfig, TrainingEnv
+from airhockey_training.presets import make_preset
+from airhockey_training.task_trials import ScriptedLearner, TrialSpec, run_trial
+from airhockey_training.tasks import (
+    GOAL_LINE_X,
+    Defend,
+    EpisodeState,
+    Hit,
+    PuckStart,
+    make_task,
+    with_task,
+)
+
+
+@dataclass(frozen=True)
+class ShotAtOpponentGoal(Hit):
+    """A hit episode whose puck already flies into the opponent's goal."""
+
+    def start(self, rng: np.random.Generator) -> PuckStart:
+        return PuckStart(np.array([2.3, 0.1]), np.array([3.0, 0.0]))  # beside its mallet
+
+
+def play(env: TrainingEnv, steps: int):
+    """The learner's arm holds still; returns the last step (or the one that ended it)."""
+    actor = ScriptedLearner(env, HoldPolicy(env.kin))
+    obs, first, out = env.reset(), True, None
+    for _ in range(steps):
+        out = env.step(actor.act(obs[None], np.array([first]))[0])
+        obs, first = out.obs, False
+        if out.is_last:
+            break
+    return out
+
+
+def hold_env(task, seed: int = 0) -> TrainingEnv:
+    return TrainingEnv(EnvConfig(task=task), lambda: ("hold", HoldPolicy()), seed=seed)
+
+
+def test_when_hit_puck_enters_goal_expect_success_and_episode_end():
+    env = hold_env(ShotAtOpponentGoal())
+    out = play(env, 50)
+    assert out.is_last and out.is_terminal and out.success
+    assert out.episode_length < 10 and out.episode_reward == 1.0
+    assert env.report()["arms"][env.side.value]["goals"] == 1
+
+
+def test_when_hit_serve_is_left_alone_expect_truncation_at_500_steps_without_success():
+    env = hold_env(Hit(), seed=3)
+    first = env.reset()
+    assert first[26] < 0.0  # the serve rests on the learner's half (normalised x < 0)
+    out = play(env, 600)
+    assert out.is_last and not out.is_terminal and not out.success
+    assert out.episode_length == 500 and out.episode_reward == 0.0
+
+
+def obs_with(puck: tuple[float, float], mallet: tuple[float, float], vx: float = 0.0):
+    """A 40-value observation: the puck (robot xy, moving at vx m/s) and the own mallet."""
+
+    def norm(x: float, y: float) -> list[float]:
+        return [(x - BASE_OFFSET_X) / X_HALF_RANGE, y / Y_HALF_RANGE]
+
+    obs = np.zeros(40)
+    track = [norm(puck[0] - vx * 0.02 * (9 - k), puck[1]) for k in range(10)]
+    obs[8:28] = np.ravel(track)
+    obs[32:36] = norm(*mallet) * 2
+    return obs
+
+
+def test_hit_shaping_pays_for_reaching_the_puck_and_for_hitting_it_forwards():
+    task = Hit(discount=1.0)
+    far = obs_with((1.2, 0.1), (0.65, 0.0))
+    near = obs_with((1.2, 0.1), (1.12, 0.08))
+    assert task.reward(far, near, False) == pytest.approx(np.hypot(0.55, 0.1) - 0.0825, abs=0.01)
+    struck = obs_with((1.25, 0.1), (1.15, 0.08), vx=2.0)  # moving: no distance term any more
+    assert task.reward(near, struck, False) > 0.3
+    parked = task.reward(near, near, False)
+    assert parked == 0.0  # staying at the puck earns nothing
+    assert task.reward(struck, struck, True) == pytest.approx(-task.potential(struck))
+
+
+def test_defend_shots_start_on_the_far_half_and_head_for_the_goal_mouth():
+    task = Defend()
+    rng = np.random.default_rng(0)
+    for _ in range(200):
+        start = task.start(rng)
+        (x, y), (vx, vy) = start.position, start.velocity
+        assert BASE_OFFSET_X + 0.2 <= x <= BASE_OFFSET_X + 0.6 and abs(y) <= 0.35
+        assert 1.5 <= np.hypot(vx, vy) <= 3.5 + 1e-9 and vx < 0.0
+        y_goal = y + vy / vx * (GOAL_LINE_X - x)  # where the straight line meets the goal line
+        assert abs(y_goal) <= 0.1 + 1e-9 or abs(y_goal) > 0.5  # in the mouth, or via a rim
+
+
+def test_defend_shot_reaches_goal_when_learner_holds():
+    trials = [run_trial(TrialSpec("defend", "hold", seed)) for seed in range(5000, 5020)]
+    outcomes = [t.outcome for t in trials]
+    assert outcomes.count("conceded") >= 10  # most shots beat a mallet that does not move
+    assert outcomes.count("success") >= 3  # some hit it, or miss: stopped, or back over
+    assert all(t.steps <= 150 for t in trials)
+
+
+def test_when_defend_puck_goes_back_over_the_centre_line_expect_success():
+    task = Defend()
+    from airhockey_description.frames import Side
+    from airhockey_sim_bridge.sim.match import PuckWorldState, StepEvents
+
+    def puck(x: float, speed: float) -> PuckWorldState:
+        return PuckWorldState(np.array([x, 0.0, 0.0]), 0.0, np.array([speed, 0.0, 0.0]))
+
+    state = EpisodeState(Side.LEFT)  # the left arm's half is world x < 0
+    assert task.judge(state, StepEvents(), puck(0.3, -2.0)) == (0.0, False, False)
+    assert task.judge(state, StepEvents(), puck(-0.4, -2.0)) == (0.0, False, False)
+    assert task.judge(state, StepEvents(), puck(0.05, 1.0)) == (1.0, True, True)
+
+
+def test_when_task_is_chosen_expect_pure_rl_against_hold_and_the_tournament_untouched():
+    cpu = make_preset("cpu")
+    hit = with_task(cpu, "hit")
+    assert (hit.task, hit.demo_steps, hit.expert_labels) == ("hit", 0, False)
+    assert hit.dreamer["bc_scale"] == 0.0 and hit.fixed_opponent == "hold"
+    assert not hit.selfplay.enabled and hit.reward_shaping == 0.0 and hit.curriculum_starts == 0
+    assert cpu.dreamer["bc_scale"] == 1.0  # the preset itself is not changed
+    assert with_task(cpu, "tournament") == cpu
+    hit.validate()
+    with pytest.raises(ValueError, match="unknown hit fields"):
+        apply_overrides(hit, ["task_rules.no_such_rule=1"]).validate()
+    with pytest.raises(ValueError, match="own starts and shaping"):
+        apply_overrides(hit, ["reward_shaping=0.5"]).validate()
+    assert make_task("hit", {"max_steps": 300}).max_steps == 300
+
+
+@pytest.mark.slow
+def test_task_change_on_resume_keeps_learner(tmp_path, capsys):
+    import torch
+    from airhockey_training.curves import read_csv
+    from airhockey_training.trainer import Trainer
+    from train import build_config, main, parse_args
+
+    run = tmp_path / "run"
+    args = ["--preset", "smoke", "--run-dir", str(run), "--no-progress", "--backend", "inline"]
+    args += ["--workers", "0", "--set", "task_rules.max_steps=40"]
+    assert main([*args, "--task", "hit", "--steps", "160"]) == 0
+    before = torch.load(run / "learner.pt", weights_only=False)
+    config = build_config(parse_args([*args, "--task", "defend", "--steps", "300"]))
+    assert (config.task, config.dreamer["bc_scale"]) == ("defend", 0.0)
+    assert config.task_rules == {"max_steps": 40}  # the old task's rules cleared, --set kept
+    again = Trainer(config, run, progress_bar=False)
+    assert again.agent.updates == before["updates"] > 0 and len(again.replay) == 0
+    for name, module in again.agent.modules().items():  # the same weights carry over
+        for key, value in module.state_dict().items():
+            assert torch.equal(value.cpu(), before["modules"][name][key].cpu())
+    change = again.progress.task_changes[-1]
+    assert (change["from"], change["to"], change["updates"]) == ("hit", "defend", before["updates"])
+    final = again.run()
+    assert final.updates > before["updates"] and final.task == "defend"
+    tasks = [r.task for r in read_csv(run / "episodes.csv")]
+    assert tasks[0] == "hit" and tasks[-1] == "defend"
+    assert json.loads((run / "progress.json").read_text())["task_changes"] == [change]
+    capsys.readouterr()
+
+
+def test_task_check_prints_success_rate_and_json_for_a_scripted_agent(capsys):
+    from task_check import main
+
+    assert main(["--task", "hit", "--agent", "hold", "--episodes", "2", "--workers", "1"]) == 0
+    lines = capsys.readouterr().out.strip().splitlines()
+    result = json.loads(lines[-1])
+    assert "success 0%" in lines[0] and result["success_rate"] == 0.0
+    assert result["outcomes"]["timeout"] == 2 and result["mean_steps"] == 500.0
+    assert [t["seed"] for t in result["trials"]] == [5000, 5001]
+
+
+def test_when_the_baseline_plays_hit_serves_expect_goals():
+    trials = [run_trial(TrialSpec("hit", "baseline", seed)) for seed in range(5000, 5006)]
+    assert any(t.success and t.goals == 1 for t in trials)
+    assert all(t.success == (t.outcome == "success") for t in trials)
