@@ -1,10 +1,12 @@
 """Seeded MatchEnv runs are pinned bit for bit (tests/sim_fingerprint.py): speed work on the sim,
 the control path, the monitor, the rules, the noise or the IK must not change a single bit.
 
-The pinned digests were recorded before the issue-3 speed work (commit 0834790) and reproduced
-after it. Floating-point results depend on the numeric libraries and the CPU's kernels, so the
-pin is only compared in the environment it was recorded in; elsewhere the replay test still
-checks that the same seed gives the same digests twice in one process.
+The pinned digests are those of the default scene (MuJoCo's implicit joint damping on, the
+challenge's integrator setting), from `python tests/sim_fingerprint.py --steps 200`; a change to
+the physics itself changes them all, since every scenario has damped joints. Floating-point
+results depend on the numeric libraries and the CPU's kernels, so the pin is only compared in the
+environment it was recorded in; elsewhere the replay test still checks that the same seed gives
+the same digests twice in one process.
 """
 
 from __future__ import annotations
@@ -27,14 +29,14 @@ RECORDED_IN = {
     "cpu": "AMD EPYC",
 }
 PINNED = {
-    "noisy_scripted": "968626d76f39b0de581e64ad9c112b1f4bc97a8c31cf126b12dc062989ba7821",
-    "noisy_hold": "f9dcb469763dd1410aac94d477aef81fa2e88b8fa0771b65b48682735f0a5eb1",
-    "plain_hold": "1dc9b951fee839f1f74360f6845794b8f9e67dcdb982b7bba2cf5483ee7455ad",
-    "q_linear": "c2ffd99310f77fe3b23bc63477666de6cb696e8d38cf49594aca2aa544fbfcc4",
-    "cubic": "66323968f79a5c3b4d12f97c94f123e074273be3e49b4c22632920a0df6d80f2",
-    "exact": "d226383ed340efe12c1f121b5da22a0544f528b1fc91265f3121028b366fd180",
-    "bare": "50682a7cd590bb8e6136d22df422734af9dc62e27f0a6ba9c97922fc7f8adfd8",
-    "ik_track": "204230842bf986792496084140acf1766defaef5001e3ef004551e3995db71d0",
+    "noisy_scripted": "fc5f17b623fd0e798bb612427fb83ef55e0cc8abe7eef793e0bc0a7631ba86da",
+    "noisy_hold": "46e528bc8bf8fd885255b39f858aa7c28915c712b79d267619d87aedb2c594a5",
+    "plain_hold": "1bd35fe5ab79e93a2bb779ab84049c94e6da51b23f57f58dd1e56c35c85f1c25",
+    "q_linear": "db0e09ac59dab9377ad0cf1fc3b1e7294f91d24e29fbee09104e4b8357831ed8",
+    "cubic": "ab96b291ad04bb5e61104ddf706c0b36d8ad327d97d9edeb3f2fe70cd7d1a557",
+    "exact": "b1e39177c7e90493e37612d3869bffd4541a9aafdad259dd1384f74d075aa2b6",
+    "bare": "8e8959f3fd9698428f3dee3fdae6210a368b3f7415393ba12acae6d9631d6035",
+    "ik_track": "67ef203b8be14133c068a78a5143bb08261e50488355499ac0fa963252378ba0",
 }
 
 

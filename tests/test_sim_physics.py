@@ -10,7 +10,7 @@ from airhockey_description.geometry import TABLE
 from airhockey_description.limits import IIWA14
 from airhockey_description.types import ArmCommand
 from airhockey_sim_bridge.sim.match import MatchConfig, MatchEnv
-from airhockey_sim_bridge.sim.scene import SceneOptions, build_model
+from airhockey_sim_bridge.sim.scene import SUBSTEPS, SceneOptions, build_model, puck_indices
 
 HOLD = dict.fromkeys(Side)
 
@@ -29,6 +29,53 @@ def test_when_puck_slides_freely_expect_speed_to_decay_as_the_damping_says(free_
     v1 = np.linalg.norm(result.puck_world.velocity[:2])
     # slide damping 0.005 N s/m on 0.01 kg: v(t) = v0 exp(-0.5 t)
     assert v1 / v0 == pytest.approx(np.exp(-0.5), rel=5e-3)
+
+
+# Puck positions after 100 control steps (2 s) from the given start, recorded once with MuJoCo's
+# implicit joint damping (the challenge's integrator setting; `SceneOptions()` defaults):
+#   env.reset(puck_position=p0, puck_velocity=v0); 100 x env.step(HOLD); puck_world.position
+# With explicit damping the glide ends 66 um away and the double bank 169 mm away.
+GLIDE = ((-0.3, -0.2), (0.25, 0.2), (0.016014304, 0.052811443))
+DOUBLE_BANK = ((-0.2, -0.3), (0.2, 2.5), (0.008408085, 0.293067806))  # off y = +0.52, then -0.52
+PIN_TOLERANCE = 1e-6  # m
+
+
+def _puck_path(start: tuple, steps: int = 100) -> tuple[np.ndarray, np.ndarray]:
+    """Puck positions and velocities (x, y) after each control step, from a fresh env."""
+    env = MatchEnv(MatchConfig(rules_enabled=False), seed=0)
+    env.reset(puck_position=start[0], puck_velocity=start[1])
+    states = [env.step(HOLD).puck_world for _ in range(steps)]
+    return (
+        np.array([s.position[:2] for s in states]),
+        np.array([s.velocity[:2] for s in states]),
+    )
+
+
+def test_when_puck_glides_freely_expect_each_substep_to_divide_speed_by_1_plus_h_b_over_m():
+    # Implicit Euler on a damped slide joint: (m + h b) v' = m v, so v' = v / (1 + h b / m),
+    # with b the joint's damping and m its diagonal of the mass matrix (puck mass + armature).
+    model = build_model()
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    full = np.zeros((model.nv, model.nv))
+    mujoco.mj_fullM(model, data, full)
+    slide = puck_indices(model).dof[:2]
+    mass = np.diag(full)[slide]
+    assert np.count_nonzero(full[slide]) == 2  # decoupled from every other dof: scalar equations
+    ratio = 1.0 / (1.0 + model.opt.timestep * model.dof_damping[slide] / mass)
+    positions, velocities = _puck_path(GLIDE)
+    velocities = np.vstack([GLIDE[1], velocities])
+    per_step = velocities[1:] / velocities[:-1]  # one control step: SUBSTEPS physics steps
+    np.testing.assert_allclose(per_step, np.tile(ratio**SUBSTEPS, (100, 1)), rtol=1e-12)
+    np.testing.assert_allclose(positions[-1], GLIDE[2], rtol=0, atol=PIN_TOLERANCE)
+
+
+def test_when_puck_banks_off_both_side_rims_expect_the_implicitly_damped_end_position():
+    positions, velocities = _puck_path(DOUBLE_BANK)
+    bounces = np.flatnonzero(np.diff(np.sign(velocities[:, 1])))
+    assert len(bounces) == 2  # vy flips twice: one bounce off each side rim
+    assert np.abs(positions[:, 0]).max() < 0.5  # far from both mallets and end rims
+    np.testing.assert_allclose(positions[-1], DOUBLE_BANK[2], rtol=0, atol=PIN_TOLERANCE)
 
 
 def _rebound_ratio(env: MatchEnv, y0: float, speed: float) -> float:

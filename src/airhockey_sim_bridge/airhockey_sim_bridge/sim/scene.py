@@ -20,8 +20,12 @@ here on a copy of its spec, so the shared file stays a plain kinematic/dynamic d
   (they cost kinematics time at every substep); render.py builds the model with them. Bodies
   without joints are fused into their parents (same dynamics, fewer bodies per substep).
 - Puck contacts use explicit pairs (see _use_explicit_pairs): no broadphase per substep.
-- Joint damping is integrated explicitly (eulerdamp off): the damping values are tiny, so
-  MuJoCo's implicit damping step only costs time.
+- Joint damping is integrated implicitly (MuJoCo's eulerdamp flag on, its default), as in the
+  challenge's simulation: the Euler step solves (M + h D) qacc = f, so the puck's glide decays
+  by 1 / (1 + h b / m) per physics step instead of 1 - h b / m. The two differ by only 2.5e-7
+  per step, but that moves the instant the puck reaches a rim, and the stiff rim contact turns
+  the shift into a different bounce: with explicit damping a double bank shot ends 169 mm away
+  after 100 control steps. The implicit step costs 3-5 % of a control step.
 """
 
 from __future__ import annotations
@@ -55,7 +59,7 @@ assert N_JOINTS == len(KP) == len(KD)
 @dataclass(frozen=True)
 class SceneOptions:
     integrator: str = "euler"  # the challenge's (MuJoCo's default) integrator
-    implicit_joint_damping: bool = False  # MuJoCo's eulerdamp; joint damping is tiny here
+    implicit_joint_damping: bool = True  # MuJoCo's eulerdamp, on in the challenge's sim
     joint_friction: bool = True  # datasheet frictionloss (costs constraint rows)
     visual: bool = False  # keep visual-only geoms (rendering)
     explicit_pairs: bool = True  # puck-rim / puck-mallet <pair>s instead of the broadphase
