@@ -196,8 +196,9 @@ def test_when_no_command_arrived_expect_arms_held_until_one_does(ros_processes, 
     right = ros_probe.subscribe(joint_states(Side.RIGHT), JointState, DEEP_QOS)
     ros_probe.spin_until(lambda: game.last is not None and game.last.step >= 40, 30, "40 steps")
     for msg in [*left.messages, *right.messages]:
-        np.testing.assert_array_equal(msg.position, home)
-        assert not any(msg.velocity)
+        # held at home up to rounding: implicit joint damping moves a held arm by ~1e-18 rad
+        np.testing.assert_allclose(msg.position, home, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(msg.velocity, 0.0, rtol=0, atol=1e-12)
     pub = ros_probe.publisher(joint_command(Side.RIGHT), JointCommand)
     ros_probe.wait_for_subscribers(pub)
     target = home.copy()

@@ -51,10 +51,10 @@ def test_when_population_is_zero_expect_exit_2_with_message(capsys):
 @pytest.mark.slow
 def test_when_search_runs_against_hold_expect_a_scoring_strike_found(capsys):
     # A static goalkeeper leaves most of the goal open: a short search finds goals.
-    argv = ["--opponent", "hold", "--serves", "1", "--iterations", "4", "--population", "16"]
+    argv = ["--opponent", "hold", "--serves", "1", "--iterations", "8", "--population", "16"]
     assert main([*argv, "--workers", "1"]) == 0
     report = json.loads(capsys.readouterr().out.strip().splitlines()[-1])["strike_search"]
-    assert report["serves"] == 1 and report["rows"][0]["rollouts"] == 64
+    assert report["serves"] == 1 and report["rows"][0]["rollouts"] == 128
     assert report["serves_with_goals"] == 1
 
 
