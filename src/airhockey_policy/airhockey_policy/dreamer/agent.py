@@ -16,7 +16,7 @@ from .distributions import BoundedNormal, twohot_bins, twohot_mean
 from .optim import LaProp
 from .replay import Replay
 from .rssm import stoch_from_indices, stoch_indices
-from .world_model import WorldModel
+from .world_model import Posterior, WorldModel
 
 
 def resolve_device(device: str | torch.device | None) -> torch.device:
@@ -85,6 +85,9 @@ class DreamerAgent:
             agc_pmin=config.agc_pmin,
             warmup=config.warmup,
         )
+        self._loss_fn = self._loss_tensors
+        if config.compile:
+            self._loss_fn = torch.compile(self._loss_tensors, dynamic=False)
         self.updates = 0
         self.extra: dict[str, Any] = {}  # caller counters kept in checkpoints (plain types)
 
@@ -116,10 +119,33 @@ class DreamerAgent:
             if k not in ("env", "pos")
         }
 
-    def loss(self, batch: dict[str, np.ndarray]) -> tuple[Tensor, dict[str, Tensor], Any]:
-        """Total scaled loss, metrics and the posterior of the training window."""
-        cfg = self.config
+    def loss(self, batch: dict[str, np.ndarray]) -> tuple[Tensor, dict[str, Tensor], Posterior]:
+        """Total scaled loss, metrics and the posterior of the training window. All sampling
+        noise of the update is drawn here, up front, so that what follows is a pure function
+        of the batch, the noise and the parameters (the part `compile` hands to torch.compile)."""
         d = self._tensors(batch)
+        total, metrics, deter, stoch, logp = self._loss_fn(d, self._noise(d["obs"].shape[:2]))
+        return total, metrics, Posterior(deter, stoch, logp)
+
+    def _noise(self, batch_shape: torch.Size) -> dict[str, Tensor]:
+        """The update's random numbers: posterior latents (B, T', S, C), imagined latents
+        (H, N, S, C) and the actor's samples (H+1, N, A), with N = B * imagination starts."""
+        cfg = self.config
+        b, t = batch_shape[0], batch_shape[1] - cfg.replay_context
+        n = b * (cfg.imag_last or t)
+        gen, dev = self.generator, self.device
+        latent = (cfg.stoch, cfg.classes)
+        return {
+            "post": torch.rand((b, t, *latent), generator=gen, device=dev),
+            "imag": torch.rand((cfg.imag_horizon, n, *latent), generator=gen, device=dev),
+            "act": torch.randn((cfg.imag_horizon + 1, n, self.act_dim), generator=gen, device=dev),
+        }
+
+    def _loss_tensors(
+        self, d: dict[str, Tensor], noise: dict[str, Tensor]
+    ) -> tuple[Tensor, dict[str, Tensor], Tensor, Tensor, Tensor]:
+        """The update's forward pass: (total loss, metrics, posterior deter, stoch, logp)."""
+        cfg = self.config
         c = cfg.replay_context
         if c:
             valid = d["has_latent"][:, 0].float().unsqueeze(-1)
@@ -144,7 +170,7 @@ class DreamerAgent:
                 deter0,
                 stoch0,
                 self.bins,
-                self.generator,
+                noise["post"],
             )
             b, k = obs.shape[0], cfg.imag_last or obs.shape[1]
             start_deter = post.deter[:, -k:].detach().reshape(b * k, -1)
@@ -153,9 +179,8 @@ class DreamerAgent:
             feat, action = self.wm.rssm.imagine(
                 start_deter,
                 start_stoch,
-                lambda f: self._imagine_policy(f, raw),
-                cfg.imag_horizon,
-                self.generator,
+                lambda f, t: self._imagine_policy(f, raw, noise["act"][t]),
+                noise["imag"],
             )
             dist = BoundedNormal(
                 torch.stack(raw, 1).reshape(b * k * (cfg.imag_horizon + 1), -1),
@@ -212,7 +237,7 @@ class DreamerAgent:
         total = sum(scales[k] * means[k] for k in means)
         metrics.update({f"loss_{k}": v.detach() for k, v in means.items()})
         metrics["loss_wm"] = sum(scales[k] * means[k] for k in ("dyn", "rep", "rec", "rew", "con"))
-        return total, metrics, post
+        return total, metrics, post.deter, post.stoch, post.logp
 
     def _bc_loss(self, feat: Tensor, action: Tensor, weight: Tensor) -> Tensor:
         """Weighted mean negative log-likelihood of the demonstrated actions (B, T, A) under the
@@ -222,14 +247,14 @@ class DreamerAgent:
         logp = BoundedNormal(self.actor.net(feat), cfg.minstd, cfg.maxstd).log_prob(action)
         return -(logp * weight).sum() / weight.sum().clamp(min=1.0)
 
-    def _imagine_policy(self, feat: Tensor, raw: list[Tensor]) -> Tensor:
+    def _imagine_policy(self, feat: Tensor, raw: list[Tensor], noise: Tensor) -> Tensor:
         """Actor step inside the no-grad imagination; its graph is kept so that the policy
         loss needs no second forward pass over the imagined states."""
         with torch.enable_grad():
             out = self.actor.net(feat)
         raw.append(out)
         cfg = self.config
-        return BoundedNormal(out.detach(), cfg.minstd, cfg.maxstd).sample(self.generator)
+        return BoundedNormal(out.detach(), cfg.minstd, cfg.maxstd).sample(noise=noise)
 
     def update(self, replay: Replay) -> dict[str, float]:
         """One gradient step on a uniformly sampled batch; writes the posterior latents back."""

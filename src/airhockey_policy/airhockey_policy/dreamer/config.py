@@ -83,6 +83,10 @@ class DreamerConfig:
     replay_mem_gb: float = 8.0
     # Speed options.
     bf16: bool = False
+    # torch.compile the update's forward pass (world-model roll, imagination, losses) and so,
+    # through AOTAutograd, its backward: same mathematics, far fewer kernel launches on small
+    # batches. The first update pays the compile (printed by the trainer); False = eager.
+    compile: bool = False
 
     def __post_init__(self) -> None:
         positive = ("deter", "hidden", "classes", "stoch", "blocks", "units", "batch_size")

@@ -63,9 +63,15 @@ def unimix_logprobs(logits: Tensor, classes: int, unimix: float) -> Tensor:
     return torch.log(probs)
 
 
-def sample_onehot(logprobs: Tensor, generator: torch.Generator | None = None) -> Tensor:
-    """Straight-through one-hot sample of a grouped categorical (Gumbel-max)."""
-    u = torch.rand(logprobs.shape, generator=generator, device=logprobs.device)
+def sample_onehot(
+    logprobs: Tensor, generator: torch.Generator | None = None, uniform: Tensor | None = None
+) -> Tensor:
+    """Straight-through one-hot sample of a grouped categorical (Gumbel-max). `uniform` (the
+    shape of `logprobs`, in [0, 1)) replaces drawing from `generator`: noise drawn ahead keeps
+    the learner's update a pure function of its inputs, which torch.compile needs."""
+    u = uniform
+    if u is None:
+        u = torch.rand(logprobs.shape, generator=generator, device=logprobs.device)
     gumbel = -torch.log(-torch.log(u.clamp_min(1e-20)))
     index = (logprobs.detach() + gumbel).argmax(-1)
     probs = logprobs.exp()
@@ -95,8 +101,12 @@ class BoundedNormal:
         self.mean = torch.tanh(mean)
         self.std = (maxstd - minstd) * torch.sigmoid(std + 2.0) + minstd
 
-    def sample(self, generator: torch.Generator | None = None) -> Tensor:
-        noise = torch.randn(self.mean.shape, generator=generator, device=self.mean.device)
+    def sample(
+        self, generator: torch.Generator | None = None, noise: Tensor | None = None
+    ) -> Tensor:
+        """A sample; `noise` (standard normal, the mean's shape) replaces drawing it."""
+        if noise is None:
+            noise = torch.randn(self.mean.shape, generator=generator, device=self.mean.device)
         return self.mean + self.std * noise
 
     def log_prob(self, x: Tensor) -> Tensor:

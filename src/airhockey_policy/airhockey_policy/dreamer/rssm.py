@@ -96,11 +96,12 @@ class RSSM(nn.Module):
         is_first: Tensor,
         deter: Tensor,
         stoch: Tensor,
-        generator: torch.Generator | None = None,
+        uniform: Tensor,
     ) -> tuple[Tensor, Tensor, Tensor]:
         """Posterior roll over a (B, T) sequence. prev_action[:, t] is the action that led to
-        step t; is_first resets state and action to zero. Returns deters (B, T, D), flat
-        stochs (B, T, S*C) and posterior log-probs (B, T, S, C)."""
+        step t; is_first resets state and action to zero; `uniform` (B, T, S, C) is the
+        sampling noise of the latents. Returns deters (B, T, D), flat stochs (B, T, S*C) and
+        posterior log-probs (B, T, S, C)."""
         b, t_len = embed.shape[:2]
         keep = (~is_first).to(embed.dtype).unsqueeze(-1)
         act_feat = self.action_features(prev_action * keep)
@@ -110,39 +111,39 @@ class RSSM(nn.Module):
             k = keep[:, t]
             deter = self.core(deter * k, stoch * k, act_feat[:, t])
             logp = self.post_logprobs(deter, proj[:, t])
-            stoch = sample_onehot(logp, generator).reshape(b, -1)
+            stoch = sample_onehot(logp, uniform=uniform[:, t]).reshape(b, -1)
             deters.append(deter)
             stochs.append(stoch)
             logps.append(logp)
         return torch.stack(deters, 1), torch.stack(stochs, 1), torch.stack(logps, 1)
 
     def img_step(
-        self, deter: Tensor, stoch: Tensor, action: Tensor, generator: torch.Generator | None
+        self, deter: Tensor, stoch: Tensor, action: Tensor, uniform: Tensor
     ) -> tuple[Tensor, Tensor]:
         deter = self.core(deter, stoch, self.action_features(action))
         logp = self.prior_logprobs(deter)
-        return deter, sample_onehot(logp, generator).reshape(deter.shape[0], -1)
+        return deter, sample_onehot(logp, uniform=uniform).reshape(deter.shape[0], -1)
 
     @torch.no_grad()
     def imagine(
         self,
         deter: Tensor,
         stoch: Tensor,
-        policy: Callable[[Tensor], Tensor],
-        horizon: int,
-        generator: torch.Generator | None = None,
+        policy: Callable[[Tensor, int], Tensor],
+        uniform: Tensor,
     ) -> tuple[Tensor, Tensor]:
-        """Roll the prior forward under `policy(feat) -> action` without gradients (the actor
-        learns by REINFORCE). Returns feats (N, H+1, F) and actions (N, H+1, A); the last
+        """Roll the prior forward under `policy(feat, t) -> action` for H = len(uniform) steps
+        without gradients (the actor learns by REINFORCE); `uniform` (H, N, S, C) is the
+        latents' sampling noise. Returns feats (N, H+1, F) and actions (N, H+1, A); the last
         action is sampled at the final state and only pads the sequence."""
         feats = [torch.cat([deter, stoch], -1)]
         actions = []
-        for _ in range(horizon):
-            action = policy(feats[-1])
-            deter, stoch = self.img_step(deter, stoch, action, generator)
+        for t in range(uniform.shape[0]):
+            action = policy(feats[-1], t)
+            deter, stoch = self.img_step(deter, stoch, action, uniform[t])
             actions.append(action)
             feats.append(torch.cat([deter, stoch], -1))
-        actions.append(policy(feats[-1]))
+        actions.append(policy(feats[-1], uniform.shape[0]))
         return torch.stack(feats, 1), torch.stack(actions, 1)
 
     def mode_stoch(self, logp: Tensor) -> Tensor:

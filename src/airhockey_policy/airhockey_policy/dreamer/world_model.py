@@ -57,13 +57,14 @@ class WorldModel(nn.Module):
         deter0: Tensor,
         stoch0: Tensor,
         bins: Tensor,
-        generator: torch.Generator | None = None,
+        uniform: Tensor,
     ) -> tuple[dict[str, Tensor], Posterior]:
-        """Per-step losses (each (B, T), unscaled) and the posterior states."""
+        """Per-step losses (each (B, T), unscaled) and the posterior states; `uniform`
+        (B, T, S, C) is the posterior's sampling noise."""
         cfg = self.cfg
         embed = self.encode(obs)
         rssm = self.rssm
-        deter, stoch, post = rssm.observe(embed, prev_action, is_first, deter0, stoch0, generator)
+        deter, stoch, post = rssm.observe(embed, prev_action, is_first, deter0, stoch0, uniform)
         b, t = obs.shape[:2]
         prior = self.rssm.prior_logprobs(deter.reshape(b * t, -1)).reshape(post.shape)
         dyn = categorical_kl(post.detach(), prior)
