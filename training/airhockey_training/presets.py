@@ -54,7 +54,9 @@ def cpu() -> TrainConfig:
     (session 6) counts a clone that shadows the puck at the contact point as lined up too.
     A quarter of the puck placements are curriculum starts, at rest anywhere on the learner's
     half (corners and rims the rules' start area never produces): session 6 halved the clones'
-    own fouls with them, and a half share eroded their defence."""
+    own fouls with them, and a half share eroded their defence. The learner update is
+    torch.compiled (dreamer.compile: about 2x the eager updates per second at this batch; the
+    first update compiles, minutes once per machine, then seconds from torch's disk cache)."""
     return TrainConfig(
         preset="cpu",
         device="cpu",
@@ -81,6 +83,7 @@ def cpu() -> TrainConfig:
             "bc_scale": 1.0,
             "replay_capacity": 1_000_000,
             "replay_mem_gb": 2.0,
+            "compile": True,
         },
         selfplay=SelfPlayConfig(snapshot_every_episodes=200),
         history_every_episodes=50,
@@ -112,6 +115,7 @@ def smoke() -> TrainConfig:
         "replay_capacity": 10_000,
         "replay_mem_gb": 0.1,
         "warmup": 1,
+        "compile": False,  # a compile would take longer than the whole smoke run
     }
     config.selfplay = SelfPlayConfig(snapshot_every_episodes=2)
     config.history_every_episodes = 2

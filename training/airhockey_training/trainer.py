@@ -275,6 +275,7 @@ class Trainer:
         last_ckpt = start
         last_log_step = prog.env_steps
         last_log_time, last_log_updates = start, prog.updates
+        start_updates = prog.updates
         metrics_sum: dict[str, float] = {}
         metrics_n = 0
         window = [r for r in self.records[-cfg.score_window :] if r.task == cfg.task]
@@ -315,7 +316,22 @@ class Trainer:
                         writer.add_scalar("episode/length", r.length, r.env_step)
                         writer.add_scalar("episode/success", float(r.success), r.env_step)
                 if due > 0 and self.replay.can_sample():
+                    first = prog.updates == start_updates
+                    if first and self.agent.config.compile:
+                        print(
+                            "compiling the learner update (minutes on a cold cache, seconds "
+                            "once torch's compile cache holds it)...",
+                            file=sys.stderr,
+                            flush=True,
+                        )
+                    t0 = time.perf_counter()
                     out = self.agent.update(self.replay)
+                    if first:
+                        print(
+                            f"first learner update took {time.perf_counter() - t0:.1f} s",
+                            file=sys.stderr,
+                            flush=True,
+                        )
                     due -= 1
                     prog.updates += 1
                     metrics_n += 1
