@@ -1,11 +1,16 @@
-"""DreamerV3 learner speed: updates per second, replay bytes per step and the achieved FLOP
-rate as a fraction of this machine's dense fp32 matmul peak (measured in the same run), for
-size1m and size12m at batch 16 x 64 with imagination horizons 15 and 50 (and size1m at 15
-imagined from the last 16 steps of each chunk, as the cpu training preset). bf16 autocast is
-timed only where this CPU's bf16 matmul is faster than fp32. Targets (issue 6): size12m >= 60 %
-of the peak; size1m at horizon 15 >= 3 updates/s on the 2 cores.
+"""DreamerV3 learner speed, eager against torch.compiled (dreamer.compile), per configuration:
+updates/s, replayed samples/s (updates x batch x length), matmul GFLOP per update and the
+achieved GFLOP/s as a share of this machine's dense fp32 matmul peak, measured in the same run
+(per wall second and per CPU second: the second is robust to other processes on the cores).
+The compiled mode also reports its compile time (the first update; minutes on a cold cache,
+seconds once torch's on-disk cache holds the graph).
 
-    make bench BENCH=learner [ARGS="--updates 2 --configs size1m:15"]
+Configurations (horizon 15):
+    cpu        size1m, batch 8 x 32, imagination from the last 8 steps (the cpu training preset)
+    reference  size1m, batch 16 x 64, imagination from every step (the reference recipe's)
+    size12m    size12m (~9.7 M params, the paper's model), batch 16 x 64, every step
+
+    make bench BENCH=learner [ARGS="--configs cpu,reference --modes eager,compiled"]
 
 Last stdout line: one JSON object.
 """
@@ -16,6 +21,7 @@ import argparse
 import json
 import os
 import time
+from dataclasses import dataclass
 
 import numpy as np
 import torch
@@ -27,9 +33,25 @@ from torch.utils.flop_counter import FlopCounterMode
 OBS_DIM, ACT_DIM = 40, 2
 
 
+@dataclass(frozen=True)
+class Shape:
+    size: str
+    batch: int
+    length: int
+    imag_last: int  # 0 = imagine from every replayed step
+    horizon: int = 15
+
+
+CONFIGS: dict[str, Shape] = {
+    "cpu": Shape("size1m", 8, 32, 8),
+    "reference": Shape("size1m", 16, 64, 0),
+    "size12m": Shape("size12m", 16, 64, 0),
+}
+MODES = ("eager", "compiled")
+
+
 def matmul_peak(dtype: torch.dtype, n: int = 2048, reps: int = 5) -> tuple[float, float]:
-    """Best-of-`reps` GFLOP/s of an n x n x n matmul per wall second and per CPU second (the
-    second is robust to other processes taking the cores, the first is not)."""
+    """Best-of-`reps` GFLOP/s of an n x n x n matmul per wall second and per CPU second."""
     a, b = torch.randn(n, n, dtype=dtype), torch.randn(n, n, dtype=dtype)
     a @ b
     wall = cpu = float("inf")
@@ -58,15 +80,37 @@ def filled_replay(agent: DreamerAgent, seed: int = 0) -> Replay:
     return replay
 
 
-def bench(size: str, horizon: int, updates: int, bf16: bool, last: int = 0) -> dict[str, float]:
+def update_flops(shape: Shape) -> int:
+    """Matmul FLOPs of one update (forward + backward), counted on the eager code."""
     cfg = preset(
-        size, imag_horizon=horizon, imag_last=last, batch_size=16, batch_length=64, bf16=bf16
+        shape.size,
+        imag_horizon=shape.horizon,
+        imag_last=shape.imag_last,
+        batch_size=shape.batch,
+        batch_length=shape.length,
     )
     agent = DreamerAgent(cfg, OBS_DIM, ACT_DIM, seed=0)
     replay = filled_replay(agent)
     with FlopCounterMode(display=False) as counter:
-        agent.update(replay)  # warm-up and FLOP count (matmul FLOPs, forward + backward)
-    flops = counter.get_total_flops()
+        agent.update(replay)
+    return counter.get_total_flops()
+
+
+def bench(shape: Shape, compiled: bool, updates: int, flops: int) -> dict[str, float]:
+    cfg = preset(
+        shape.size,
+        imag_horizon=shape.horizon,
+        imag_last=shape.imag_last,
+        batch_size=shape.batch,
+        batch_length=shape.length,
+        compile=compiled,
+    )
+    agent = DreamerAgent(cfg, OBS_DIM, ACT_DIM, seed=0)
+    replay = filled_replay(agent)
+    w0 = time.perf_counter()
+    agent.update(replay)  # warm-up; the compile when compiled
+    first = time.perf_counter() - w0
+    agent.update(replay)
     w0, c0 = time.perf_counter(), time.process_time()
     for _ in range(updates):
         agent.update(replay)
@@ -74,36 +118,42 @@ def bench(size: str, horizon: int, updates: int, bf16: bool, last: int = 0) -> d
     cpu = (time.process_time() - c0) / updates
     return {
         "updates_per_s": round(1.0 / wall, 3),
-        "s_per_update": round(wall, 3),
-        "cpu_s_per_update": round(cpu, 3),
-        "gflop_per_update": round(flops / 1e9, 2),
+        "samples_per_s": round(shape.batch * shape.length / wall, 1),
+        "s_per_update": round(wall, 4),
+        "cpu_s_per_update": round(cpu, 4),
+        "first_update_s": round(first, 1),
+        "gflop_per_update": round(flops / 1e9, 3),
         "gflops": round(flops / wall / 1e9, 2),
         "gflop_per_cpu_s": round(flops / cpu / 1e9, 2),
-        "replay_bytes_per_step": replay.bytes_per_step,
         "params": agent.param_count(),
     }
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--updates", type=int, default=2, help="timed updates per config")
-    parser.add_argument(
-        "--configs",
-        default="size1m:15,size1m:15:16,size1m:50,size12m:15,size12m:50",
-        help="size:horizon[:imag_last] list (imag_last 16 = the cpu training preset)",
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
+    parser.add_argument("--updates", type=int, default=10, help="timed updates per config")
+    parser.add_argument("--configs", default="cpu,reference,size12m", help=f"of {list(CONFIGS)}")
+    parser.add_argument("--modes", default="eager,compiled", help=f"of {list(MODES)}")
     parser.add_argument("--threads", type=int, default=0, help="torch threads (0: default)")
     args = parser.parse_args()
+    names, modes = args.configs.split(","), args.modes.split(",")
+    for name in names:
+        if name not in CONFIGS:
+            parser.error(f"unknown config {name!r}; choose from {list(CONFIGS)}")
+    for mode in modes:
+        if mode not in MODES:
+            parser.error(f"unknown mode {mode!r}; choose from {list(MODES)}")
     if args.threads:
         torch.set_num_threads(args.threads)
     threads = torch.get_num_threads()
     peak, peak_cpu = matmul_peak(torch.float32)
-    peak_bf16 = matmul_peak(torch.bfloat16, n=512, reps=2)[0]
     print(
         f"nproc {os.cpu_count()}, torch threads {threads}, load average "
-        f"{os.getloadavg()[0]:.1f}; dense matmul peak fp32 {peak:.1f} GFLOP/s "
-        f"({peak_cpu:.1f} per CPU second), "
-        f"bf16 {peak_bf16:.2f} GFLOP/s"
+        f"{os.getloadavg()[0]:.1f}; dense fp32 matmul peak {peak:.1f} GFLOP/s "
+        f"({peak_cpu:.1f} per CPU second)",
+        flush=True,
     )
     out: dict[str, object] = {
         "nproc": os.cpu_count(),
@@ -111,29 +161,23 @@ def main() -> None:
         "load_avg_1min": round(os.getloadavg()[0], 2),
         "peak_gflops_fp32": round(peak, 2),
         "peak_gflop_per_cpu_s_fp32": round(peak_cpu, 2),
-        "peak_gflops_bf16": round(peak_bf16, 2),
     }
-    modes = [False] + ([True] if peak_bf16 > peak else [])
-    for spec in args.configs.split(","):
-        size, horizon, *rest = spec.split(":")
-        last = int(rest[0]) if rest else 0
-        for bf16 in modes:
-            tail = f"_last{last}" if last else ""
-            key = f"{size}_h{horizon}{tail}_{'bf16' if bf16 else 'fp32'}"
-            r = bench(size, int(horizon), args.updates, bf16, last)
+    for name in names:
+        shape = CONFIGS[name]
+        flops = update_flops(shape)
+        for mode in modes:
+            key = f"{name}_{mode}"
+            r = bench(shape, mode == "compiled", args.updates, flops)
             r["peak_fraction"] = round(r["gflops"] / peak, 3)
             r["cpu_peak_fraction"] = round(r["gflop_per_cpu_s"] / peak_cpu, 3)
             out[key] = r
             print(
-                f"{key:18s} {r['updates_per_s']:.3f} updates/s ({r['cpu_s_per_update']:.2f} "
-                f"CPU s each), {r['gflop_per_update']:.1f} GFLOP/update, {r['gflops']:.1f} "
+                f"{key:20s} {r['updates_per_s']:7.2f} updates/s, {r['samples_per_s']:8.0f} "
+                f"samples/s, {r['gflop_per_update']:.2f} GFLOP/update, {r['gflops']:.1f} "
                 f"GFLOP/s = {100 * r['peak_fraction']:.1f} % of peak (per CPU second "
-                f"{100 * r['cpu_peak_fraction']:.1f} %), replay "
-                f"{r['replay_bytes_per_step']} B/step",
+                f"{100 * r['cpu_peak_fraction']:.1f} %), first update {r['first_update_s']} s",
                 flush=True,
             )
-    if len(modes) == 1:
-        print("bf16 skipped: this CPU's bf16 matmul is slower than fp32")
     print(json.dumps(out))
 
 

@@ -6,8 +6,10 @@
    the baseline) with no learner; total env steps/s.
 2. Learner: seconds per DreamerV3 update for each preset's model and batch, on this machine's
    device; the train ratio then gives the env steps/s the learner can sustain.
-3. A fixed short run of the cpu preset through the real Trainer (1 worker, ratio enforced):
-   achieved env steps/s and updates/s.
+3. A real run of the cpu preset through the Trainer (1 worker beside the learner, ratio
+   enforced, 20,000 env steps by default): env steps/s and updates/s after the first update
+   (which holds the learner's compile, timed apart), and the learner's and the worker's busy
+   shares, i.e. how the run splits between them.
 
 Last stdout line: one JSON object.
 """
@@ -89,25 +91,35 @@ def update_seconds(preset_name: str, updates: int, device: str) -> dict:
 
 
 def short_run(steps: int) -> dict:
+    """A real cpu-preset run (1 worker beside the learner). Its first update, which holds the
+    compile of a compiled learner, is timed apart: the steady rate is what hours of training
+    run at; the busy shares say whether the learner or the env worker limits it."""
     from airhockey_training.config import apply_overrides
     from airhockey_training.presets import make_preset
     from airhockey_training.trainer import Trainer
 
     cfg = apply_overrides(
         make_preset("cpu"),
-        [f"total_steps={steps}", f"prefill_steps={steps // 3}", "workers=1", "log_every_steps=100"],
+        [f"total_steps={steps}", f"prefill_steps={steps // 5}", "workers=1", "log_every_steps=100"],
     )
     with tempfile.TemporaryDirectory() as tmp:
         trainer = Trainer(cfg, Path(tmp) / "run", progress_bar=False)
         start = time.perf_counter()
         prog = trainer.run()
         wall = time.perf_counter() - start
+    timing = trainer.timing
+    steady = max(wall - timing.first_update_s, 1e-9)
+    learner, worker = timing.shares(wall, 1)
     return {
         "env_steps": prog.env_steps,
         "updates": prog.updates,
-        "wall_s": wall,
-        "env_steps_per_s": prog.env_steps / wall,
-        "updates_per_s": prog.updates / wall,
+        "wall_s": round(wall, 1),
+        "first_update_s": round(timing.first_update_s, 1),
+        "env_steps_per_s": round(prog.env_steps / steady, 1),
+        "updates_per_s": round(prog.updates / steady, 2),
+        "learner_busy_share": round(learner, 3),
+        "worker_busy_share": round(worker, 3),
+        "learner_s_per_update": round(timing.updates_s / max(prog.updates - 1, 1), 4),
     }
 
 
@@ -116,7 +128,7 @@ def main() -> int:
     parser.add_argument("--env-steps", type=int, default=600, help="per worker, env scaling")
     parser.add_argument("--updates", type=int, default=3, help="timed updates, cpu preset")
     parser.add_argument("--paper-updates", type=int, default=1, help="timed updates, paper")
-    parser.add_argument("--run-steps", type=int, default=1500, help="cpu-preset short run")
+    parser.add_argument("--run-steps", type=int, default=20_000, help="cpu-preset short run")
     parser.add_argument("--device", default="cpu")
     parser.add_argument("--skip-paper", action="store_true", help="size12m is slow on CPU")
     args = parser.parse_args()
@@ -136,8 +148,10 @@ def main() -> int:
         result[f"{name}_learner"] = u
     run = short_run(args.run_steps)
     print(
-        f"cpu preset short run: {run['env_steps_per_s']:.1f} env steps/s, "
-        f"{run['updates_per_s']:.3f} updates/s"
+        f"cpu preset run, {run['env_steps']} env steps: {run['env_steps_per_s']:.1f} env steps/s, "
+        f"{run['updates_per_s']:.2f} updates/s after a first update of "
+        f"{run['first_update_s']:.1f} s; busy: learner {100 * run['learner_busy_share']:.0f} %, "
+        f"env worker {100 * run['worker_busy_share']:.0f} %"
     )
     result["cpu_short_run"] = run
     print(json.dumps(result))

@@ -43,6 +43,23 @@ class Progress:
     task_changes: list[dict] = field(default_factory=list)
 
 
+@dataclass
+class RunTiming:
+    """Where this process's run() time went, for logs and `make bench BENCH=train`: the
+    learner's update seconds (the first update apart, as it holds any compile) and the env
+    workers' busy seconds (summed over workers, from their chunks)."""
+
+    first_update_s: float = 0.0
+    updates_s: float = 0.0  # all updates after the first
+    worker_s: float = 0.0
+
+    def shares(self, wall_s: float, workers: int) -> tuple[float, float]:
+        """Busy shares of the learner and of the average worker over `wall_s`."""
+        wall = max(wall_s, 1e-9)
+        busy = self.first_update_s + self.updates_s
+        return busy / wall, self.worker_s / (wall * max(1, workers))
+
+
 @dataclass(frozen=True)
 class RunPaths:
     root: Path
@@ -123,6 +140,7 @@ class Trainer:
         if not self.resumed:
             self._prefill_pool()
         self._stop = False
+        self.timing = RunTiming()
 
     # -- state --------------------------------------------------------------------------------
 
@@ -276,6 +294,7 @@ class Trainer:
         last_log_step = prog.env_steps
         last_log_time, last_log_updates = start, prog.updates
         start_updates = prog.updates
+        run_start = start
         metrics_sum: dict[str, float] = {}
         metrics_n = 0
         window = [r for r in self.records[-cfg.score_window :] if r.task == cfg.task]
@@ -302,6 +321,7 @@ class Trainer:
                 chunks = workers.poll(0.0 if due > 0 else 0.5)
                 for chunk in chunks:
                     in_flight.pop(chunk.worker, None)
+                    self.timing.worker_s += chunk.wall_s
                     before = prog.episodes
                     self._ingest(chunk, start)
                     new = self.records[len(self.records) - (prog.episodes - before) :]
@@ -326,12 +346,14 @@ class Trainer:
                         )
                     t0 = time.perf_counter()
                     out = self.agent.update(self.replay)
+                    took = time.perf_counter() - t0
                     if first:
+                        self.timing.first_update_s = took
                         print(
-                            f"first learner update took {time.perf_counter() - t0:.1f} s",
-                            file=sys.stderr,
-                            flush=True,
+                            f"first learner update took {took:.1f} s", file=sys.stderr, flush=True
                         )
+                    else:
+                        self.timing.updates_s += took
                     due -= 1
                     prog.updates += 1
                     metrics_n += 1
@@ -366,11 +388,13 @@ class Trainer:
                             pool=len(self.pool),
                         )
                     else:  # --no-progress (logs to a file): one plain line per log interval
+                        learner, worker = self.timing.shares(now - run_start, workers.size)
                         print(
                             f"{cfg.strategy}: {prog.env_steps}/{cfg.total_steps} env steps, "
                             f"{env_rate:.0f} steps/s, {upd_rate:.2f} updates/s, {prog.updates} "
                             f"updates, {prog.episodes} episodes, recent score {score:+.3f}, "
-                            f"{cfg.task} success {success:.2f}, pool {len(self.pool)}",
+                            f"{cfg.task} success {success:.2f}, pool {len(self.pool)}, busy: "
+                            f"learner {100 * learner:.0f} %, workers {100 * worker:.0f} %",
                             flush=True,
                         )
                     last_log_step, last_log_time = prog.env_steps, now
