@@ -1,0 +1,161 @@
+"""The campaign's bookkeeping: slim checkpoints of a run, restored on a fresh machine, in git."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from airhockey_training.campaign import (
+    SnapshotConfig,
+    SnapshotError,
+    WatchConfig,
+    checkpoint_updates,
+    snapshot,
+    watch,
+)
+from airhockey_training.curves import read_csv
+
+CAMPAIGN = Path(__file__).resolve().parents[1] / "training" / "campaign.py"
+SLIM = {"learner.pt", "progress.json", "config.yaml", "episodes.csv", "curve.png", "policy"}
+
+
+@pytest.fixture(scope="module")
+def run_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A finished smoke run on the hit task (seed 0), 160 env steps."""
+    from train import main
+
+    run = tmp_path_factory.mktemp("campaign") / "hit_smoke"
+    args = ["--preset", "smoke", "--task", "hit", "--run-dir", str(run), "--steps", "160"]
+    args += ["--no-progress", "--backend", "inline", "--workers", "0"]
+    assert main([*args, "--set", "task_rules.max_steps=40"]) == 0
+    return run
+
+
+def copy_run(run_dir: Path, dest: Path) -> Path:
+    shutil.copytree(run_dir, dest, ignore=shutil.ignore_patterns("replay.npz", "tb", "history"))
+    return dest
+
+
+def git(repo: Path, *args: str) -> str:
+    return subprocess.run(
+        ["git", "-C", str(repo), *args], check=True, capture_output=True, text=True
+    ).stdout
+
+
+@pytest.mark.slow
+def test_snapshot_restored_by_continue_into_a_fresh_dir_resumes_from_its_counters(
+    run_dir: Path, tmp_path: Path
+) -> None:
+    records = tmp_path / "records"
+    record = snapshot(SnapshotConfig(run_dir, records, "hit_smoke"))
+    progress = json.loads((run_dir / "progress.json").read_text())
+    stage = records / "hit_smoke"
+    assert {p.name for p in stage.iterdir()} == SLIM | {"snapshot.json"}  # no replay, history
+    assert (record.env_steps, record.updates, record.episodes) == (
+        progress["env_steps"],
+        progress["updates"],
+        progress["episodes"],
+    )
+    assert record.updates > 0 and checkpoint_updates(stage / "learner.pt") == record.updates
+    assert (record.task, record.processes) == ("hit", 1)  # inline: the learner process only
+    campaign = json.loads((records / "campaign.json").read_text())
+    assert campaign["stages"]["hit_smoke"]["updates"] == record.updates
+
+    fresh = tmp_path / "fresh"
+    command = [sys.executable, str(CAMPAIGN), "continue", "--records", str(records)]
+    command += ["--stage", "hit_smoke", "--run-dir", str(fresh), "--steps", "400", "--no-progress"]
+    command += ["--every-min", "60", "--into", "hit_smoke_next"]  # and a watch beside it
+    # The watch holds the output pipe until its last snapshot, a poll (10 s) after the trainer.
+    done = subprocess.run(command, capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr
+    assert f"resumed at {record.env_steps} env steps, {record.updates} updates" in done.stdout
+    resumed = json.loads((fresh / "progress.json").read_text())
+    assert resumed["env_steps"] == 400 and resumed["updates"] > record.updates
+    assert resumed["wall_s"] > record.train_s and resumed["task"] == "hit"
+    episodes = read_csv(fresh / "episodes.csv")
+    assert episodes[: record.episodes] == read_csv(run_dir / "episodes.csv")
+    # The replay started empty: the first updates after the resume wait for the prefill.
+    later = [r for r in episodes[record.episodes :] if r.updates > record.updates]
+    assert later and min(r.env_step for r in later) > record.env_steps + 100
+    assert "campaign watch: hit_smoke_next: snapshot at 400 env steps" in done.stdout
+    last = json.loads((records / "hit_smoke_next" / "snapshot.json").read_text())
+    assert (last["env_steps"], last["updates"]) == (400, resumed["updates"])
+
+
+def test_snapshot_retries_until_learner_and_progress_agree_and_refuses_if_they_never_do(
+    run_dir: Path, tmp_path: Path
+) -> None:
+    run = copy_run(run_dir, tmp_path / "run")
+    good = (run / "progress.json").read_text()
+    torn = json.loads(good)
+    torn["updates"] += 1  # as if progress.json were of a checkpoint whose learner.pt is older
+    (run / "progress.json").write_text(json.dumps(torn))
+    cfg = SnapshotConfig(run, tmp_path / "records", "s", attempts=3, retry_s=0.0)
+    waits: list[float] = []
+    with pytest.raises(SnapshotError, match=r"learner\.pt has"):
+        snapshot(cfg, sleep=waits.append)
+    assert len(waits) == 2 and not cfg.stage_dir.exists()
+
+    def trainer_catches_up(seconds: float) -> None:
+        (run / "progress.json").write_text(good)
+
+    record = snapshot(cfg, sleep=trainer_catches_up)
+    assert record.updates == json.loads(good)["updates"]
+    assert json.loads((cfg.stage_dir / "progress.json").read_text()) == json.loads(good)
+
+
+def test_commit_records_only_the_campaign_paths_and_leaves_others_staged_work(
+    run_dir: Path, tmp_path: Path
+) -> None:
+    from campaign import main
+
+    repo = tmp_path / "repo"
+    repo.mkdir()
+    git(repo, "init", "-q")
+    git(repo, "config", "user.email", "test@example.com")
+    git(repo, "config", "user.name", "test")
+    (repo / "notes.txt").write_text("a\n")
+    git(repo, "add", "notes.txt")
+    git(repo, "commit", "-q", "-m", "start")
+    (repo / "other.txt").write_text("someone else's staged work\n")
+    git(repo, "add", "other.txt")
+    (repo / "notes.txt").write_text("a\nb\n")  # and their unstaged edit
+    records = repo / "experiments" / "records" / "campaign"
+    args = ["snapshot", "--run-dir", str(run_dir), "--stage", "hit_smoke"]
+    assert main([*args, "--records", str(records), "--commit"]) == 0
+
+    subject, *files = git(repo, "show", "--name-only", "--format=%s", "HEAD").split("\n")
+    updates = json.loads((run_dir / "progress.json").read_text())["updates"]
+    assert subject == f"campaign: hit_smoke at 160 env steps, {updates} updates"
+    files = [f for f in files if f]
+    assert "experiments/records/campaign/hit_smoke/learner.pt" in files
+    assert "experiments/records/campaign/campaign.json" in files
+    assert all(f.startswith("experiments/records/campaign/") for f in files)
+    assert git(repo, "diff", "--cached", "--name-only").split() == ["other.txt"]
+    assert git(repo, "diff", "--name-only").split() == ["notes.txt"]
+
+
+def test_watch_snapshots_while_the_trainer_runs_and_once_more_after_it_has_ended(
+    run_dir: Path, tmp_path: Path
+) -> None:
+    trainer = subprocess.Popen(["sleep", "1"])  # stands in for the training process
+    cfg = WatchConfig(
+        SnapshotConfig(run_dir, tmp_path / "records", "s"),
+        pid=trainer.pid,
+        every_s=0.3,
+        poll_s=0.05,
+    )
+    lines: list[str] = []
+    try:
+        assert watch(cfg, lines.append)
+    finally:
+        trainer.wait()
+    assert sum("snapshot at" in line for line in lines) == 1  # later rounds: no new checkpoint
+    assert "no checkpoint since the last snapshot" in lines[-2]
+    assert lines[-1] == f"process {trainer.pid} has ended"
+    assert (cfg.snapshot.stage_dir / "learner.pt").is_file()
+    assert "s" in json.loads((cfg.snapshot.records / "campaign.json").read_text())["stages"]
