@@ -403,7 +403,7 @@ def build_parser() -> argparse.ArgumentParser:
         ),
         epilog=(
             "POLICY: ensemble | balanced | aggressive | defensive | <checkpoint directory> | "
-            "baseline | baseline_challenge | hold. While the trained checkpoints are not shipped, "
+            "baseline | challenge_baseline | hold. While the trained checkpoints are not shipped, "
             "a named learned policy on the left falls back to baseline (said in the summary). "
             "Example: "
             "make run ARGS='--steps 1000 --opponent hold --video /tmp/match.gif'"

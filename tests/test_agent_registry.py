@@ -17,14 +17,14 @@ def test_when_spec_is_baseline_or_hold_expect_those_policies():
     assert isinstance(make_policy("hold"), HoldPolicy)
 
 
-def test_when_spec_is_baseline_challenge_expect_the_challenges_mismatched_puck_model():
-    challenge, exact = make_policy("baseline_challenge"), make_policy("baseline")
-    # SPEC 1: the challenge's predictor assumed ~0.23 1/s of damping and restitution 0.79; the
-    # simulation's puck decays at 0.5 1/s, which `baseline` predicts with.
-    assert challenge.config.model.damping == pytest.approx(0.23435)
-    assert challenge.config.model.restitution_normal == 0.79
-    assert exact.config.model.damping == 0.5
-    assert challenge.config.tactics == exact.config.tactics
+def test_when_spec_is_challenge_baseline_expect_the_challenges_own_agent():
+    from airhockey_policy.challenge_baseline.agent import ChallengeBaselinePolicy
+
+    policy = make_policy("challenge_baseline")
+    assert isinstance(policy, ChallengeBaselinePolicy)
+    assert policy.config.tracker.damping == (0.2125, 0.2562)  # the challenge's, not the sim's
+    with pytest.raises(ValueError, match="unknown policy 'baseline_challenge'"):
+        make_policy("baseline_challenge")  # the former stopgap name is gone
 
 
 def test_when_spec_is_unknown_expect_clear_error():

@@ -1,6 +1,6 @@
 """Evaluate two agents head to head over tournament matches (matches run in parallel processes).
 
-AGENT: baseline | baseline_challenge | hold | ensemble | ensemble:<root> | balanced | aggressive |
+AGENT: baseline | challenge_baseline | hold | ensemble | ensemble:<root> | balanced | aggressive |
 defensive | a policy directory (agent.json + agent.pt), e.g. <run>/policy. Writes a JSON results
 file (the per-match reports and the summary) and a PNG of the score per match; the last stdout
 line is the summary as one JSON object.

@@ -11,7 +11,7 @@ the step already answered is ignored (a repeated state must not advance the poli
 earlier than the last one means a new match: the policy is reset.
 
 Parameters (read-only, logged at start): ``policy`` (ensemble | balanced | aggressive |
-defensive | <checkpoint path> | baseline | baseline_challenge | hold), ``arm`` (left | right;
+defensive | <checkpoint path> | baseline | challenge_baseline | hold), ``arm`` (left | right;
 default: from the node namespace), ``match_steps`` (what the ensemble calls the whole match),
 ``seed``, ``max_input_age`` (s of stamp difference up to which an older puck/opponent reading
 is still used when the matching one never arrives), ``stats_period`` (s of wall time between
@@ -145,7 +145,7 @@ class PolicyNode(Node):
             "ensemble",
             string,
             "ensemble | balanced | aggressive | defensive | <checkpoint path> | baseline | "
-            "baseline_challenge | hold",
+            "challenge_baseline | hold",
         )
         arm = self._param("arm", "", string, "left | right (empty: the node namespace)")
         match_steps = self._param("match_steps", 45000, integer, "control steps in a match")

@@ -1,7 +1,7 @@
 """One name -> policy factory for evaluation, training opponents and the policy node.
 
-Specs: `baseline`, `baseline_challenge` (the same with the challenge's own, mismatched puck
-constants: `baseline.predictor.CHALLENGE_PUCK_MODEL`), `hold`, `ensemble` (or
+Specs: `baseline` (our scripted opponent), `challenge_baseline` (the Robot Air Hockey
+Challenge's own baseline agent, rebuilt: `challenge_baseline.agent`), `hold`, `ensemble` (or
 `ensemble:<root>` with <root>/<strategy>/ policy directories, e.g. freshly trained ones), a
 strategy name (`balanced`, `aggressive`, `defensive`: the shipped checkpoint of that strategy)
 or a path to a policy directory (see `policy_files`).
@@ -20,7 +20,7 @@ from airhockey_description.types import ArmObservation, MalletTargetCommand
 from airhockey_policy.agent.policy_files import LEARNED, META_FILE, WEIGHTS_FILE
 
 CHECKPOINTS_DIR = Path(__file__).resolve().parent.parent / "checkpoints"
-NAMED = ("baseline", "baseline_challenge", "hold", "ensemble", *LEARNED)
+NAMED = ("baseline", "challenge_baseline", "hold", "ensemble", *LEARNED)
 
 
 class MalletPolicy(Protocol):
@@ -69,11 +69,10 @@ def make_policy(
         from airhockey_policy.baseline.agent import BaselinePolicy
 
         return BaselinePolicy(kinematics)
-    if spec == "baseline_challenge":
-        from airhockey_policy.baseline.agent import BaselineConfig, BaselinePolicy
-        from airhockey_policy.baseline.predictor import CHALLENGE_PUCK_MODEL
+    if spec == "challenge_baseline":
+        from airhockey_policy.challenge_baseline.agent import ChallengeBaselinePolicy
 
-        return BaselinePolicy(kinematics, BaselineConfig(model=CHALLENGE_PUCK_MODEL))
+        return ChallengeBaselinePolicy(kinematics)
     if spec == "hold":
         from airhockey_policy.hold import HoldPolicy
 

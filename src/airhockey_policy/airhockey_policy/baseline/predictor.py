@@ -44,12 +44,6 @@ class PuckModel:
         return self.centre_x + self.half_length
 
 
-# The constants the challenge's own baseline predicted with (SPEC 1: damping identified
-# elsewhere as 0.2125-0.2562 1/s, here the midpoint, and normal restitution ~0.79), which do not
-# match its simulation. The `baseline_challenge` opponent uses them, to measure how much of the
-# baseline's defence the exact model is worth; `baseline` keeps the measured ones.
-CHALLENGE_PUCK_MODEL = PuckModel(damping=0.23435, restitution_normal=0.79)
-
 
 @dataclass(frozen=True)
 class PuckState:

@@ -1,0 +1,65 @@
+"""The challenge baseline plays tournament matches through the same guard as every agent."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from airhockey_description.frames import BASE_FRAMES, Side
+from airhockey_ik.kinematics import ArmKinematics
+from airhockey_policy.agent.registry import make_policy
+from airhockey_policy.challenge_baseline.tactics import Tactic
+from airhockey_sim_bridge.sim.match import MatchConfig, MatchEnv
+from airhockey_training.arm import GuardedPolicy
+
+pytestmark = pytest.mark.slow
+
+
+def _arms(obs, left: str, right: str) -> dict[Side, GuardedPolicy]:
+    arms = {}
+    for side, spec in ((Side.LEFT, left), (Side.RIGHT, right)):
+        kin = ArmKinematics()
+        arms[side] = GuardedPolicy(make_policy(spec, kinematics=kin), kin)
+        arms[side].reset(obs[side])
+    return arms
+
+
+def test_when_it_plays_itself_expect_a_match_without_faults_and_with_its_tactics():
+    env = MatchEnv(MatchConfig(steps=600), seed=2)
+    obs = env.reset(seed=2)
+    arms = _arms(obs, "challenge_baseline", "challenge_baseline")
+    seen: set[Tactic] = set()
+    crossings, x = 0, None
+    while True:
+        commands = {}
+        for side, arm in arms.items():
+            commands[side], seconds = arm.command(obs[side])
+            assert seconds < 0.02  # the tournament's compute budget per step
+            assert not arm.guard.latched
+            seen.add(arm.policy.tactic)
+        result = env.step(commands)
+        obs = result.observations
+        px = result.puck_world.position[0]
+        crossings += int(x is not None and (x < 0.0) != (px < 0.0))
+        x = px
+        if result.events.match_over:
+            break
+    report = env.report()
+    for side in ("left", "right"):
+        assert sum(report["arms"][side]["violations"].values()) == 0
+    assert {Tactic.READY, Tactic.SMASH} <= seen
+    assert crossings >= 1
+
+
+def test_when_a_puck_rests_in_its_hitting_area_expect_a_strike_towards_the_opponent():
+    frame = BASE_FRAMES[Side.LEFT]
+    env = MatchEnv(MatchConfig(steps=200), seed=0)
+    obs = env.reset(puck_position=frame.to_world(np.array([1.0, 0.1, 0.0]))[:2])
+    arms = _arms(obs, "challenge_baseline", "hold")
+    for _ in range(150):
+        result = env.step({side: arm.command(obs[side])[0] for side, arm in arms.items()})
+        obs = result.observations
+        velocity = frame.vec_to_robot(np.array([*result.puck_world.velocity[:2], 0.0]))
+        if velocity[0] > 0.7:
+            break
+    assert velocity[0] > 0.7  # hit forwards at the speed our arm allows (~1 m/s)
+    assert abs(velocity[1]) < 0.3 * velocity[0]  # at the goal centre
