@@ -9,6 +9,8 @@ from airhockey_description.files import (
     atomic_path,
     atomic_write_bytes,
     atomic_write_text,
+    is_temporary,
+    remove_stale_temporaries,
 )
 
 
@@ -109,3 +111,24 @@ def test_when_copy_source_is_missing_expect_error_and_destination_untouched(
         atomic_copy_tree(tmp_path / "missing", dest)
     assert _tree(dest) == {"agent.pt": b"kept"}
     assert list(tmp_path.iterdir()) == [dest]
+
+
+def test_stale_temporaries_of_killed_writes_are_removed_and_a_folder_moved_aside_put_back(
+    tmp_path: Path,
+) -> None:
+    tag = "0123456789abcdef0123456789abcdef"
+    (tmp_path / "learner.pt").write_bytes(b"whole")
+    (tmp_path / f".learner.pt.{tag}.tmp").write_bytes(b"half")
+    (tmp_path / f".curve.png.{tag}.png").write_bytes(b"half")
+    (tmp_path / f".policy.{tag}.tmp").mkdir()  # the new folder, not renamed into place
+    old = tmp_path / f".policy.{tag.replace('0', 'f')}.old"  # the previous one, moved aside
+    old.mkdir()
+    (old / "agent.pt").write_bytes(b"previous")
+    (tmp_path / ".hidden.yaml").write_text("a user's file")
+    removed = remove_stale_temporaries(tmp_path)
+    assert sorted(p.name for p in removed) == sorted(
+        [f".learner.pt.{tag}.tmp", f".curve.png.{tag}.png", f".policy.{tag}.tmp"]
+    )
+    assert (tmp_path / "policy" / "agent.pt").read_bytes() == b"previous"
+    assert sorted(p.name for p in tmp_path.iterdir()) == [".hidden.yaml", "learner.pt", "policy"]
+    assert is_temporary(f".replay.npz.{tag}.tmp") and not is_temporary("replay.npz")

@@ -14,10 +14,14 @@ from airhockey_training.campaign import (
     SnapshotError,
     WatchConfig,
     checkpoint_updates,
+    restore,
     snapshot,
     watch,
 )
+from airhockey_training.checkpoints import current
+from airhockey_training.config import load_config
 from airhockey_training.curves import read_csv
+from airhockey_training.trainer import Trainer
 
 CAMPAIGN = Path(__file__).resolve().parents[1] / "training" / "campaign.py"
 SLIM = {"learner.pt", "progress.json", "config.yaml", "episodes.csv", "curve.png", "policy"}
@@ -90,10 +94,11 @@ def test_snapshot_retries_until_learner_and_progress_agree_and_refuses_if_they_n
     run_dir: Path, tmp_path: Path
 ) -> None:
     run = copy_run(run_dir, tmp_path / "run")
-    good = (run / "progress.json").read_text()
+    progress = current(run).progress
+    good = progress.read_text()
     torn = json.loads(good)
     torn["updates"] += 1  # as if progress.json were of a checkpoint whose learner.pt is older
-    (run / "progress.json").write_text(json.dumps(torn))
+    progress.write_text(json.dumps(torn))
     cfg = SnapshotConfig(run, tmp_path / "records", "s", attempts=3, retry_s=0.0)
     waits: list[float] = []
     with pytest.raises(SnapshotError, match=r"learner\.pt has"):
@@ -101,11 +106,33 @@ def test_snapshot_retries_until_learner_and_progress_agree_and_refuses_if_they_n
     assert len(waits) == 2 and not cfg.stage_dir.exists()
 
     def trainer_catches_up(seconds: float) -> None:
-        (run / "progress.json").write_text(good)
+        progress.write_text(good)
 
     record = snapshot(cfg, sleep=trainer_catches_up)
     assert record.updates == json.loads(good)["updates"]
     assert json.loads((cfg.stage_dir / "progress.json").read_text()) == json.loads(good)
+
+
+def test_snapshot_of_a_flat_layout_run_restores_as_a_checkpoint_the_trainer_resumes(
+    run_dir: Path, tmp_path: Path
+) -> None:
+    run = copy_run(run_dir, tmp_path / "run")
+    checkpoint = current(run)
+    for name in ("learner.pt", "episodes.csv", "progress.json"):  # as trainers wrote it before
+        shutil.move(checkpoint.directory / name, run / name)
+    shutil.rmtree(run / "ckpt")
+    assert current(run).flat
+    records = tmp_path / "records"
+    record = snapshot(SnapshotConfig(run, records, "flat"))
+    assert {p.name for p in (records / "flat").iterdir()} == SLIM | {"snapshot.json"}
+
+    fresh = tmp_path / "fresh"
+    restored = restore(records / "flat", fresh)
+    assert (restored.env_steps, restored.updates) == (record.env_steps, record.updates)
+    assert not current(fresh).flat and not (fresh / "policy").exists()
+    resumed = Trainer(load_config(fresh / "config.yaml"), fresh, progress_bar=False)
+    assert resumed.resumed and resumed.agent.updates == record.updates
+    assert len(resumed.records) == record.episodes and len(resumed.replay) == 0
 
 
 def test_commit_records_only_the_campaign_paths_and_leaves_others_staged_work(

@@ -6,6 +6,7 @@ import json
 
 import numpy as np
 import pytest
+from airhockey_training.checkpoints import current
 from airhockey_training.config import apply_overrides
 from airhockey_training.curves import read_csv
 from airhockey_training.presets import make_preset
@@ -41,7 +42,7 @@ def test_when_two_workers_train_a_few_hundred_steps_expect_checkpoint_curve_and_
     run = tmp_path / "run"
     progress = Trainer(smoke(400, "workers=2", "backend=mp"), run, progress_bar=False).run()
     assert progress.env_steps >= 400 and progress.updates > 0 and progress.episodes >= 4
-    assert (run / "learner.pt").stat().st_size > 0
+    assert current(run).learner.stat().st_size > 0
     assert (run / "curve.png").stat().st_size > 1000
     records = read_csv(run / "episodes.csv")
     assert len(records) == progress.episodes

@@ -144,6 +144,7 @@ def test_when_task_is_chosen_expect_pure_rl_against_hold_and_the_tournament_unto
 @pytest.mark.slow
 def test_task_change_on_resume_keeps_learner(tmp_path, capsys):
     import torch
+    from airhockey_training.checkpoints import current
     from airhockey_training.curves import read_csv
     from airhockey_training.trainer import Trainer
     from train import build_config, main, parse_args
@@ -152,7 +153,7 @@ def test_task_change_on_resume_keeps_learner(tmp_path, capsys):
     args = ["--preset", "smoke", "--run-dir", str(run), "--no-progress", "--backend", "inline"]
     args += ["--workers", "0", "--set", "task_rules.max_steps=40"]
     assert main([*args, "--task", "hit", "--steps", "160"]) == 0
-    before = torch.load(run / "learner.pt", weights_only=False)
+    before = torch.load(current(run).learner, weights_only=False)
     config = build_config(parse_args([*args, "--task", "defend", "--steps", "300"]))
     assert (config.task, config.dreamer["bc_scale"]) == ("defend", 0.0)
     assert config.task_rules == {"max_steps": 40}  # the old task's rules cleared, --set kept

@@ -39,6 +39,7 @@ from airhockey_training.campaign import (
     snapshot,
     watch,
 )
+from airhockey_training.checkpoints import current
 from airhockey_training.config import load_config
 from airhockey_training.trainer import RunPaths
 
@@ -117,7 +118,7 @@ def run_watch(args: argparse.Namespace) -> int:
 
 def run_continue(args: argparse.Namespace, train_args: list[str]) -> int:
     run = RunPaths(args.run_dir)
-    if run.progress.is_file():
+    if current(run.root) is not None:
         print(f"{run.root} holds its own checkpoint: resuming that", file=sys.stderr)
     else:
         try:

@@ -15,6 +15,7 @@ import sys
 from dataclasses import asdict
 from pathlib import Path
 
+from airhockey_training.checkpoints import current
 from airhockey_training.config import STRATEGIES, apply_overrides, load_config
 from airhockey_training.presets import PRESETS, describe, make_preset
 from airhockey_training.tasks import TASK_NAMES, TOURNAMENT, with_task
@@ -59,7 +60,7 @@ def build_config(args: argparse.Namespace):
     if args.steps is not None:
         overrides.append(f"total_steps={args.steps}")
     saved = args.run_dir / "config.yaml"
-    if (args.run_dir / "progress.json").exists() and saved.exists():
+    if current(args.run_dir) is not None and saved.exists():
         base = load_config(saved)
         if (base.strategy, base.preset) != (args.strategy, args.preset):
             print(

@@ -7,11 +7,14 @@ needs except the replay (hundreds of MB; the trainer rebuilds it by prefill on r
 policy history, pool and TensorBoard logs. Each stage folder holds `snapshot.json`, its record;
 `campaign.json` beside the folders gathers all the records.
 
-The trainer writes learner.pt, replay.npz, episodes.csv and curve.png, and progress.json last,
-each file atomically but not as a unit. A snapshot reads progress.json first, copies the other
-files in the reverse order of the trainer's, and keeps the copy only if the copied learner's
-update count and the copied episode log's length are progress.json's: a checkpoint written
-meanwhile shows up as a mismatch, and the copy is retried.
+A snapshot copies one checkpoint (checkpoints.py): the folder `ckpt/LATEST` names, whose files
+never change once it is named, or the top-level files of a run in the flat layout (written one
+by one, progress.json last, by trainers from before ckpt/). It reads progress.json first,
+copies the other files in the reverse of the flat layout's write order, and keeps the copy only
+if the copied learner's update count and the copied episode log's length are progress.json's:
+a flat checkpoint written meanwhile shows up as a mismatch, a checkpoint folder deleted
+meanwhile (superseded) as a missing file, and the copy is retried. The stage folder itself has
+the flat layout; `restore` turns it into a checkpoint of the run directory.
 """
 
 from __future__ import annotations
@@ -27,6 +30,16 @@ from pathlib import Path
 
 from airhockey_description.files import atomic_dir, atomic_path, atomic_write_text
 
+from airhockey_training.checkpoints import (
+    EPISODES,
+    LEARNER,
+    PROGRESS,
+    Checkpoint,
+    RunCheckpointError,
+    current,
+    publish,
+)
+from airhockey_training.checkpoints import commit as commit_checkpoint
 from airhockey_training.config import TrainConfig, load_config
 from airhockey_training.curves import read_csv
 from airhockey_training.trainer import Progress, RunPaths, load_progress
@@ -105,15 +118,15 @@ def snapshot(cfg: SnapshotConfig, sleep: Callable[[float], None] = time.sleep) -
     """Copy a consistent slim checkpoint of the run into the stage folder (replaced atomically)
     and rewrite campaign.json. Raises SnapshotError after `attempts` inconsistent copies; the
     stage's previous snapshot then stays as it was."""
-    if not RunPaths(cfg.run_dir).progress.is_file():
-        raise SnapshotError(f"{cfg.run_dir} has no checkpoint yet (no progress.json)")
+    if current(cfg.run_dir) is None:
+        raise SnapshotError(f"{cfg.run_dir} has no checkpoint yet")
     reason = ""
     for attempt in range(cfg.attempts):
         if attempt:
             sleep(cfg.retry_s)
         try:
             record = _copy(cfg)
-        except (SnapshotError, FileNotFoundError) as exc:
+        except (SnapshotError, RunCheckpointError, FileNotFoundError) as exc:
             reason = str(exc)
             continue
         write_campaign(cfg.records)
@@ -122,16 +135,24 @@ def snapshot(cfg: SnapshotConfig, sleep: Callable[[float], None] = time.sleep) -
 
 
 def _copy(cfg: SnapshotConfig) -> StageRecord:
-    src = RunPaths(cfg.run_dir)
+    run, src = RunPaths(cfg.run_dir), current(cfg.run_dir)
+    if src is None:
+        raise SnapshotError(f"{cfg.run_dir} has no checkpoint")
     progress_text = src.progress.read_text()
     progress = json.loads(progress_text)
     with atomic_dir(cfg.stage_dir) as tmp:
         dest = RunPaths(tmp)
-        for name in ("curve", "episodes", "config", "learner"):  # the trainer's order reversed
-            shutil.copy2(getattr(src, name), getattr(dest, name))
-        shutil.copytree(src.policy, dest.policy)  # a policy export may rename it meanwhile
+        # The flat layout's write order reversed (learner, episode log, curve, progress).
+        for source, target in (
+            (run.curve, dest.curve),
+            (src.episodes, dest.episodes),
+            (run.config, dest.config),
+            (src.learner, tmp / LEARNER),
+        ):
+            shutil.copy2(source, target)
+        shutil.copytree(run.policy, dest.policy)  # a policy export may rename it meanwhile
         dest.progress.write_text(progress_text)
-        _check(dest, progress["updates"], progress["episodes"])
+        _check(tmp, progress["updates"], progress["episodes"])
         config = load_config(dest.config)
         commit, dirty = code_version(cfg.run_dir)
         record = StageRecord(
@@ -154,16 +175,17 @@ def _copy(cfg: SnapshotConfig) -> StageRecord:
     return record
 
 
-def _check(copy: RunPaths, updates: int, episodes: int) -> None:
+def _check(copy: Path, updates: int, episodes: int) -> None:
     """Raise SnapshotError unless the copied files describe the moment of progress.json."""
-    learner = checkpoint_updates(copy.learner)
+    learner = checkpoint_updates(copy / LEARNER)
     if learner != updates:
         raise SnapshotError(f"learner.pt has {learner} updates, progress.json {updates}")
-    logged = len(read_csv(copy.episodes))
+    logged = len(read_csv(copy / EPISODES))
     if logged != episodes:
         raise SnapshotError(f"episodes.csv has {logged} episodes, progress.json {episodes}")
-    meta = json.loads((copy.policy / POLICY_META).read_text())
-    weights = checkpoint_updates(copy.policy / POLICY_WEIGHTS)
+    policy = RunPaths(copy).policy
+    meta = json.loads((policy / POLICY_META).read_text())
+    weights = checkpoint_updates(policy / POLICY_WEIGHTS)
     if meta.get("updates") != weights:
         raise SnapshotError(f"policy/ mixes two exports ({meta.get('updates')} vs {weights})")
 
@@ -206,19 +228,25 @@ def commit(records: Path, record: StageRecord, attempts: int = 10) -> str:
 
 
 def restore(stage_dir: Path, run_dir: Path) -> Progress:
-    """Put a stage's slim checkpoint into `run_dir`, progress.json last: a restore cut short
-    leaves no progress.json and is simply done again. A replay or policy left in `run_dir` is
-    removed, as is the snapshot's policy/ left out (it can be some updates newer than
-    learner.pt): the trainer then starts by exporting the restored learner's policy, so the
-    prefill plays the learner's own. Returns the restored progress."""
-    src, dest = RunPaths(stage_dir), RunPaths(run_dir)
+    """Make a stage's slim checkpoint the checkpoint of `run_dir` (checkpoints.commit: a restore
+    cut short leaves no pointer and is simply done again), config.yaml and curve.png beside it.
+    A policy left in `run_dir` is removed, as is the snapshot's policy/ left out (it can be some
+    updates newer than learner.pt): the trainer then starts by exporting the restored learner's
+    policy, so the prefill plays the learner's own. Returns the restored progress."""
+    src, dest = Checkpoint(Path(stage_dir), flat=True), RunPaths(run_dir)
     if not src.progress.is_file():
         raise FileNotFoundError(f"no snapshot in {stage_dir}")
-    dest.replay.unlink(missing_ok=True)
     shutil.rmtree(dest.policy, ignore_errors=True)
-    for name in ("config", "episodes", "curve", "learner", "progress"):
-        _copy_file(getattr(src, name), getattr(dest, name))
-    return load_progress(dest.progress)
+    _copy_file(RunPaths(stage_dir).config, dest.config)
+    _copy_file(RunPaths(stage_dir).curve, dest.curve)
+
+    def write(folder: Path) -> None:
+        for name in (LEARNER, EPISODES, PROGRESS):
+            _copy_file(src.directory / name, folder / name)
+
+    checkpoint = commit_checkpoint(dest.root, write)
+    publish(dest.root, checkpoint)
+    return load_progress(checkpoint.progress)
 
 
 def _copy_file(src: Path, dest: Path) -> None:
@@ -270,7 +298,10 @@ def _watch_once(
     failed (the next round then tries again whatever the checkpoint)."""
     snap = cfg.snapshot
     try:
-        progress = load_progress(RunPaths(snap.run_dir).progress)
+        checkpoint = current(snap.run_dir)
+        if checkpoint is None:
+            raise FileNotFoundError(f"{snap.run_dir} has no checkpoint yet")
+        progress = load_progress(checkpoint.progress)
         if (progress.env_steps, progress.updates) == done:
             log(f"{snap.stage}: no checkpoint since the last snapshot")
             return done
@@ -280,6 +311,11 @@ def _watch_once(
             line += f", commit {commit(snap.records, record)[:10]}"
         log(line)
         return record.env_steps, record.updates
-    except (SnapshotError, FileNotFoundError, subprocess.CalledProcessError) as exc:
+    except (
+        SnapshotError,
+        RunCheckpointError,
+        FileNotFoundError,
+        subprocess.CalledProcessError,
+    ) as exc:
         log(f"{snap.stage}: snapshot failed: {getattr(exc, 'stderr', None) or exc}")
         return None

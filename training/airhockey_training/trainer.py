@@ -1,15 +1,19 @@
 """The learner: one DreamerV3 agent, one replay, N environment workers, self-play, resume.
 
-Run directory layout (everything a resumed run needs; each file written atomically):
+Run directory layout (each file written atomically, each checkpoint as one unit):
 
     config.yaml      the full config of the run
-    progress.json    step/update/episode counters (written last at every checkpoint)
-    learner.pt       agent weights + optimiser state (dreamer.checkpoint)
-    replay.npz       the replay (optional: save_replay)
+    ckpt/LATEST      names the checkpoint a resume reads (checkpoints.py), ckpt/<n>/ holding
+                     progress.json (counters and owed updates), learner.pt (weights + optimiser,
+                     dreamer.checkpoint), replay.npz (optional: save_replay), episodes.csv and
+                     manifest.json
+    progress.json    views: copies of the latest checkpoint's, for readers of the run
+    episodes.csv
+    curve.png        the learning curve, drawn after each checkpoint
     policy/          the newest exported policy (agent.json + agent.pt): what workers act with
     history/         policy snapshots every `history_every_episodes` (two-step uses them)
     pool/            the self-play opponent pool (pool.json + snapshot policy dirs)
-    episodes.csv     one row per episode; curve.png the learning curve; tb/ TensorBoard
+    tb/              TensorBoard
 """
 
 from __future__ import annotations
@@ -25,6 +29,7 @@ from pathlib import Path
 import numpy as np
 from airhockey_description.files import atomic_copy_tree, atomic_write_text
 
+from airhockey_training.checkpoints import Checkpoint, clean, commit, current, publish
 from airhockey_training.config import TrainConfig, save_config
 from airhockey_training.curves import EpisodeRecord, plot_curve, read_csv, write_csv
 from airhockey_training.selfplay import OpponentPool
@@ -41,6 +46,10 @@ class Progress:
     task: str = "tournament"  # the task the run trains on now (tasks.py)
     # Each task change at a resume: {"from", "to", "env_steps", "updates", "episodes"}.
     task_changes: list[dict] = field(default_factory=list)
+    # What the train ratio owes at the checkpoint: whole updates not yet made and the fraction
+    # towards the next, paid on the replay that earned them after a resume.
+    due_updates: int = 0
+    train_credit: float = 0.0
 
 
 @dataclass
@@ -62,6 +71,8 @@ class RunTiming:
 
 @dataclass(frozen=True)
 class RunPaths:
+    """The run directory's top level; the resume state is in its checkpoint (checkpoints.py)."""
+
     root: Path
 
     @property
@@ -71,14 +82,6 @@ class RunPaths:
     @property
     def progress(self) -> Path:
         return self.root / "progress.json"
-
-    @property
-    def learner(self) -> Path:
-        return self.root / "learner.pt"
-
-    @property
-    def replay(self) -> Path:
-        return self.root / "replay.npz"
 
     @property
     def policy(self) -> Path:
@@ -131,9 +134,16 @@ class Trainer:
         self.ratio = TrainRatio(bc.train_ratio, bc.batch_size * bc.batch_length)
         self.progress = Progress()
         self.records: list[EpisodeRecord] = []
-        self.resumed = self.paths.progress.exists()
-        if self.resumed:
-            self._restore()
+        leftovers = clean(self.paths.root)
+        if leftovers:
+            print(
+                f"removed {len(leftovers)} leftovers of interrupted writes in {self.paths.root}",
+                file=sys.stderr,
+            )
+        checkpoint = current(self.paths.root)
+        self.resumed = checkpoint is not None
+        if checkpoint is not None:
+            self._restore(checkpoint)
         self.progress.task = config.task
         save_config(config, self.paths.config)
         self.pool = OpponentPool.open(self.paths.pool, config.selfplay.capacity, seed=config.seed)
@@ -144,10 +154,11 @@ class Trainer:
 
     # -- state --------------------------------------------------------------------------------
 
-    def _restore(self) -> None:
+    def _restore(self, checkpoint: Checkpoint) -> None:
         from airhockey_policy.dreamer.checkpoint import RESUME_MAY_CHANGE, load_checkpoint
 
-        self.progress = load_progress(self.paths.progress)
+        checkpoint.verify()
+        self.progress = load_progress(checkpoint.progress)
         # A task change fine-tunes the same learner (observation and action are the same in
         # every task) on the new task's episodes: the replay is not restored, as its rewards
         # and episode ends are the old task's.
@@ -168,18 +179,22 @@ class Trainer:
                 f"env steps, {p.updates} updates, with an empty replay",
                 file=sys.stderr,
             )
-        if self.paths.learner.exists():
+        if checkpoint.learner.exists():
             self.agent = load_checkpoint(
-                self.paths.learner,
+                checkpoint.learner,
                 device=self.device,
                 expect_config=self.dreamer_config,
                 expect_dims=(OBS_DIM, ACT_DIM),
                 may_change=RESUME_MAY_CHANGE,
             )
-        if self.paths.replay.exists() and not changed:
-            self.replay.load(self.paths.replay)
-        if self.paths.episodes.exists():
-            self.records = read_csv(self.paths.episodes)
+        if checkpoint.replay.exists() and not changed:
+            self.replay.load(checkpoint.replay)
+            self.ratio.credit = self.progress.train_credit
+        else:  # owed updates lapse with the replay that earned them
+            self.progress.due_updates, self.progress.train_credit = 0, 0.0
+        if checkpoint.episodes.exists():
+            # A flat-layout run killed mid-checkpoint can log episodes past its progress.json.
+            self.records = read_csv(checkpoint.episodes)[: self.progress.episodes]
 
     def _prefill_pool(self) -> None:
         """Two-step, step 2: the pool starts with given checkpoints besides the baseline."""
@@ -188,14 +203,21 @@ class Trainer:
             self.pool.add(Path(path), strategy)
 
     def save(self) -> None:
+        """Commit a checkpoint (one unit: checkpoints.py), then the views and the curve."""
+        self.progress.train_credit = self.ratio.credit
+        checkpoint = commit(self.paths.root, self._write_checkpoint)
+        publish(self.paths.root, checkpoint)
+        self.plot()
+
+    def _write_checkpoint(self, folder: Path) -> None:
         from airhockey_policy.dreamer.checkpoint import save_checkpoint
 
-        save_checkpoint(self.paths.learner, self.agent)
+        unit = Checkpoint(folder)
+        save_checkpoint(unit.learner, self.agent)
         if self.config.save_replay:
-            self.replay.save(self.paths.replay)
-        write_csv(self.records, self.paths.episodes)
-        self.plot()
-        atomic_write_text(self.paths.progress, json.dumps(asdict(self.progress), indent=1))
+            self.replay.save(unit.replay)
+        write_csv(self.records, unit.episodes)
+        atomic_write_text(unit.progress, json.dumps(asdict(self.progress), indent=1))
 
     def plot(self) -> None:
         title = f"{self.config.strategy}, {self.config.task} ({self.config.preset} preset)"
@@ -288,7 +310,6 @@ class Trainer:
         per_update = self.ratio.per_step
         backlog_limit = max(1.0, chunk_steps * per_update * workers.size)
         in_flight: dict[int, int] = {}
-        due = 0
         start = time.perf_counter()
         last_ckpt = start
         last_log_step = prog.env_steps
@@ -311,14 +332,14 @@ class Trainer:
                 for w in range(workers.size):
                     if w in in_flight or prog.env_steps + queued >= cfg.total_steps:
                         continue
-                    if due > backlog_limit:
+                    if prog.due_updates > backlog_limit:
                         break
                     n = min(chunk_steps, cfg.total_steps - prog.env_steps - queued)
                     demo = prog.env_steps + queued < cfg.demo_steps
                     workers.request(w, n, prog.policy_version, demo)
                     in_flight[w] = n
                     queued += n
-                chunks = workers.poll(0.0 if due > 0 else 0.5)
+                chunks = workers.poll(0.0 if prog.due_updates > 0 else 0.5)
                 for chunk in chunks:
                     in_flight.pop(chunk.worker, None)
                     self.timing.worker_s += chunk.wall_s
@@ -326,7 +347,7 @@ class Trainer:
                     self._ingest(chunk, start)
                     new = self.records[len(self.records) - (prog.episodes - before) :]
                     if len(self.replay) >= cfg.prefill_steps:
-                        due += self.ratio(chunk.env_steps)
+                        prog.due_updates += self.ratio(chunk.env_steps)
                     if bar is not None:
                         bar.update(chunk.env_steps)
                     for r in new:
@@ -335,7 +356,7 @@ class Trainer:
                         writer.add_scalar("episode/reward", r.reward, r.env_step)
                         writer.add_scalar("episode/length", r.length, r.env_step)
                         writer.add_scalar("episode/success", float(r.success), r.env_step)
-                if due > 0 and self.replay.can_sample():
+                if prog.due_updates > 0 and self.replay.can_sample():
                     first = prog.updates == start_updates
                     if first and self.agent.config.compile:
                         print(
@@ -354,7 +375,7 @@ class Trainer:
                         )
                     else:
                         self.timing.updates_s += took
-                    due -= 1
+                    prog.due_updates -= 1
                     prog.updates += 1
                     metrics_n += 1
                     for k, v in out.items():
