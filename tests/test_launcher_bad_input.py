@@ -6,13 +6,16 @@ import sys
 from pathlib import Path
 
 import pytest
+import yaml
 from ros_harness import NODES, REPO, make_ament_prefix
 
 LAUNCH = REPO / "scripts" / "airhockey_launch.py"
 
 
-def _launch(*args: str, prefix: Path | None = None) -> subprocess.CompletedProcess:
-    env = dict(os.environ)
+def _launch(
+    *args: str, prefix: Path | None = None, env: dict[str, str] | None = None
+) -> subprocess.CompletedProcess:
+    env = dict(os.environ if env is None else env)
     if prefix is not None:
         env["AMENT_PREFIX_PATH"] = f"{prefix}:{env.get('AMENT_PREFIX_PATH', '')}"
     return subprocess.run(
@@ -115,6 +118,55 @@ def test_when_option_malformed_expect_one_line():
     assert "--duration must be positive" in _one_error_line(_launch("match", "--duration", "-1"))
     assert "unrecognized arguments" in _one_error_line(_launch("match", "--bogus"))
     assert "unknown arm 'middle'" in _one_error_line(_launch("match", "--arms", "left,middle"))
+
+
+def test_when_params_name_no_node_of_the_profile_expect_one_line_naming_the_nodes(tmp_path):
+    good = tmp_path / "good.yaml"
+    good.write_text("/**:\n  ros__parameters:\n    seed: 1\n")
+    line = _one_error_line(_launch("match", "--params", f"nosuchnode={good}", "--dry-run"))
+    assert "--params for 'nosuchnode': profile 'match' has no such node" in line
+    assert "left/ik_node" in line and "sim_bridge" in line
+    assert _launch("match", "--params", f"left/ik_node={good}", "--dry-run").returncode == 0
+
+
+ALONE = """description: one real node per arm
+nodes:
+  - name: {node}
+    package: {package}
+    executable: {node}
+    per_arm: true
+    params: {{arm: "{{arm}}"}}
+"""
+
+# A real node given bad input at start: (package, node, its parameters, what its line says).
+REFUSED = {
+    "wrong_type": ("airhockey_ik", "ik_node", {"target_timeout": "abc"}, "expecting type 'DOUBLE'"),
+    "out_of_range": ("airhockey_ik", "ik_node", {"target_timeout": -1.0}, "out of range"),
+    "bogus_mode": ("airhockey_sim_bridge", "sim_bridge", {"mode": "bogus"}, "got 'bogus'"),
+    "corrupt_checkpoint": ("airhockey_policy", "policy_node", {"policy": "CORRUPT"}, "agent.pt"),
+}
+
+
+@pytest.mark.ros
+@pytest.mark.parametrize("case", list(REFUSED))
+def test_when_a_real_node_refuses_its_input_at_start_expect_exit_2_with_its_reason(
+    tmp_path, ros_env, case
+):
+    package, node, params, expected = REFUSED[case]
+    corrupt = tmp_path / "corrupt"
+    corrupt.mkdir()
+    (corrupt / "agent.json").write_text('{"format": "airhockey-policy/1", "strategy": "balanced"}')
+    (corrupt / "agent.pt").write_bytes(os.urandom(4096))
+    params = {k: str(corrupt) if v == "CORRUPT" else v for k, v in params.items()}
+    config = _profile(tmp_path, ALONE.format(node=node, package=package))
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(yaml.safe_dump({"/**": {"ros__parameters": params}}))
+    argv = ["test", "--config-dir", str(config), "--arms", "left", "--params", f"{node}={bad}"]
+    result = _launch(*argv, "--log-dir", str(tmp_path / "runs"), env=ros_env)
+    assert result.returncode == 2, result
+    (line,) = result.stderr.splitlines()
+    assert line.startswith(f"airhockey_launch: error: left/{node} refused its input: {node}: ")
+    assert expected in line, line
 
 
 def test_when_help_expect_profiles_and_options_listed():

@@ -169,6 +169,38 @@ def test_when_node_with_on_exit_shutdown_finishes_expect_exit_0(tmp_path, ros_en
     assert summary["nodes"][0]["ended_by"] == "SIGINT"
 
 
+REFUSES = """description: a node that refuses its input at start
+nodes:
+  - name: steady
+    package: fake_nodes
+    executable: dummy
+    ready_topic: /chatter
+  - name: refuses
+    command: ["{python}", "DUMMY", "--exit-after", "0.5", "--exit-code", "2", "--reason", "REASON"]
+    params: {topic: refusing}
+""".replace("DUMMY", str(NODES / "dummy_node.py"))
+
+
+def test_when_node_exits_2_at_start_expect_exit_2_with_its_reason_in_one_line(tmp_path, ros_env):
+    reason = "refuses: parameter target_timeout must be a double, got 'abc'"
+    config, env = _setup(tmp_path, ros_env, REFUSES.replace("REASON", reason))
+    launcher = _popen(config, env, tmp_path)
+    try:
+        out, err = launcher.communicate(timeout=60)
+    finally:
+        if launcher.poll() is None:
+            launcher.kill()
+            launcher.wait()
+    assert launcher.returncode == 2, out + err
+    (line,) = err.splitlines()  # one line, no log tail
+    assert line.startswith(f"airhockey_launch: error: refuses refused its input: {reason} (log ")
+    (run_dir,) = (tmp_path / "runs").iterdir()
+    summary = json.loads((run_dir / "run.json").read_text())
+    assert summary["exit_status"] == 2
+    ended = {n["label"]: (n["ended_by"], n["returncode"]) for n in summary["nodes"]}
+    assert ended == {"steady": ("SIGINT", 0), "refuses": ("exited", 2)}
+
+
 NEVER_READY = """description: a node that never publishes its ready topic
 nodes:
   - name: silent

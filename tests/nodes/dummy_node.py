@@ -1,7 +1,8 @@
 """Test-only node: publishes its `text` parameter as std_msgs/String on its `topic` parameter.
 
 Command-line options (before --ros-args) shape how it ends, to test the launcher's supervision:
-``--ignore SIGINT,SIGTERM`` ignores those signals, ``--exit-after S --exit-code N`` exits by itself.
+``--ignore SIGINT,SIGTERM`` ignores those signals, ``--exit-after S --exit-code N`` exits by itself
+(``--reason TEXT``: its last line then, as real nodes say why they refuse their input).
 Any signal it does not ignore ends it cleanly with code 0.
 """
 
@@ -24,6 +25,7 @@ def main() -> int:
     parser.add_argument("--ignore", default="", help="comma-separated signal names to ignore")
     parser.add_argument("--exit-after", type=float, default=0.0)
     parser.add_argument("--exit-code", type=int, default=0)
+    parser.add_argument("--reason", default="", help="a last line on stderr when exiting by itself")
     args = parser.parse_args(remove_ros_args(sys.argv)[1:])
 
     stop = []
@@ -46,6 +48,8 @@ def main() -> int:
         rclpy.spin_once(node, timeout_sec=0.05)
         if end is not None and time.monotonic() >= end:
             node.get_logger().info(f"exiting by itself with code {args.exit_code}")
+            if args.reason:
+                print(args.reason, file=sys.stderr, flush=True)
             return args.exit_code
     node.get_logger().info(f"stopped by signal {stop[0]}")
     node.destroy_node()

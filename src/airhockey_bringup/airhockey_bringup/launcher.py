@@ -8,8 +8,11 @@ topic before the next one starts.
 
 Exit status: 0 after a requested stop (SIGINT/SIGTERM, --duration over, or a node with
 ``on_exit: shutdown`` finished cleanly); 1 when a node died unexpectedly or never became ready;
-2 for bad input (unknown profile, missing package/executable, bad parameter file), reported as one
-line on stderr.
+2 for bad input, reported as one line on stderr: an unknown profile, a missing package or
+executable, a bad parameter file, ``--params`` for a node the profile does not have, or a node
+that exits with status 2, the nodes' own code for refusing their input (a parameter of the
+wrong type or out of range, a policy that does not load); the line is then the node's last line,
+its one-line reason.
 """
 
 from __future__ import annotations
@@ -81,6 +84,7 @@ class Launcher:
     """One run of one profile. `run()` returns the exit status."""
 
     def __init__(self, profile: Profile, options: LaunchOptions) -> None:
+        check_params_targets(profile, options.extra_params)
         self.profile = profile
         self.options = options
         self.children: list[tuple[NodeSpec, ChildProcess]] = []
@@ -110,7 +114,8 @@ class Launcher:
         elif spec.params:
             files.append(Path(f"<params of {spec.label}>"))
         files += self.options.extra_params.get(spec.name, [])
-        files += self.options.extra_params.get(spec.label, [])
+        if spec.label != spec.name:  # equal outside the arm namespaces: already added
+            files += self.options.extra_params.get(spec.label, [])
         return files
 
     def commands(self, run_dir: Path | None) -> list[list[str]]:
@@ -142,7 +147,10 @@ class Launcher:
                 signal.signal(sig, handler)
             self._write_summary(status, reason)
             self.say(f"exit {status}: {reason}")
-            if self._culprit is not None:
+            if status == EXIT_BAD_INPUT:
+                with contextlib.suppress(OSError):
+                    print(f"{PROG}: error: {reason}", file=sys.stderr)
+            elif self._culprit is not None:
                 tail = self._culprit.log_tail(2000).rstrip().splitlines()[-10:]
                 with contextlib.suppress(OSError):
                     print(
@@ -214,6 +222,10 @@ class Launcher:
             child.stopped_by = "exited"
             if spec.on_exit == "shutdown" and code == 0:
                 return EXIT_OK, f"{spec.label} finished"
+            if code == EXIT_BAD_INPUT:
+                return EXIT_BAD_INPUT, (
+                    f"{spec.label} refused its input: {last_line(child)} (log {child.log_path})"
+                )
             self._culprit = child
             return EXIT_NODE_FAILED, (
                 f"{spec.label} exited unexpectedly with code {code} (log {child.log_path})"
@@ -262,6 +274,25 @@ class Launcher:
             ],
         }
         atomic_write_text(self.run_dir / "run.json", json.dumps(summary, indent=2) + "\n")
+
+
+def last_line(child: ChildProcess) -> str:
+    """The last non-empty line of a node's output: a node that refuses its input says why in
+    one line just before it exits."""
+    lines = [line.strip() for line in child.log_tail().splitlines() if line.strip()]
+    return lines[-1] if lines else "<no output>"
+
+
+def check_params_targets(profile: Profile, extra_params: dict[str, list[Path]]) -> None:
+    """Raise ProfileError for a ``--params`` target that is no node name or label of the
+    profile: such a file would silently apply to nothing."""
+    known = {s.name for s in profile.nodes} | {s.label for s in profile.nodes}
+    unknown = sorted(set(extra_params) - known)
+    if unknown:
+        raise ProfileError(
+            f"--params for {', '.join(map(repr, unknown))}: profile {profile.name!r} has no "
+            f"such node (names or labels: {', '.join(sorted(known))})"
+        )
 
 
 # -- command line ------------------------------------------------------------------------------
