@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import re
+
 import pytest
 import torch
 from airhockey_policy.dreamer import checkpoint as ckpt
@@ -128,6 +130,33 @@ def test_when_file_is_torn_or_foreign_expect_checkpoint_error(tmp_path, content)
     path.write_bytes(content)
     with pytest.raises(CheckpointError):
         load_checkpoint(path)
+
+
+@pytest.mark.parametrize(
+    ("damage", "expected"),
+    [
+        ("empty", r"is empty \(0 bytes\)$"),
+        ("random", r"is damaged or no checkpoint: 4096 bytes but not the zip archive"),
+        ("cut_short", r"is damaged or no checkpoint: \d+ bytes but not the zip archive"),
+    ],
+)
+def test_when_file_is_empty_random_or_cut_short_expect_one_line_naming_the_damage(
+    tmp_path, damage, expected
+):
+    import numpy as np
+
+    path = tmp_path / "agent.pt"
+    if damage == "cut_short":
+        save_checkpoint(path, _trained_agent())
+        path.write_bytes(path.read_bytes()[: path.stat().st_size // 2])
+    else:
+        size = 0 if damage == "empty" else 4096
+        path.write_bytes(np.random.default_rng(0).bytes(size))
+    with pytest.raises(CheckpointError) as error:
+        load_checkpoint(path)
+    message = str(error.value)
+    assert "\n" not in message and message.startswith(f"checkpoint {path} ")
+    assert re.search(expected, message), message
 
 
 def test_when_file_is_missing_expect_checkpoint_error(tmp_path):

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import zipfile
 from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
@@ -59,12 +60,24 @@ def save_checkpoint(path: str | Path, agent: DreamerAgent, optimizer: bool = Tru
 
 
 def _read(path: Path) -> dict[str, Any]:
+    """The payload of a checkpoint file. Damage is named in one line: torch.load's own errors
+    are empty (an empty file) or several lines that suggest an unsafe load (random bytes)."""
     if not path.is_file():
         raise CheckpointError(f"no checkpoint at {path}")
+    size = path.stat().st_size
+    if size == 0:
+        raise CheckpointError(f"checkpoint {path} is empty (0 bytes)")
+    if not zipfile.is_zipfile(path):  # what torch.save writes; a cut-short one has no index
+        raise CheckpointError(
+            f"checkpoint {path} is damaged or no checkpoint: {size} bytes but not the zip "
+            "archive torch.save writes"
+        )
     try:
         payload = torch.load(path, map_location="cpu", weights_only=True)
     except Exception as exc:
-        raise CheckpointError(f"checkpoint {path} is unreadable: {exc}") from exc
+        lines = [line.strip() for line in str(exc).splitlines() if line.strip()]
+        detail = f"{type(exc).__name__}: {lines[0]}" if lines else type(exc).__name__
+        raise CheckpointError(f"checkpoint {path} is unreadable: {detail}") from exc
     if not isinstance(payload, dict) or payload.get("format") != FORMAT:
         raise CheckpointError(f"{path} is not a {FORMAT} checkpoint")
     return payload
