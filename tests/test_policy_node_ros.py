@@ -161,6 +161,14 @@ def _exit_line(ros_processes, policy: str) -> str:
     return lines[0]
 
 
+def test_when_a_parameter_has_the_wrong_type_expect_exit_2_with_one_clear_line(ros_processes):
+    child = _start(ros_processes, "hold", seed="abc")
+    assert child.popen.wait(timeout=60) == 2
+    lines = [line for line in child.log_tail(20000).splitlines() if "policy_node:" in line]
+    assert len(lines) == 1 and "'seed'" in lines[0] and "INTEGER" in lines[0], child.log_tail()
+    assert "Traceback" not in child.log_tail(20000)
+
+
 def test_when_checkpoint_is_missing_expect_exit_2_with_one_clear_line(ros_processes, tmp_path):
     missing = tmp_path / "no_such_policy"
     line = _exit_line(ros_processes, str(missing))

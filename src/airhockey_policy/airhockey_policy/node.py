@@ -327,6 +327,7 @@ class PolicyNode(Node):
 
 def main(args: list[str] | None = None) -> None:
     import rclpy
+    from rclpy.exceptions import ParameterException
     from rclpy.executors import ExternalShutdownException
 
     rclpy.init(args=args)
@@ -340,7 +341,7 @@ def main(args: list[str] | None = None) -> None:
     except Exception as exc:
         if not rclpy.ok():
             pass  # SIGINT while starting: the shut-down context broke the construction
-        elif isinstance(exc, PolicyLoadError):
+        elif isinstance(exc, PolicyLoadError | ParameterException):  # e.g. a wrong type
             print(f"policy_node: {exc}", file=sys.stderr, flush=True)
             code = EXIT_LOAD_FAILED
         else:
