@@ -8,7 +8,12 @@ import pytest
 import torch
 from airhockey_policy.dreamer import checkpoint as ckpt
 from airhockey_policy.dreamer.agent import DreamerAgent
-from airhockey_policy.dreamer.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
+from airhockey_policy.dreamer.checkpoint import (
+    RESUME_MAY_CHANGE,
+    CheckpointError,
+    load_checkpoint,
+    save_checkpoint,
+)
 from dreamer_fixtures import (
     ACT,
     OBS,
@@ -105,6 +110,18 @@ def test_when_resumed_with_new_loss_weight_expect_it_taken_and_weights_kept(tmp_
         load_checkpoint(
             tmp_path / "a.pt", expect_config=tiny_config(deter=64), may_change=("deter",)
         )
+
+
+def test_when_resumed_eager_from_a_compiled_run_expect_the_learner_loaded(tmp_path):
+    # how an update runs (compiled, bf16) is not part of what was learned: a compiled run's
+    # checkpoint continues on a machine without a compiler, and back
+    agent = _trained_agent()
+    save_checkpoint(tmp_path / "a.pt", agent)
+    compiled = tiny_config(compile=True)
+    loaded = load_checkpoint(
+        tmp_path / "a.pt", expect_config=compiled, may_change=RESUME_MAY_CHANGE
+    )
+    assert loaded.config.compile and _same_weights(agent, loaded)
 
 
 def test_when_dims_differ_expect_clear_error(tmp_path):

@@ -27,6 +27,8 @@ RESUME_MAY_CHANGE = (
     "imag_horizon",
     "imag_last",
     "replay_capacity",
+    "compile",  # how the update runs, not what it computes
+    "bf16",
 )
 
 
