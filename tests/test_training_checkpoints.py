@@ -9,11 +9,12 @@ import shutil
 import subprocess
 import sys
 import uuid
+from collections.abc import Callable
 from pathlib import Path
 
 import pytest
 from airhockey_training.checkpoints import CKPT_DIR, POINTER, current
-from airhockey_training.config import apply_overrides
+from airhockey_training.config import TrainConfig, apply_overrides
 from airhockey_training.curves import EpisodeRecord, read_csv, write_csv
 from airhockey_training.presets import make_preset
 from airhockey_training.trainer import Trainer
@@ -74,7 +75,7 @@ KILL_POINTS = {
 }
 
 
-def smoke(*extra: str):
+def smoke(*extra: str) -> TrainConfig:
     config = apply_overrides(make_preset("smoke"), ["backend=inline", "workers=0", *extra])
     config.validate()
     return config
@@ -222,3 +223,26 @@ def test_kill_check_audit_reports_a_checkpoint_whose_files_disagree(tmp_path: Pa
     assert duplicates == 1
     assert "episodes.csv is" in problems[0] and "manifest" in problems[0]
     assert "3 episode rows, progress 2 episodes" in problems[1:]
+
+
+def test_a_checkpoint_whose_write_fails_leaves_the_previous_one_named_and_no_folder(
+    tmp_path: Path,
+) -> None:
+    from airhockey_training.checkpoints import commit
+
+    def write(text: str) -> Callable[[Path], None]:
+        def fill(folder: Path) -> None:
+            (folder / "progress.json").write_text(text)
+            if text == "full disk":
+                raise OSError(28, "No space left on device")
+
+        return fill
+
+    first = commit(tmp_path, write("first"))
+    with pytest.raises(OSError, match="No space left"):
+        commit(tmp_path, write("full disk"))
+    assert current(tmp_path) == first and first.progress.read_text() == "first"
+    assert sorted(p.name for p in (tmp_path / CKPT_DIR).iterdir()) == [
+        first.directory.name,
+        POINTER,
+    ]

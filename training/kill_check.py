@@ -35,9 +35,10 @@ from airhockey_training.curves import read_csv
 
 TRAIN = Path(__file__).resolve().with_name("train.py")
 MODES = ("unit", "views", "random")
-# Small and fast: 50-step episodes, an update every 4 env steps, a checkpoint every second.
+# Small and fast: 50-step episodes, a checkpoint every second, an update every 16 env steps (few
+# enough that the owed updates never hold back new episodes in a round's short life).
 SMOKE = ["--preset", "smoke", "--backend", "inline", "--workers", "0", "--no-progress"]
-SMOKE += ["--set", "checkpoint_every_s=1", "--set", "dreamer.train_ratio=8"]
+SMOKE += ["--set", "checkpoint_every_s=1", "--set", "dreamer.train_ratio=2"]
 
 
 @dataclass

@@ -130,11 +130,15 @@ def commit(root: Path, write: Callable[[Path], None]) -> Checkpoint:
     for stale in (tmp, final):  # a kill's leftovers of this number, never pointed to
         shutil.rmtree(stale, ignore_errors=True)
     tmp.mkdir()
-    write(tmp)
-    files = {p.name: p.stat().st_size for p in sorted(tmp.iterdir()) if p.is_file()}
-    (tmp / MANIFEST).write_text(json.dumps({"format": FORMAT, "files": files}, indent=1))
-    _fsync(tmp / MANIFEST)  # the other files were fsynced by their atomic writes
-    _fsync(tmp)
+    try:
+        write(tmp)
+        files = {p.name: p.stat().st_size for p in sorted(tmp.iterdir()) if p.is_file()}
+        (tmp / MANIFEST).write_text(json.dumps({"format": FORMAT, "files": files}, indent=1))
+        _fsync(tmp / MANIFEST)  # the other files were fsynced by their atomic writes
+        _fsync(tmp)
+    except BaseException:  # e.g. a full disk: the previous checkpoint stays the one named
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
     tmp.rename(final)
     _fsync(folder)
     atomic_write_text(folder / POINTER, name + "\n")
