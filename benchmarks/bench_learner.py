@@ -26,7 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 import torch
 from airhockey_policy.dreamer.agent import DreamerAgent
-from airhockey_policy.dreamer.config import preset
+from airhockey_policy.dreamer.config import DreamerConfig, preset
 from airhockey_policy.dreamer.replay import Replay
 from torch.utils.flop_counter import FlopCounterMode
 
@@ -40,6 +40,16 @@ class Shape:
     length: int
     imag_last: int  # 0 = imagine from every replayed step
     horizon: int = 15
+
+    def config(self, compiled: bool = False) -> DreamerConfig:
+        return preset(
+            self.size,
+            imag_horizon=self.horizon,
+            imag_last=self.imag_last,
+            batch_size=self.batch,
+            batch_length=self.length,
+            compile=compiled,
+        )
 
 
 CONFIGS: dict[str, Shape] = {
@@ -82,14 +92,7 @@ def filled_replay(agent: DreamerAgent, seed: int = 0) -> Replay:
 
 def update_flops(shape: Shape) -> int:
     """Matmul FLOPs of one update (forward + backward), counted on the eager code."""
-    cfg = preset(
-        shape.size,
-        imag_horizon=shape.horizon,
-        imag_last=shape.imag_last,
-        batch_size=shape.batch,
-        batch_length=shape.length,
-    )
-    agent = DreamerAgent(cfg, OBS_DIM, ACT_DIM, seed=0)
+    agent = DreamerAgent(shape.config(), OBS_DIM, ACT_DIM, seed=0)
     replay = filled_replay(agent)
     with FlopCounterMode(display=False) as counter:
         agent.update(replay)
@@ -97,15 +100,7 @@ def update_flops(shape: Shape) -> int:
 
 
 def bench(shape: Shape, compiled: bool, updates: int, flops: int) -> dict[str, float]:
-    cfg = preset(
-        shape.size,
-        imag_horizon=shape.horizon,
-        imag_last=shape.imag_last,
-        batch_size=shape.batch,
-        batch_length=shape.length,
-        compile=compiled,
-    )
-    agent = DreamerAgent(cfg, OBS_DIM, ACT_DIM, seed=0)
+    agent = DreamerAgent(shape.config(compiled), OBS_DIM, ACT_DIM, seed=0)
     replay = filled_replay(agent)
     w0 = time.perf_counter()
     agent.update(replay)  # warm-up; the compile when compiled
