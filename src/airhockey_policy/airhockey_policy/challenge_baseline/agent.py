@@ -32,9 +32,11 @@ class ChallengeBaselineConfig:
     tactics: TacticConfig = field(default_factory=TacticConfig)
     planner: PlannerConfig = field(default_factory=PlannerConfig)
     ik_gain: float = PAPER_WEIGHTS[0]
-    # Passes of rule + planning in one step before it gives up and holds (the challenge loops
-    # until it has a piece; every pass advances a counter, so a few dozen always suffice).
+    # The challenge loops until it has a piece: every pass of the rule advances a counter, so
+    # a few dozen passes always suffice, but a tactic whose every attempt is refused would
+    # loop for ever. A step makes at most `max_plans` plans; then the arm holds for a step.
     max_passes: int = 64
+    max_plans: int = 3
 
 
 class ChallengeBaselinePolicy:
@@ -57,9 +59,8 @@ class ChallengeBaselinePolicy:
         self._prev_obs: ArmObservation | None = None
         self._piece: Piece | None = None
         self._next = 0  # index of the piece's next point
-        self._mallet = np.zeros(2)  # last planned mallet xy, velocity and joints
+        self._mallet = np.zeros(2)  # last planned mallet xy and velocity
         self._velocity = np.zeros(2)
-        self._joints = np.zeros(7)
         self._target = np.zeros(2)
 
     @property
@@ -85,12 +86,10 @@ class ChallengeBaselinePolicy:
         self.tracker.step(puck, float(obs.puck_yaw), usable)
         self.machine.observe()
         previous = self._mallet
-        if self._plan_until_piece():
+        if self._plan_until_piece(q):
             assert self._piece is not None
-            i = self._next
-            self._mallet = self._piece.positions[i]
-            self._velocity = self._piece.velocities[i]
-            self._joints = self._piece.joints[i]
+            self._mallet = self._piece.positions[self._next]
+            self._velocity = self._piece.velocities[self._next]
             self._next += 1
         else:
             self._velocity = np.zeros(2)
@@ -108,24 +107,27 @@ class ChallengeBaselinePolicy:
         self._mallet = ee[:2]
         qd = np.asarray(obs.joint_velocities, dtype=float)
         self._velocity = (jac @ qd)[:2] if np.all(np.isfinite(qd)) else np.zeros(2)
-        self._joints = q.copy()
         self._piece = None
 
     def _has_piece(self) -> bool:
         return self._piece is not None and self._next < len(self._piece.positions)
 
-    def _plan_until_piece(self) -> bool:
+    def _plan_until_piece(self, q: np.ndarray) -> bool:
         """The challenge's per-step loop: switching rule, then (if the tactic wants one) a
         plan, until there is a piece to run (at least one pass every step)."""
         machine, planner = self.machine, self.planner
+        plans = 0
         for _ in range(self.config.max_passes):
             machine.update(piece_done=not self._has_piece())
             state = machine.state
             if planner.wants_plan(state, self._mallet, not self._has_piece(), machine.can_smash):
-                self._piece = planner.plan(state, self._mallet, self._velocity, self._joints)
+                self._piece = planner.plan(state, self._mallet, self._velocity, q)
                 self._next = 0
+                plans += 1
             if self._has_piece():
                 return True
+            if plans >= self.config.max_plans:
+                return False
         return False
 
     def _command(self, target: np.ndarray) -> MalletTargetCommand:

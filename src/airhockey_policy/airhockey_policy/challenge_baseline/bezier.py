@@ -18,7 +18,8 @@ from airhockey_description.geometry import TABLE
 
 _STILL = 1e-3  # m/s: a start or goal slower than this has no tangent
 _SHORT = 1e-3  # m: a start handle shorter than this gives no start speed
-_BISECTIONS = 40
+_BISECTIONS = 12  # then Newton steps: the time law is smooth and monotone
+_NEWTON_STEPS = 3
 
 
 @dataclass(frozen=True)
@@ -212,13 +213,20 @@ class BezierPath:
 
     def _parameter(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Curve parameter and its time derivative at `times`: the time law's own parameter is
-        found by bisection (its time coordinate is monotone)."""
+        found by bisection, then polished by Newton steps (its time coordinate is monotone)."""
+        clock_t = self.clock[:, :1]
         lo, hi = np.zeros(len(times)), np.ones(len(times))
         for _ in range(_BISECTIONS):
             mid = 0.5 * (lo + hi)
-            early = _cubic(self.clock[:, :1], mid)[:, 0] < times
+            early = _cubic(clock_t, mid)[:, 0] < times
             lo, hi = np.where(early, mid, lo), np.where(early, hi, mid)
         tau = 0.5 * (lo + hi)
+        for _ in range(_NEWTON_STEPS):
+            slope = _cubic_slope(clock_t, tau)[:, 0]
+            step = np.divide(
+                _cubic(clock_t, tau)[:, 0] - times, slope, where=slope > 0.0, out=np.zeros_like(tau)
+            )
+            tau = np.clip(tau - step, lo, hi)
         value = _cubic(self.clock, tau)
         slope = _cubic_slope(self.clock, tau)
         with np.errstate(divide="ignore", invalid="ignore"):

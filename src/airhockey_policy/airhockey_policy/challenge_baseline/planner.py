@@ -6,11 +6,12 @@ puck at the defend line moving slowly outwards, PREPARE against the puck at push
 the next `plan_steps` steps of it are handed out; once they have run, the path is re-targeted
 at the newest prediction, and its last short stretch goes out whole (the tactic is then
 finished). A piece must be feasible for the arm: the challenge solves each step in joint
-space within 90 % of the velocity limits and 92 % of the position limits, using the arm's
-redundancy, along the joint trajectory it commands; here each step is the joint step of least
-speed relative to the limits (sum of (qdot_i / limit_i)^2, the closed form nearest that
-problem), chained from the joints the previous piece reached, and a refused piece is
-re-planned slower (longer, or at a lower hit speed), up to `attempts` times.
+space within 90 % of the velocity limits, using the arm's redundancy; here the piece's motion
+is replayed from the measured arm, each step the joint step of least speed relative to the
+limits (sum of (qdot_i / limit_i)^2, the closed form nearest that problem), and a refused piece
+is re-planned slower (longer, or at a lower hit speed), up to `attempts` times. Joint position
+limits are left to our guard (its soft limits near the bounds), as the challenge's null-space
+pull to a home posture, which kept its arm off them, has no counterpart in a Cartesian target.
 """
 
 from __future__ import annotations
@@ -22,7 +23,7 @@ import numpy as np
 from airhockey_description.frames import BASE_OFFSET_X
 from airhockey_description.geometry import TABLE
 from airhockey_description.limits import IIWA14
-from airhockey_ik.ik import MALLET_Z, pinv_apply
+from airhockey_ik.ik import pinv_apply
 from airhockey_ik.kinematics import ArmKinematics
 
 from .bezier import BezierPath, Boundary
@@ -46,17 +47,14 @@ class PlannerConfig:
     ready_stretch: float = 1.5  # READY's duration factor per refused piece
     attempts: int = 10
     velocity_fraction: float = 0.9
-    position_fraction: float = 0.92
 
 
 @dataclass(frozen=True)
 class Piece:
-    """Planned steps: mallet xy and velocity at the end of each control cycle, and the joint
-    positions the feasibility check reached there (where the next piece's check starts)."""
+    """Planned steps: mallet xy and velocity at the end of each control cycle."""
 
     positions: np.ndarray  # (n, 2)
     velocities: np.ndarray  # (n, 2)
-    joints: np.ndarray  # (n, 7)
 
 
 class TacticPlanner:
@@ -72,7 +70,6 @@ class TacticPlanner:
         self.tactics = tactics or TacticConfig()
         self.config = config or PlannerConfig()
         self.path = BezierPath(Boundary(), self.tactics.dt)
-        self._position_bound = self.config.position_fraction * IIWA14.position
         self._new_path = True
         self._elapsed = 0.0  # s of the path run since it was last (re)planned
         self._ready_duration = self.config.min_duration
@@ -99,8 +96,8 @@ class TacticPlanner:
     def plan(
         self, s: TacticState, mallet: np.ndarray, velocity: np.ndarray, joints: np.ndarray
     ) -> Piece | None:
-        """The tactic's next piece from the last planned mallet state and joints, or None (no
-        piece left, or none feasible)."""
+        """The tactic's next piece from the last planned mallet state (`joints`: the measured
+        arm, for the feasibility check), or None (no piece left, or none feasible)."""
         s.fresh = False
         if s.tactic is Tactic.READY:
             return self._ready(s, mallet, velocity, joints)
@@ -241,30 +238,28 @@ class TacticPlanner:
                 return None
             times = np.arange(dt, horizon + 1e-6, dt)
             positions, velocities = self.path.sample(times)
-            reached = self._joint_steps(positions, joints)
-            if reached is not None:
+            if self._feasible(positions - mallet, joints):
                 self._elapsed, self._new_path = steps * dt, False
-                return Piece(positions, velocities, reached)
+                return Piece(positions, velocities)
             refused()
             self._elapsed, s.finished = 0.0, False
         s.finished = True
         return None
 
-    def _joint_steps(self, positions: np.ndarray, joints: np.ndarray) -> np.ndarray | None:
-        """Joint positions that put the mallet on each point in turn, one control step each,
-        or None if a step needs more than the allowed fraction of a joint's speed or range."""
-        if len(positions) == 0:
-            return None
+    def _feasible(self, offsets: np.ndarray, joints: np.ndarray) -> bool:
+        """Whether the arm, from `joints`, can move its mallet by each offset in turn (from
+        where it is now, at its height now), one control step each, within the velocity
+        fraction of its limits."""
+        if len(offsets) == 0:
+            return False
         dt, limit = self.tactics.dt, IIWA14.velocity
         q = np.asarray(joints, dtype=float).copy()
-        out = np.empty((len(positions), len(q)))
-        for i, (x, y) in enumerate(positions):
+        start = self.kinematics.fk(q)
+        for dx, dy in offsets:
             ee, jac = self.kinematics.ee_jacobian(q)
-            relative = pinv_apply(jac * limit, (np.array([x, y, MALLET_Z]) - ee) / dt)
+            goal = start + np.array([dx, dy, 0.0])
+            relative = pinv_apply(jac * limit, (goal - ee) / dt)
+            if np.abs(relative).max() > self.config.velocity_fraction:
+                return False
             q = q + relative * limit * dt
-            if np.abs(relative).max() > self.config.velocity_fraction or np.any(
-                np.abs(q) > self._position_bound
-            ):
-                return None
-            out[i] = q
-        return out
+        return True

@@ -104,6 +104,11 @@ class PuckTracker:
         (x0, y0), (x1, y1) = self.lower, self.upper
         corners = [np.array(p) for p in ((x0, y0), (x1, y0), (x1, y1), (x0, y1))]
         self._rims = [_Rim(corners[i], corners[(i + 1) % 4]) for i in range(4)]
+        self._rim_floats = [
+            (*map(float, r.start), *map(float, r.end - r.start)) for r in self._rims
+        ]
+        self._box = ((float(x0), float(y0)), (float(x1), float(y1)))
+        self._stopped = (np.eye(6), np.zeros((6, 6)))
         self._free = np.eye(6)
         self._free[0, 2] = self._free[1, 3] = self._free[4, 5] = c.dt
         self._free[2, 2] = 1.0 - c.dt * c.damping[0]
@@ -160,32 +165,35 @@ class PuckTracker:
 
         Inside the opponent's goal mouth a puck about to cross the goal line stops there, as
         does one found outside the table; its own goal mouth bounces like a rim (the challenge's
-        model never predicts conceding).
+        model never predicts conceding). Plain floats: the tactics propagate ~50 steps a pass.
         """
-        p, v = state[:2], state[2:4]
-        step = v * self.config.dt
-        if abs(p[1]) < TABLE.goal_half_width:
-            if p[0] + step[0] > self.upper[0]:
-                return np.eye(6), np.zeros((6, 6))
-        elif np.any(p < self.lower) or np.any(p > self.upper):
-            return np.eye(6), np.zeros((6, 6))
-        contact = self._first_contact(p, step)
+        x, y, vx, vy = (float(v) for v in state[:4])
+        dt = self.config.dt
+        step_x, step_y = vx * dt, vy * dt
+        (x_min, y_min), (x_max, y_max) = self._box
+        if abs(y) < TABLE.goal_half_width:
+            if x + step_x > x_max:
+                return self._stopped
+        elif x < x_min or y < y_min or x > x_max or y > y_max:
+            return self._stopped
+        contact = self._first_contact(x, y, step_x, step_y)
         if contact is None:
             return self._free, self._process
         fraction, rim = contact
         return self._bounce(state, fraction, rim)
 
-    def _first_contact(self, p: np.ndarray, step: np.ndarray) -> tuple[float, _Rim] | None:
+    def _first_contact(
+        self, x: float, y: float, step_x: float, step_y: float
+    ) -> tuple[float, _Rim] | None:
         """Earliest rim the step's displacement crosses: (fraction of the step, rim)."""
         best: tuple[float, _Rim] | None = None
-        for rim in self._rims:
-            along = rim.end - rim.start
-            denominator = along[0] * step[1] - along[1] * step[0]
+        for rim, (sx, sy, ax, ay) in zip(self._rims, self._rim_floats, strict=True):
+            denominator = ax * step_y - ay * step_x
             if denominator == 0.0:
                 continue
-            offset = rim.start - p
-            s = (along[0] * offset[1] - along[1] * offset[0]) / denominator
-            r = (step[0] * offset[1] - step[1] * offset[0]) / denominator
+            ox, oy = sx - x, sy - y
+            s = (ax * oy - ay * ox) / denominator
+            r = (step_x * oy - step_y * ox) / denominator
             inside = _EDGE < s < 1.0 - _EDGE and _EDGE < r < 1.0 - _EDGE
             if inside and (best is None or s < best[0]):
                 best = (s, rim)
