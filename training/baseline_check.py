@@ -9,6 +9,11 @@
   python training/baseline_check.py --fast-saves 30                     # faster and bank shots
   python training/baseline_check.py --steep-saves 20                    # several rim bounces
   python training/baseline_check.py --bank-goals 10                     # on-target steep shots
+  python training/baseline_check.py --goalkeeping 10 --agent challenge_baseline  # in goal
+  python training/baseline_check.py --strikes --agent challenge_baseline         # from rest
+
+`--agent` names the registry policy that `--goalkeeping` and `--strikes` measure (default
+`baseline`); the other measurements are the scripted baseline's.
 
 Each arm runs its policy and its own CommandGuard, as in deployment; the compute time of a step
 is policy.act + guard.step, measured per arm in wall time and in thread CPU time. The match is
@@ -35,9 +40,9 @@ from airhockey_description.geometry import TABLE
 from airhockey_description.types import ArmCommand, ArmObservation, Strategy
 from airhockey_ik.guard import CommandGuard, GuardConfig
 from airhockey_ik.kinematics import ArmKinematics
+from airhockey_policy.agent.registry import make_policy
 from airhockey_policy.baseline.agent import BaselinePolicy
 from airhockey_policy.baseline.predictor import PuckTracker
-from airhockey_policy.hold import HoldPolicy
 from airhockey_sim_bridge.sim.match import MatchConfig, MatchEnv
 from airhockey_sim_bridge.sim.monitor import POINTS
 from airhockey_sim_bridge.sim.scene import build_model, puck_indices
@@ -55,12 +60,11 @@ class ArmPlayer:
 
 
 def _player(kind: str) -> ArmPlayer:
+    """A registry policy (`baseline`, `hold`, `challenge_baseline`, ...) behind the guard of the
+    scripted players (the widest box)."""
     kin = ArmKinematics()
-    if kind == "hold":
-        policy, strategy = HoldPolicy(kin), Strategy.BASELINE
-    else:
-        policy, strategy = BaselinePolicy(kin), Strategy.BASELINE
-    return ArmPlayer(policy, CommandGuard(kin, GuardConfig(strategy=strategy)), kind)
+    policy = make_policy(kind, kinematics=kin)
+    return ArmPlayer(policy, CommandGuard(kin, GuardConfig(strategy=Strategy.BASELINE)), kind)
 
 
 def _reset(players: dict[Side, ArmPlayer], obs: dict[Side, ArmObservation]) -> None:
@@ -425,6 +429,156 @@ def _defend(kind: str, shots: list, seed: int, steps: int) -> tuple[int, int]:
     return conceded, returned
 
 
+GOALKEEPING_SPEEDS = (1.5, 2.5, 3.5)  # m/s
+
+
+@dataclass(frozen=True)
+class ShotOutcome:
+    conceded: bool
+    return_speed: float | None  # puck speed when it crossed the centre line back, if it did
+
+
+def goalkeeping_shots(n: int, seed: int) -> dict[str, list[tuple[np.ndarray, np.ndarray]]]:
+    """`n` shots per band at the left goal from the far half (x 0.1-0.6 m, |y| <= 0.35 m,
+    world frame), aimed within 90 mm of the goal centre, direct or off the nearer side rim, at
+    each of GOALKEEPING_SPEEDS; the same spots and aims in every band."""
+    half_width = TABLE.half_width - TABLE.puck_radius  # puck centre at a side rim
+    bands = {}
+    for bank in (False, True):
+        for speed in GOALKEEPING_SPEEDS:
+            rng = np.random.default_rng(seed)
+            shots = []
+            for _ in range(n):
+                start = np.array([rng.uniform(0.1, 0.6), rng.uniform(-0.35, 0.35)])
+                aim_y = rng.choice([-1.0, 1.0]) * rng.uniform(0.0, 0.09)
+                if bank:  # aim at the goal mirrored in the nearer side rim
+                    aim_y = 2.0 * math.copysign(half_width, start[1]) - aim_y
+                direction = np.array([-TABLE_GOAL_X, aim_y]) - start
+                shots.append((start, speed * direction / np.hypot(*direction)))
+            bands[f"{'bank' if bank else 'direct'} {speed} m/s"] = shots
+    return bands
+
+
+def _keep_goal(
+    kind: str, shot: tuple[np.ndarray, np.ndarray], seed: int, steps: int
+) -> ShotOutcome:
+    """One shot at the left goal, `kind` in goal and the right arm holding, until a puck reset
+    or `steps`: conceded?, and the speed of a return over the centre line."""
+    start, velocity = shot
+    env = MatchEnv(MatchConfig(steps=steps), seed=seed)
+    obs = env.reset(puck_position=start, puck_velocity=velocity)
+    players = {Side.LEFT: _player(kind), Side.RIGHT: _player("hold")}
+    _reset(players, obs)
+    x = float(start[0])
+    return_speed = None
+    for _ in range(steps):
+        res = env.step(_guarded_commands(players, obs))
+        obs = res.observations
+        puck = res.puck_world
+        if return_speed is None and x <= 0.0 < puck.position[0] and puck.velocity[0] > 0.0:
+            return_speed = float(np.hypot(*puck.velocity[:2]))
+        x = float(puck.position[0])
+        if res.events.reset_reason is not None and int(res.events.reset_reason) != 0:
+            return ShotOutcome(res.events.goal_by is Side.RIGHT, return_speed)
+    return ShotOutcome(False, return_speed)
+
+
+def measure_goalkeeping(n: int, seed: int, agent: str = "baseline", steps: int = 200) -> dict:
+    """The goalkeeping shot set (`goalkeeping_shots`) against `agent` and, as the control, a
+    holding mallet, each shot played for `steps` (4 s): goals conceded per band, how many of
+    the holding mallet's goals the agent saves, and the shots it sends back over the centre
+    line with their median speed there."""
+    out: dict = {"agent": agent, "shots_per_band": n, "bands": {}}
+    conceded = hold_conceded = saved = 0
+    speeds: list[float] = []
+    for band, shots in goalkeeping_shots(n, seed).items():
+        row = {"hold": 0, "conceded": 0, "returned": 0}
+        for i, shot in enumerate(shots):
+            held = _keep_goal("hold", shot, seed + i, steps).conceded
+            outcome = _keep_goal(agent, shot, seed + i, steps)
+            row["hold"] += int(held)
+            row["conceded"] += int(outcome.conceded)
+            saved += int(held and not outcome.conceded)
+            if outcome.return_speed is not None:
+                row["returned"] += 1
+                speeds.append(outcome.return_speed)
+        conceded += row["conceded"]
+        hold_conceded += row["hold"]
+        out["bands"][band] = row
+        print(f"{band}: {row}", flush=True)
+    total = 2 * len(GOALKEEPING_SPEEDS) * n
+    out.update(
+        shots=total,
+        conceded=conceded,
+        conceded_share=conceded / total,
+        hold_conceded=hold_conceded,
+        saved_of_hold=saved,
+        returned=len(speeds),
+        returned_share=len(speeds) / total,
+        return_speed_median=float(np.median(speeds)) if speeds else None,
+    )
+    return out
+
+
+STRIKE_SPOTS = tuple((x, y) for x in (0.9, 1.05, 1.2) for y in (-0.25, 0.0, 0.25))  # robot frame
+
+
+def measure_strikes(agent: str = "baseline", seed: int = 0, steps: int = 300) -> dict:
+    """Strikes from rest: a resting puck at each of STRIKE_SPOTS on the left arm's half, the
+    right arm holding; the peak mallet speed up to the hit and the puck's speed just after
+    (its peak within 5 steps of the first motion), and whether it scored."""
+    frame = BASE_FRAMES[Side.LEFT]
+    rows = []
+    for x, y in STRIKE_SPOTS:
+        env = MatchEnv(MatchConfig(steps=steps), seed=seed)
+        obs = env.reset(puck_position=frame.to_world(np.array([x, y, 0.0]))[:2])
+        players = {Side.LEFT: _player(agent), Side.RIGHT: _player("hold")}
+        _reset(players, obs)
+        kin = players[Side.LEFT].guard.kin
+        mallet = kin.fk(obs[Side.LEFT].joint_positions)[:2]
+        mallet_peak = puck_peak = 0.0
+        hit_step = goal = None
+        for k in range(steps):
+            res = env.step(_guarded_commands(players, obs))
+            obs = res.observations
+            now = kin.fk(obs[Side.LEFT].joint_positions)[:2]
+            puck_speed = float(np.hypot(*res.puck_world.velocity[:2]))
+            if hit_step is None:
+                mallet_peak = max(mallet_peak, float(np.hypot(*(now - mallet))) / 0.02)
+                hit_step = k if puck_speed > 0.05 else None
+            mallet = now
+            if hit_step is not None and k <= hit_step + 5:
+                puck_peak = max(puck_peak, puck_speed)
+            if res.events.reset_reason is not None and int(res.events.reset_reason) != 0:
+                goal = res.events.goal_by is Side.LEFT
+                break
+        rows.append(
+            {
+                "spot": [x, y],
+                "hit_step": hit_step,
+                "mallet_peak": round(mallet_peak, 3),
+                "puck": round(puck_peak, 3),
+                "goal": bool(goal),
+            }
+        )
+        print(rows[-1], flush=True)
+    hit = [r for r in rows if r["hit_step"] is not None]
+    return {
+        "agent": agent,
+        "spots": len(rows),
+        "hit": len(hit),
+        "goals": sum(r["goal"] for r in rows),
+        "mallet_peak_range": [
+            min(r["mallet_peak"] for r in hit),
+            max(r["mallet_peak"] for r in hit),
+        ]
+        if hit
+        else None,
+        "puck_range": [min(r["puck"] for r in hit), max(r["puck"] for r in hit)] if hit else None,
+        "rows": rows,
+    }
+
+
 def measure_predictor(n: int, seed: int, noise: float = 0.0) -> dict:
     """Crossing error (robot x = 0.9, left arm) for random one-bounce shots, predicted 0.16 s
     after the shot (before the bounce) and 5 readings after the bounce."""
@@ -493,6 +647,9 @@ def main() -> None:
     ap.add_argument("--steep-saves", type=int, default=0, help="shots off both rims, per cell")
     ap.add_argument("--bank-goals", type=int, default=0, help="starts of on-target steep shots")
     ap.add_argument("--noise", type=float, default=0.0, help="puck reading noise for --predictor")
+    ap.add_argument("--goalkeeping", type=int, default=0, help="shots per band at --agent's goal")
+    ap.add_argument("--strikes", action="store_true", help="--agent's strikes from rest")
+    ap.add_argument("--agent", default="baseline", help="registry policy of the two above")
     args = ap.parse_args()
     out: dict = {}
     # (flag, output key, measurement): each flag's value is the measurement's count.
@@ -505,12 +662,15 @@ def main() -> None:
         ("steep_saves", "steep_saves", measure_steep_saves),
         ("bank_goals", "bank_goals", measure_bank_goals),
         ("predictor", "predictor", partial(measure_predictor, noise=args.noise)),
+        ("goalkeeping", "goalkeeping", partial(measure_goalkeeping, agent=args.agent)),
     )
     for flag, key, measure in measurements:
         count = getattr(args, flag)
         if count:
             out[key] = measure(count, args.seed)
             print(out[key])
+    if args.strikes:
+        out["strikes"] = measure_strikes(args.agent, args.seed)
     if args.hold:
         reps = run_series(
             {Side.LEFT: "baseline", Side.RIGHT: "hold"}, args.hold, args.steps, args.seed

@@ -40,7 +40,11 @@ class TacticConfig:
     across_cos: float = 0.15  # |cos| of the puck's heading to the x axis: moving across
     leave_reviews: int = 4
     hit_range: tuple[float, float] = (0.8, 1.3)  # m, x
-    defend_range: tuple[float, float] = (0.8, 1.0)  # m, x; the defend line is its near end
+    # m, x; the defend line is its near end. The challenge's is (0.8, 1.0); here the line runs
+    # through the home point: with the challenge's, this rebuild conceded 20 of the 60
+    # goalkeeping shots (`baseline_check.py --goalkeeping 10`; the challenge's agent 7), its
+    # block point too far out to reach in time, and 12 with this one.
+    defend_range: tuple[float, float] = (0.65, 0.85)
     defend_width: float = 0.45  # m, |y|
     # |y| of a puck a smash can reach: the table less a puck and two mallet radii.
     hit_y_abs: float = TABLE.half_width - TABLE.puck_radius - 2 * TABLE.mallet_radius
