@@ -159,6 +159,7 @@ def test_when_commands_are_malformed_expect_rejected_logged_and_the_match_going_
     )
     statuses = ros_probe.subscribe(bridge_status(Side.LEFT), SafetyStatus, DEEP_QOS)
     reports = ros_probe.subscribe(MATCH_REPORT, MatchReport, LATCHED_QOS)
+    statuses.wait_for_publishers()  # no status may go out before this subscription hears it
     start_commanders(ros_processes, {"left": "malformed", "right": "script"})
     report = json.loads(reports.wait(1, timeout=120)[0].report_json)
 

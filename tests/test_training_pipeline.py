@@ -46,9 +46,12 @@ def test_when_two_workers_train_a_few_hundred_steps_expect_checkpoint_curve_and_
     assert (run / "curve.png").stat().st_size > 1000
     records = read_csv(run / "episodes.csv")
     assert len(records) == progress.episodes
-    # The smoke preset's first 100 steps are demonstrations; later episodes are the learner's.
+    # The smoke preset's first 100 steps are demonstrations, the rest the learner's. Two workers
+    # return their chunks in either order, so a demonstration episode may be recorded late.
     demo = [r.opponent.endswith("[demo]") for r in records]
-    assert demo[0] and not demo[-1]
+    assert demo[0] and not all(demo)
+    demo_steps = sum(r.length for r, d in zip(records, demo, strict=True) if d)
+    assert demo_steps < sum(r.length for r, d in zip(records, demo, strict=True) if not d)
     saved = json.loads((run / "progress.json").read_text())
     assert saved["env_steps"] == progress.env_steps
     pool = OpponentPool.open(run / "pool", capacity=25)
