@@ -27,13 +27,14 @@ RECORDED_IN = {
     "pinocchio": "4.1.0",
     "machine": "x86_64",
     "cpu": "AMD EPYC",
+    "simd": "avx2,fma,avx512f",
 }
 PINNED = {
-    "noisy_scripted": "fc5f17b623fd0e798bb612427fb83ef55e0cc8abe7eef793e0bc0a7631ba86da",
+    "noisy_scripted": "4834ff8be58726fa7812506d08eb3ccbe76170749357b6ce8875d952714192a9",
     "noisy_hold": "46e528bc8bf8fd885255b39f858aa7c28915c712b79d267619d87aedb2c594a5",
     "plain_hold": "1bd35fe5ab79e93a2bb779ab84049c94e6da51b23f57f58dd1e56c35c85f1c25",
     "q_linear": "db0e09ac59dab9377ad0cf1fc3b1e7294f91d24e29fbee09104e4b8357831ed8",
-    "cubic": "ab96b291ad04bb5e61104ddf706c0b36d8ad327d97d9edeb3f2fe70cd7d1a557",
+    "cubic": "da6b3c145223adea9cd51bd0b8c0a43e4ac62c9d25339238e9286142668227e6",
     "exact": "b1e39177c7e90493e37612d3869bffd4541a9aafdad259dd1384f74d075aa2b6",
     "bare": "8e8959f3fd9698428f3dee3fdae6210a368b3f7415393ba12acae6d9631d6035",
     "ik_track": "67ef203b8be14133c068a78a5143bb08261e50488355499ac0fa963252378ba0",
@@ -49,6 +50,19 @@ def _cpu_model() -> str:
     return platform.processor()
 
 
+def _vector_units() -> str:
+    """The SIMD extensions that pick BLAS and MuJoCo kernels: two CPUs of one model name
+    (e.g. "AMD EPYC" with and without AVX-512) round a small matmul differently."""
+    cpuinfo = Path("/proc/cpuinfo")
+    flags: set[str] = set()
+    if cpuinfo.exists():
+        for line in cpuinfo.read_text().splitlines():
+            if line.startswith("flags"):
+                flags = set(line.split(":", 1)[1].split())
+                break
+    return ",".join(f for f in ("avx2", "fma", "avx512f") if f in flags)
+
+
 def _environment() -> dict[str, str]:
     return {
         "numpy": np.__version__,
@@ -56,6 +70,7 @@ def _environment() -> dict[str, str]:
         "pinocchio": pinocchio.__version__,
         "machine": platform.machine(),
         "cpu": _cpu_model(),
+        "simd": _vector_units(),
     }
 
 

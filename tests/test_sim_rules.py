@@ -100,10 +100,22 @@ def test_when_placing_a_puck_expect_rest_on_the_start_side_within_the_spec_range
 def test_when_the_leader_has_too_many_penalty_points_expect_a_draw():
     rules = Rules()
     rules.score = {Side.LEFT: 3, Side.RIGHT: 1}
-    assert rules.winner({Side.LEFT: 135.0, Side.RIGHT: 0.0}) is Side.LEFT
-    assert rules.winner({Side.LEFT: 135.5, Side.RIGHT: 0.0}) is None
+    # the challenge's 15-min game: 45,000 steps allow 135 points
+    assert rules.winner({Side.LEFT: 135.0, Side.RIGHT: 0.0}, 45_000) is Side.LEFT
+    assert rules.winner({Side.LEFT: 135.5, Side.RIGHT: 0.0}, 45_000) is None
     rules.score = {Side.LEFT: 2, Side.RIGHT: 2}
-    assert rules.winner({Side.LEFT: 0.0, Side.RIGHT: 0.0}) is None
+    assert rules.winner({Side.LEFT: 0.0, Side.RIGHT: 0.0}, 45_000) is None
+
+
+def test_when_the_match_is_shorter_expect_the_penalty_allowance_scaled_per_episode():
+    rules = Rules()
+    rules.score = {Side.LEFT: 0, Side.RIGHT: 1}
+    assert rules.penalty_limit(3000) == 9.0
+    assert rules.winner({Side.LEFT: 0.0, Side.RIGHT: 9.0}, 3000) is Side.RIGHT
+    assert rules.winner({Side.LEFT: 0.0, Side.RIGHT: 10.0}, 3000) is None
+    # a started episode counts whole; a match of any length allows at least one episode
+    assert rules.penalty_limit(3001) == rules.penalty_limit(3500) == 10.5
+    assert rules.penalty_limit(20) == 1.5
 
 
 def test_when_a_shot_enters_the_goal_in_the_sim_expect_goal_event_and_new_puck():

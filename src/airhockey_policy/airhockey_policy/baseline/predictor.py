@@ -44,7 +44,6 @@ class PuckModel:
         return self.centre_x + self.half_length
 
 
-
 @dataclass(frozen=True)
 class PuckState:
     """Position and velocity of the puck centre, robot frame."""

@@ -632,7 +632,7 @@ def _arm_layout(first: int) -> np.ndarray:
 def match_report(env: MatchEnv) -> dict:
     """Per-arm JSON-able match report (SPEC 5): winner, score, goals, faults, penalties, timing."""
     status = env.status()
-    winner = env.rules.winner(status.penalty_points)
+    winner = env.rules.winner(status.penalty_points, env.config.steps)
     arms = {}
     for side in Side:
         arm = env._arms[side]

@@ -13,6 +13,8 @@ import numpy as np
 from airhockey_description.frames import Side
 from airhockey_description.geometry import TABLE
 
+from .monitor import EPISODE_STEPS
+
 _HALF_LENGTH = TABLE.half_length  # goal line: inner face of the end rims
 _HALF_WIDTH = TABLE.half_width
 _GOAL_HALF_WIDTH = TABLE.goal_half_width
@@ -45,7 +47,10 @@ class RulesConfig:
     max_speed: float = 100.0  # faster than this is a reset [m/s]
     start_x: tuple[float, float] = (0.2, 0.7)  # distance from the centre on the start side
     start_y: float = 0.39105  # |y| bound of the start placement
-    penalty_limit: float = 135.0  # a winner needs at most this many penalty points
+    # A winner may hold at most this many own penalty points per 500-step penalty episode of
+    # the match: the challenge allows 135 in a 45,000-step (15-min) game, i.e. 90 episodes. A
+    # fixed 135 would never bind in a 3000-step match, which allows 9.
+    penalty_per_episode: float = 1.5
 
 
 def half_of(x: float) -> Side | None:
@@ -139,10 +144,15 @@ class Rules:
             return RuleEvent(reset_reason=ResetReason.STUCK)
         return _NOTHING
 
-    def winner(self, penalty_points: dict[Side, float]) -> Side | None:
+    def penalty_limit(self, match_steps: int) -> float:
+        """Own penalty points a winner of a `match_steps`-step match may hold (a started
+        penalty episode counts whole, as the monitor scores it)."""
+        return self.config.penalty_per_episode * max(1, math.ceil(match_steps / EPISODE_STEPS))
+
+    def winner(self, penalty_points: dict[Side, float], match_steps: int) -> Side | None:
         """Higher score and own penalty points within the limit wins; otherwise a draw (None)."""
         left, right = self.score[Side.LEFT], self.score[Side.RIGHT]
         if left == right:
             return None
         leader = Side.LEFT if left > right else Side.RIGHT
-        return leader if penalty_points[leader] <= self.config.penalty_limit else None
+        return leader if penalty_points[leader] <= self.penalty_limit(match_steps) else None
