@@ -95,6 +95,22 @@ def test_when_opponent_is_fixed_expect_every_episode_against_it_and_bad_spec_ref
         smoke(100, "fixed_opponent=no_such_agent").validate()
 
 
+def test_when_pool_pins_the_challenge_baseline_expect_it_to_play_entry_0(tmp_path):
+    from airhockey_policy.challenge_baseline.agent import ChallengeBaselinePolicy
+    from airhockey_training.workers import EnvWorker
+
+    config = smoke(100, "selfplay.pinned=challenge_baseline")
+    config.validate()
+    OpponentPool.open(tmp_path / "pool")  # entry 0 only: every draw is the pinned one
+    chunk = EnvWorker(config, tmp_path, 0).collect(120, -1)
+    assert {end.opponent for end in chunk.episodes} == {"challenge_baseline"}
+    worker = EnvWorker(smoke(100), tmp_path, 0)
+    assert worker._draw_opponent()[0] == "baseline"  # the default pins the strong baseline
+    assert isinstance(EnvWorker(config, tmp_path, 0)._draw_opponent()[1], ChallengeBaselinePolicy)
+    with pytest.raises(ValueError, match=r"selfplay\.pinned"):
+        smoke(100, "selfplay.pinned=hold").validate()
+
+
 def test_when_demo_action_is_unknown_expect_clear_error():
     with pytest.raises(ValueError, match="demo_action"):
         smoke(100, "demo_action=raw").validate()

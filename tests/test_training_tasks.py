@@ -141,6 +141,18 @@ def test_when_task_is_chosen_expect_pure_rl_against_hold_and_the_tournament_unto
     assert make_task("hit", {"max_steps": 300}).max_steps == 300
 
 
+def test_when_a_task_run_moves_on_to_the_tournament_expect_pool_shaping_and_starts_back():
+    cpu = make_preset("cpu")
+    hit = apply_overrides(with_task(cpu, "hit"), ["selfplay.pinned=challenge_baseline"])
+    match = with_task(hit, "tournament")
+    assert match.task == "tournament" and match.fixed_opponent == ""
+    assert match.selfplay.enabled and match.selfplay.pinned == "challenge_baseline"
+    assert (match.reward_shaping, match.curriculum_starts) == (0.5, 0.25)
+    # reinforcement learning goes on as it was: no demonstrations, labels or cloning
+    assert (match.demo_steps, match.expert_labels, match.dreamer["bc_scale"]) == (0, False, 0.0)
+    match.validate()
+
+
 @pytest.mark.slow
 def test_task_change_on_resume_keeps_learner(tmp_path, capsys):
     import torch

@@ -19,6 +19,7 @@ from airhockey_description.files import atomic_write_text
 STRATEGIES = ("balanced", "aggressive", "defensive")
 DEMO_ACTIONS = ("target", "inverse")
 BACKENDS = ("inline", "mp", "ray")
+PINNABLE = ("baseline", "challenge_baseline")  # scripted registry policies for pool entry 0
 
 
 @dataclass
@@ -40,6 +41,9 @@ class SelfPlayConfig:
     """Fictitious self-play (SPEC 7): the pool starts with the pinned baseline."""
 
     enabled: bool = True
+    # The registry policy that plays the pool's pinned scripted entry 0: "baseline" (the strong
+    # goalkeeper) or "challenge_baseline" (the challenge's own agent, the paper's opponent).
+    pinned: str = "baseline"
     capacity: int = 25
     snapshot_every_episodes: int = 1000
     prefill: list[str] = field(default_factory=list)  # checkpoint paths added at the start
@@ -140,6 +144,10 @@ class TrainConfig:
         from airhockey_training.starts import CurriculumStarts
 
         CurriculumStarts(self.curriculum_starts)  # raises outside [0, 1]
+        if self.selfplay.pinned not in PINNABLE:
+            raise ValueError(
+                f"selfplay.pinned {self.selfplay.pinned!r} is not one of {list(PINNABLE)}"
+            )
         if len(self.selfplay.prefill) != len(self.selfplay.prefill_strategies):
             raise ValueError("selfplay.prefill and selfplay.prefill_strategies differ in length")
         if self.fixed_opponent:

@@ -272,9 +272,16 @@ def make_task(
     return cls(**rules)
 
 
+# What a run moving on from a task to the tournament takes back from its preset: the opponents
+# (the self-play pool instead of hold), the tournament's shaping and curriculum starts. Not the
+# demonstrations, labels or cloning: a learner trained by RL goes on learning by RL.
+TOURNAMENT_PLAY = ("fixed_opponent", "reward_shaping", "curriculum_starts")
+
+
 def with_task(config: Any, name: str) -> Any:
     """A copy of TrainConfig `config` set up for task `name`: a task gets PURE_RL and a zero
-    cloning weight, the tournament keeps the config's settings; the task rules start empty."""
+    cloning weight; the tournament keeps the config's settings, or, coming from a task, gets
+    its preset's TOURNAMENT_PLAY and pool back; the task rules start empty."""
     if name not in TASK_NAMES:
         raise ValueError(f"task must be one of {TASK_NAMES}, got {name!r}")
     out = dataclasses.replace(config, task=name, task_rules={}, dreamer=dict(config.dreamer))
@@ -282,4 +289,10 @@ def with_task(config: Any, name: str) -> Any:
         out = dataclasses.replace(out, **PURE_RL)
         out.selfplay = dataclasses.replace(config.selfplay, enabled=False)
         out.dreamer["bc_scale"] = 0.0
+    elif config.task != TOURNAMENT:
+        from airhockey_training.presets import make_preset
+
+        preset = make_preset(config.preset)
+        out = dataclasses.replace(out, **{k: getattr(preset, k) for k in TOURNAMENT_PLAY})
+        out.selfplay = dataclasses.replace(config.selfplay, enabled=preset.selfplay.enabled)
     return out

@@ -25,7 +25,7 @@ from typing import Any, NamedTuple, Protocol
 import numpy as np
 
 from airhockey_training.config import TrainConfig
-from airhockey_training.selfplay import BASELINE, POOL_FILE, OpponentPool
+from airhockey_training.selfplay import POOL_FILE, OpponentPool
 
 OBS_DIM, ACT_DIM = 40, 2
 DEMO_TAG = "[demo]"  # appended to the opponent name of episodes the demonstrator played
@@ -157,13 +157,14 @@ class EnvWorker:
             return self._fixed_opponent()
         self._refresh_pool()
         entry = self._pool.sample(self.rng) if self._pool is not None else None
+        pinned = self.config.selfplay.pinned
         if entry is None or entry.is_baseline:
-            return BASELINE, self._opponent(BASELINE, BASELINE)
+            return pinned, self._opponent(pinned, pinned)
         try:
             assert self._pool is not None
             return entry.name, self._opponent(entry.name, str(self._pool.policy_path(entry)))
         except (FileNotFoundError, ValueError, RuntimeError, OSError):
-            return BASELINE, self._opponent(BASELINE, BASELINE)  # replaced meanwhile: baseline
+            return pinned, self._opponent(pinned, pinned)  # replaced meanwhile: the pinned one
 
     def _fixed_opponent(self) -> tuple[str, Any]:
         spec = self.config.fixed_opponent
