@@ -42,6 +42,7 @@ from airhockey_bringup.resolve import ResolveError
 CONTROL_DT = 0.02  # s per control step (SPEC 3)
 READY_TIMEOUT = 120.0  # s for all nodes to come up (a DreamerV3 policy loads torch first)
 STALL_TIMEOUT = 60.0  # s without a step before the run is given up
+PROGRESS_EVERY = 10.0  # s between progress lines while the match plays
 LEARNED = ("balanced", "aggressive", "defensive")
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
 _INFERENCE = re.compile(
@@ -206,6 +207,7 @@ class Observer:
         self.released_at: float | None = None
         self.last_step_at = time.monotonic()
         self.step = 0
+        self.game: Any = None  # the newest GameState
         self.error: str | None = None
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, name="match-observer", daemon=True)
@@ -251,6 +253,7 @@ class Observer:
         self.pucks.setdefault(stamp_ns(msg.header.stamp), (msg.position.x, msg.position.y, msg.yaw))
 
     def _on_game(self, msg: Any) -> None:
+        self.game = msg
         if msg.step != self.step:
             self.step, self.last_step_at = int(msg.step), time.monotonic()
 
@@ -509,7 +512,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     observer = Observer(domain, keep_states=args.video is not None)
     observer.start()
-    watchdog = threading.Thread(target=_watch, args=(observer,), daemon=True)
+    watchdog = threading.Thread(target=_watch, args=(observer, opts.steps), daemon=True)
     watchdog.start()
     started = time.monotonic()
     try:
@@ -526,12 +529,28 @@ def main(argv: list[str] | None = None) -> int:
     return finish(args, opts, launcher, observer, report, status, wall, notes)
 
 
-def _watch(observer: Observer) -> None:
-    """Stop the launcher (SIGINT to this process) when the match makes no progress."""
+def progress_line(game: Any, steps: int) -> str:
+    """One line on how far the match is: step, score, fouls, penalty points (left : right)."""
+    return (
+        f"step {game.step}/{steps}, score {game.score_left} : {game.score_right}, "
+        f"fouls {game.faults_left} : {game.faults_right}, "
+        f"penalty points {game.penalty_points_left:g} : {game.penalty_points_right:g}"
+    )
+
+
+def _watch(observer: Observer, steps: int) -> None:
+    """Say how the match goes every PROGRESS_EVERY s; stop the launcher (SIGINT to this
+    process) when the match makes no progress."""
     import signal
 
+    said_at = time.monotonic()
     while True:
         time.sleep(1.0)
+        game = observer.game
+        if game is not None and time.monotonic() - said_at >= PROGRESS_EVERY:
+            said_at = time.monotonic()
+            if not game.match_over:
+                say(progress_line(game, steps))
         if observer.stalled() or observer.error is not None:
             observer.error = observer.error or f"no step for {STALL_TIMEOUT:g} s"
             os.kill(os.getpid(), signal.SIGINT)

@@ -108,6 +108,15 @@ def test_when_latencies_are_summarised_expect_percentiles_in_ms() -> None:
     assert match.percentiles_ms([]) == {"count": 0}
 
 
+def test_when_the_match_is_under_way_expect_a_progress_line_with_step_score_and_fouls() -> None:
+    from airhockey_msgs.msg import GameState
+
+    game = GameState(step=1200, score_left=2, score_right=1, faults_left=0, faults_right=1)
+    game.penalty_points_left, game.penalty_points_right = 1.5, 0.0
+    line = match.progress_line(game, 3000)
+    assert line == "step 1200/3000, score 2 : 1, fouls 0 : 1, penalty points 1.5 : 0"
+
+
 def test_when_final_observation_has_no_answer_expect_it_left_out_of_latency() -> None:
     trace = match.ArmTrace(observed={0: 1.0, 20_000_000: 2.0, 40_000_000: 3.0})
     arrivals = {0: 1.5, 20_000_000: 2.25, 40_000_000: 9.0}  # step 2 = the end of a 2-step match
