@@ -95,3 +95,34 @@ def test_when_reset_expect_pending_commands_dropped():
     inbox.forget()
     inbox.published(0, now=0.02)
     assert inbox.take().commands[L] is None
+
+
+def test_when_realtime_arm_stops_answering_expect_each_step_late_and_charged_its_wait():
+    inbox = CommandInbox(False, (L, R), timeout=0.5)
+    inbox.published(0, now=0.0)
+    inbox.put(L, cmd(1.0), 0, now=0.004)
+    inbox.put(R, cmd(1.0), 0, now=0.004)
+    inbox.take(now=0.02)
+    waits = []
+    for k in range(1, 6):  # L answers every observation, R has stopped after its first
+        inbox.published(20 * k, now=0.02 * k)
+        inbox.put(L, cmd(1.0), 20 * k, now=0.02 * k + 0.003)
+        taken = inbox.take(now=0.02 * (k + 1))
+        assert taken.late == (R,) and taken.commands[R] is None
+        assert taken.response[L] == pytest.approx(0.003)
+        waits.append(taken.response[R])
+    # R owes the observation of step 1 since 0.02 s: its wait grows with every step
+    assert waits == pytest.approx([0.02, 0.04, 0.06, 0.08, 0.10])
+    assert inbox.counters[R].late == inbox.counters[R].missing == 5
+    assert inbox.counters[L].late == 0
+    inbox.put(R, cmd(2.0), 20, now=0.125)  # R answers the old observation: charged from it
+    assert inbox.take(now=0.14).response[R] == pytest.approx(0.105)
+
+
+def test_when_realtime_arm_never_commanded_expect_missing_but_not_late():
+    inbox = CommandInbox(False, (L, R), timeout=0.5)
+    for k in range(3):
+        inbox.published(20 * k, now=0.02 * k)
+        taken = inbox.take(now=0.02 * (k + 1))
+        assert taken.late == () and taken.response == {L: None, R: None}
+    assert inbox.counters[L].missing == 3 and inbox.counters[L].late == 0

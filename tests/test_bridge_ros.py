@@ -189,6 +189,29 @@ def test_when_commands_are_malformed_expect_rejected_logged_and_the_match_going_
     assert_same_trajectory(recorded(mcap), history)  # each refused step held the left arm
 
 
+@pytest.mark.slow
+def test_when_an_arm_hangs_in_realtime_expect_its_steps_late_and_computation_time_penalised(
+    ros_processes, ros_probe
+):
+    rtf, steps = 2.0, 500  # one whole penalty episode
+    bridge = start_bridge(
+        ros_processes, mode="realtime", real_time_factor=rtf, seed=4, match_steps=steps
+    )
+    reports = ros_probe.subscribe(MATCH_REPORT, MatchReport, LATCHED_QOS)
+    start_commanders(ros_processes, {"left": "stall", "right": "script"})
+    report = json.loads(reports.wait(1, timeout=120)[0].report_json)
+    assert ros_processes.stop(bridge) == 0
+    hung_steps = commander.STALL_S * rtf / 0.02  # 1 s of wall time at 2x: 100 steps
+    assert report["bridge"]["arms"]["left"]["late_commands"] >= 0.8 * hung_steps
+    left, right = report["arms"]["left"], report["arms"]["right"]
+    # the wait is charged as computation time, in sim seconds (wall x rtf): 2 s at most
+    assert left["computation_time"]["max_s"] >= 0.8 * commander.STALL_S * rtf
+    assert right["computation_time"]["max_s"] < 0.4 * commander.STALL_S * rtf
+    # a computation time over 0.2 s costs its episode 2 points
+    assert left["penalised_episodes"]["computation_time"] >= 1
+    assert left["penalty_points"] >= 2.0
+
+
 def test_when_no_command_arrived_expect_arms_held_until_one_does(ros_processes, ros_probe):
     start_bridge(ros_processes, mode="realtime", real_time_factor=4.0, seed=2)
     home = MatchEnv(MatchConfig(steps=10), seed=2).initial_q

@@ -6,7 +6,9 @@ Usage: ``bridge_commander.py ARM MODE`` with MODE one of
 - ``script``: `scripted_command(step)`, a deterministic sway of three joints, where step is the
   control step of the answered observation (its stamp / 20 ms), so a replay through the Python
   API can apply exactly the same commands;
-- ``malformed``: like ``script`` but the steps in `MALFORMED` get the broken command listed there.
+- ``malformed``: like ``script`` but the steps in `MALFORMED` get the broken command listed there;
+- ``stall``: like ``script`` but stops for `STALL_S` wall seconds before answering step
+  `STALL_STEP` (an IK node that hangs for a while).
 """
 
 from __future__ import annotations
@@ -14,6 +16,7 @@ from __future__ import annotations
 import contextlib
 import math
 import sys
+import time
 
 import rclpy
 from airhockey_bringup.interfaces import STATE_QOS, joint_command, joint_states
@@ -34,6 +37,7 @@ MALFORMED = {
     9: "position",
     11: "velocity",
 }
+STALL_STEP, STALL_S = 40, 1.0
 
 
 def scripted_command(step: int) -> tuple[list[float], list[float]]:
@@ -77,6 +81,8 @@ def main() -> int:
             q, qd = scripted_command(step)
             if mode == "malformed" and step in MALFORMED:
                 names, q, qd = malformed_command(MALFORMED[step], q, qd)
+            if mode == "stall" and step == STALL_STEP:
+                time.sleep(STALL_S)
         pub.publish(JointCommand(header=msg.header, name=names, position=q, velocity=qd))
 
     node.create_subscription(JointState, joint_states(arm), answer, STATE_QOS)

@@ -4,7 +4,10 @@ Every command is used for at most one step; a step without one holds the arm (pr
 position, zero velocity: MatchEnv's hold), so an arm never moves before its first command and
 stops when commands stop. A rejected command counts as an answer that holds.
 
-- realtime: a step uses the newest command that arrived since the previous step.
+- realtime: a step uses the newest command that arrived since the previous step. An arm that
+  has commanded before but sent nothing since the previous step is late: it is charged the time
+  the observation it owes has waited so far (a stopped IK node collects computation-time
+  penalties, as an agent that overruns its step does in the challenge).
 - lockstep: a step uses only a command stamped with the stamp of the observation it answers;
   older ones are stale and ignored. The step is due once every controlled arm has answered, or
   `timeout` wall seconds after the observation was published (the missing arms count as late and
@@ -55,8 +58,8 @@ class _Slot:
 @dataclass
 class ArmCounters:
     stale: int = 0  # lockstep: stamped for an observation that was already answered
-    late: int = 0  # lockstep: no answer within the timeout
-    missing: int = 0  # realtime: no new command for a step
+    late: int = 0  # lockstep: no answer within the timeout; realtime: none since the last step
+    missing: int = 0  # realtime: no new command for a step (incl. before the first command)
     response: ResponseStats = field(default_factory=ResponseStats)
 
     def summary(self) -> dict:
@@ -73,8 +76,8 @@ class Taken:
     """The commands of one step (None = hold) and each arm's response time, if known."""
 
     commands: dict[Side, ArmCommand | None]
-    response: dict[Side, float | None]
-    late: tuple[Side, ...] = ()  # lockstep: controlled arms that did not answer in time
+    response: dict[Side, float | None]  # realtime: a late arm's wait so far
+    late: tuple[Side, ...] = ()  # controlled arms that did not answer in time
 
 
 class CommandInbox:
@@ -89,18 +92,24 @@ class CommandInbox:
         self._published: OrderedDict[int, float] = OrderedDict()
         self._stamp_ns = -1
         self._deadline = math.inf
+        # wall time the oldest observation an arm has not answered went out (None: answered)
+        self._owed_since: dict[Side, float | None] = dict.fromkeys(Side)
 
     def published(self, stamp_ns: int, now: float) -> None:
         """An observation with this stamp went out at wall time `now`; steps now answer it."""
         self._stamp_ns = stamp_ns
         self._deadline = now + self.timeout
+        for side, since in self._owed_since.items():
+            if since is None:
+                self._owed_since[side] = now
         self._published[stamp_ns] = now
         self._published.move_to_end(stamp_ns)
         while len(self._published) > _KEEP_STAMPS:
             self._published.popitem(last=False)
 
     def put(self, side: Side, command: ArmCommand | None, stamp_ns: int, now: float) -> bool:
-        """Store an arrived command (None if rejected); False if lockstep ignores it as stale."""
+        """Store a command (None if rejected) that arrived at wall time `now`; False if lockstep
+        ignores it as stale."""
         slot = self._slots[side]
         slot.ever = True
         if self.lockstep and stamp_ns != self._stamp_ns:
@@ -108,7 +117,8 @@ class CommandInbox:
             return False
         sent = self._published.get(stamp_ns)
         slot.command, slot.stamp_ns, slot.fresh = command, stamp_ns, True
-        slot.response = None if sent is None else now - sent
+        slot.response = None if sent is None else max(now - sent, 0.0)
+        self._owed_since[side] = None
         return True
 
     def started(self) -> bool:
@@ -128,24 +138,30 @@ class CommandInbox:
     def seconds_to_deadline(self, now: float) -> float:
         return self._deadline - now
 
-    def take(self) -> Taken:
-        """The commands for the step about to run; each command is used once."""
+    def take(self, now: float = math.nan) -> Taken:
+        """The commands for the step about to run at wall time `now`; each is used once."""
         commands: dict[Side, ArmCommand | None] = {}
         response: dict[Side, float | None] = {}
         late = []
         for side, slot in self._slots.items():
             counters = self.counters[side]
+            commands[side], response[side] = None, None
             if self._answered(side):
                 commands[side], response[side] = slot.command, slot.response
                 if slot.response is not None:
                     counters.response.add(slot.response)
-            else:
-                commands[side], response[side] = None, None
-                if not self.lockstep:
-                    counters.missing += 1
-                elif side in self.controlled:
+            elif self.lockstep:
+                if side in self.controlled:
                     counters.late += 1
                     late.append(side)
+            else:
+                counters.missing += 1
+                owed = self._owed_since[side]
+                if slot.ever and side in self.controlled and owed is not None:
+                    counters.late += 1
+                    late.append(side)
+                    if math.isfinite(now):
+                        response[side] = max(now - owed, 0.0)
             slot.fresh = False
         return Taken(commands, response, tuple(late))
 
@@ -155,3 +171,4 @@ class CommandInbox:
             slot.fresh = False
         self._published.clear()
         self._deadline = math.inf
+        self._owed_since = dict.fromkeys(Side)

@@ -212,12 +212,14 @@ class SimBridgeNode(Node):
     # -- stepping ------------------------------------------------------------------------------
 
     def _step(self) -> None:
-        taken = self.inbox.take()
+        taken = self.inbox.take(time.monotonic())
         for side in taken.late:
-            self.get_logger().warning(
-                f"step {self.env.step_count}: no {side.value} command within "
-                f"{self.config.lockstep_timeout} s; holding ({self.inbox.counters[side].late} late)"
-            )
+            if self.config.lockstep:
+                self.get_logger().warning(
+                    f"step {self.env.step_count}: no {side.value} command within "
+                    f"{self.config.lockstep_timeout} s; holding "
+                    f"({self.inbox.counters[side].late} late)"
+                )
         times = None
         if not self.config.lockstep:  # realtime: a late answer is late in sim time too
             rtf = self.config.real_time_factor
