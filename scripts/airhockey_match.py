@@ -39,7 +39,7 @@ from airhockey_bringup.launcher import Launcher, LaunchOptions, default_log_root
 from airhockey_bringup.profiles import Profile, ProfileError, default_config_dir, load_profile
 from airhockey_bringup.resolve import ResolveError
 
-CONTROL_DT = 0.02  # s per control step (SPEC 3)
+CONTROL_DT = 0.02  # s per control step (docs/control.md#timing)
 READY_TIMEOUT = 120.0  # s for all nodes to come up (a DreamerV3 policy loads torch first)
 STALL_TIMEOUT = 60.0  # s without a step before the run is given up
 PROGRESS_EVERY = 10.0  # s between progress lines while the match plays

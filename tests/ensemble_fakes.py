@@ -1,7 +1,7 @@
 """Test helpers for the ensemble tests: observations, a fake strategy member, untrained models.
 
 `FakeMember` fakes only the *interface* of a strategy model (reset / act /
-continue_smoothing_from): a fixed raw target per strategy, smoothed with the SPEC 7 EMA in
+continue_smoothing_from): a fixed raw target per strategy, smoothed with the docs/agent.md EMA in
 metres, recording every call. It stands in for DreamerPolicy so the ensemble rules are tested
 without trained checkpoints. `write_untrained_policies` writes random-weight DreamerV3 models in
 the shipped checkpoint layout: stand-ins to test the wiring (loading, stepping), not the play.

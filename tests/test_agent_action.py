@@ -1,4 +1,4 @@
-"""Action pipeline (SPEC 7): EMA 0.75 on the normalised action, then per-strategy workspace."""
+"""Action pipeline (docs/agent.md#action): EMA 0.75 on the normalised action, then workspace."""
 
 from __future__ import annotations
 

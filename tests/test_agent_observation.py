@@ -1,4 +1,4 @@
-"""The 40-value observation layout (SPEC 7), pinned against hand-computed numbers."""
+"""The 40-value observation layout (docs/agent.md#observation), pinned against hand-made numbers."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Sparse rewards per strategy and event (SPEC 7)."""
+"""Sparse rewards per strategy and event (docs/agent.md#rewards)."""
 
 from __future__ import annotations
 

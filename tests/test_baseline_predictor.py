@@ -81,7 +81,8 @@ def test_when_tracking_noisy_moving_puck_expect_velocity_within_5cm_per_s():
 
 
 def test_when_resting_puck_is_read_with_2mm_noise_expect_speed_below_2cm_per_s():
-    """The learner's observation noise (SPEC 6) must not make a resting puck look like it
+    """The learner's observation noise (docs/rules_and_penalties.md#stochasticity) must not make a
+    resting puck look like it
     drifts: a 5 cm/s phantom drift moves the predicted contact point ~1 cm and spoils the aim
     (measured: the demonstrator's shots from rest scored 2 of 29 with the old tuning)."""
     rng = np.random.default_rng(3)

@@ -1,4 +1,4 @@
-"""Score and expected-penalty estimate of the ensemble from observations alone (SPEC 7)."""
+"""The ensemble's score and expected-penalty estimate (docs/agent.md#score-estimate)."""
 
 import pytest
 from airhockey_description.geometry import TABLE

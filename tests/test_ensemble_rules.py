@@ -1,4 +1,4 @@
-"""Strategy selection and safe-switch rules of the ensemble (SPEC 7), one test per rule."""
+"""Strategy selection and safe-switch rules of the ensemble (docs/agent.md), one test per rule."""
 
 import numpy as np
 from airhockey_description.frames import BASE_OFFSET_X

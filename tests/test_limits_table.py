@@ -1,4 +1,7 @@
-"""The one limits table (airhockey_description.limits) against the iiwa14 datasheet (SPEC 2, 5)."""
+"""The one limits table (airhockey_description.limits) against the datasheet values.
+
+See docs/table_and_robot.md#joint-limits-and-dynamics.
+"""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""The fictitious self-play pool (SPEC 7): growth, cap, pinned baseline, persistence."""
+"""The fictitious self-play pool (docs/training_recipe.md#self-play): growth, cap, pinning, disk."""
 
 from __future__ import annotations
 

@@ -49,7 +49,8 @@ from airhockey_sim_bridge.sim.scene import build_model, puck_indices
 
 PolicyFactory = Callable[[ArmKinematics], object]
 TABLE_GOAL_X = TABLE.half_length  # goal line, world |x|
-PENALTY_LIMIT = 135.0  # SPEC 4: 1.5 points per 500-step episode over a 45000-step match
+# 1.5 points per 500-step episode over a 45000-step match (docs/rules_and_penalties.md#winner)
+PENALTY_LIMIT = 135.0
 
 
 @dataclass
@@ -290,8 +291,9 @@ def measure_aim(n: int, seed: int) -> dict:
 
 
 def measure_conversion(n: int, seed: int) -> dict:
-    """One shot per episode at a resting puck drawn from the start distribution (SPEC 4) on the
-    baseline's half, against hold: how often it scores, and how long it takes."""
+    """One shot per episode at a resting puck drawn from the start distribution on the baseline's
+    half (docs/rules_and_penalties.md#puck-placement), against hold: how often it scores, and how
+    long it takes."""
     frame = BASE_FRAMES[Side.LEFT]
     rng = np.random.default_rng(seed)
     steps_to_goal, misses = [], []

@@ -1,4 +1,4 @@
-"""Train one DreamerV3 air hockey agent (shared/SPEC.md section 7).
+"""Train one DreamerV3 air hockey agent (docs/training_recipe.md).
 
 Resumes automatically: run it again with the same --run-dir after an interruption (Ctrl-C or
 SIGTERM checkpoint cleanly; a kill resumes from the last periodic checkpoint). --task picks what

@@ -1,4 +1,4 @@
-"""The learner's share of the training noise (shared/SPEC.md section 6).
+"""The learner's share of the training noise (docs/rules_and_penalties.md#stochasticity).
 
 The simulation adds the puck/opponent observation noise and the loss of tracking per arm
 (`MatchConfig.noise`); this module maps the training config onto it for the learner's arm only

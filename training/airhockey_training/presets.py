@@ -9,8 +9,9 @@ from airhockey_training.workers import default_workers
 
 
 def paper() -> TrainConfig:
-    """SPEC 7/9: size12m (~9.7 M params), 10 workers, train ratio 512, batch 32 x 64,
-    imagination horizon 50, replay 1e7, 100 M env steps. Meant for a GPU workstation."""
+    """The paper's setup (docs/training_recipe.md#paper-setup): size12m (~9.7 M params), 10 workers,
+    train ratio 512, batch 32 x 64, imagination horizon 50, replay 1e7, 100 M env steps. Meant for
+    a GPU workstation."""
     return TrainConfig(
         preset="paper",
         device="auto",

@@ -1,4 +1,4 @@
-"""The fictitious self-play opponent pool (shared/SPEC.md section 7), kept on disk.
+"""The fictitious self-play opponent pool (docs/training_recipe.md#self-play), kept on disk.
 
 Entry 0 is the scripted baseline and is never replaced. Every `snapshot_every_episodes` the
 learner's current policy joins; once the pool holds `capacity` entries a uniformly random entry

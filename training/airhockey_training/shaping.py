@@ -1,17 +1,17 @@
 """Potential-based reward shaping: an option of the cpu preset, off by default and in `paper`.
 
-The paper's rewards are sparse (a goal, a conceded goal, an own foul: SPEC 7), and its agents
-saw 100 M env steps. A 2-core machine affords a few hundred thousand, too few for that signal to
-reach an actor that starts out not even touching the puck. Shaping with a potential,
-F = discount * phi(s') - phi(s) with phi = 0 at terminal states, leaves the optimal policy
-unchanged (Ng, Harada and Russell, 1999: the shaping terms of an episode telescope to
+The paper's rewards are sparse (a goal, a conceded goal, an own foul: docs/agent.md#rewards),
+and its agents saw 100 M env steps. A 2-core machine affords a few hundred thousand, too few
+for that signal to reach an actor that starts out not even touching the puck. Shaping with a
+potential, F = discount * phi(s') - phi(s) with phi = 0 at terminal states, leaves the optimal
+policy unchanged (Ng, Harada and Russell, 1999: the shaping terms of an episode telescope to
 -phi(s0)), while it pays at once for what leads to the sparse rewards: the puck moving
 towards the opponent's goal, and it leaving one's own half before the 15-s foul timer runs out.
 
 phi(obs) = scale * (puck x + fault timer) / 2, both read from the 40-value observation itself
-(SPEC 7 layout, normalised to [-1, 1]): puck x = +1 at the opponent's end, the fault timer is
-negative and falling while the puck sits on one's own half. Only the replayed reward is shaped;
-episode rewards in logs and curves stay the sparse ones.
+(docs/agent.md#observation, normalised to [-1, 1]): puck x = +1 at the opponent's end, the fault
+timer is negative and falling while the puck sits on one's own half. Only the replayed reward
+is shaped; episode rewards in logs and curves stay the sparse ones.
 """
 
 from __future__ import annotations

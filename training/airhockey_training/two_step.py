@@ -1,4 +1,6 @@
-"""The two-step multi-strategy procedure (shared/SPEC.md section 7) as one resumable command.
+"""The two-step multi-strategy procedure as one resumable command.
+
+See docs/training_recipe.md#two-step-procedure.
 
 Step 1 trains balanced, aggressive and defensive agents, each against a pool seeded with the
 baseline. Step 2 trains a new balanced agent from scratch with the pool pre-filled with the

@@ -1,4 +1,4 @@
-"""Arm base frames and world <-> robot frame conversions (shared/SPEC.md, Frames).
+"""Arm base frames and world <-> robot frame conversions (docs/table_and_robot.md#frames).
 
 Left arm base at world (-1.51, 0, -0.1), identity; right arm base at (1.51, 0, -0.1), yawed 180 deg.
 Each agent sees the game in its own robot frame, so one policy serves both sides.

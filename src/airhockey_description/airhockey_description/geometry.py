@@ -1,4 +1,4 @@
-"""Table, puck and mallet geometry (shared/SPEC.md section 1), world frame, metres.
+"""Table, puck and mallet geometry (docs/table_and_robot.md#table), world frame, metres.
 
 World origin at the table centre, z up, table surface at z = 0.
 """

@@ -24,7 +24,7 @@ class Strategy(IntEnum):
 
 @dataclass
 class ArmObservation:
-    """What one agent observes after a control step, in its own robot frame (SPEC 3 and 7).
+    """What one agent observes after a control step, in its own robot frame (docs/agent.md).
 
     Values carry that arm's observation noise, latency and loss of tracking, if enabled.
     """

@@ -19,7 +19,7 @@ from sensor_msgs.msg import JointState
 
 from airhockey_msgs.msg import MalletTarget, PuckState
 
-CONTROL_DT = 0.02  # s, one control step (SPEC 3): the observation's step is its stamp / dt
+CONTROL_DT = 0.02  # s per control step (docs/control.md#timing); an observation's step = stamp / dt
 
 
 class Rejected(ValueError):

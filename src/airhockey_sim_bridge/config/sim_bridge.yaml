@@ -20,9 +20,9 @@
     exit_on_match_end: false
     record_mcap: ""                # e.g. /tmp/match.mcap ('' = no recording)
     report_path: ""                # e.g. /tmp/match_report.json ('' = log only)
-    # Observation noise per arm (SPEC 6; all off by default). The paper's learner noise:
-    # puck_position_std 0.002, puck_yaw_std 0.002, opponent_mallet_std 0.01,
-    # tracking_loss_hazard 5.0e-6.
+    # Observation noise per arm (all off by default; docs/rules_and_penalties.md#stochasticity).
+    # The paper's learner noise: puck_position_std 0.002, puck_yaw_std 0.002,
+    # opponent_mallet_std 0.01, tracking_loss_hazard 5.0e-6.
     noise:
       left:
         puck_position_std: 0.0

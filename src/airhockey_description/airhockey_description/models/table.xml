@@ -1,6 +1,6 @@
 <!--
   Air hockey table, rims, goals and puck: the project's own description, written from the numbers in
-  shared/SPEC.md section 1 (world frame: origin at the table centre, z up, surface at z = 0).
+  docs/table_and_robot.md (world frame: origin at the table centre, z up, surface at z = 0).
   The two arms (iiwa14.xml) are attached by airhockey_sim_bridge/sim/scene.py.
   Collision bits: rims contype 1; puck contype 2 / conaffinity 5 (rims and mallets); mallets get
   contype 4 / conaffinity 0 in scene.py (they touch only the puck). The table surface and all visual shapes never collide:

@@ -1,4 +1,4 @@
-"""From the network's normalised action to a mallet target (shared/SPEC.md section 7).
+"""From the network's normalised action to a mallet target (docs/agent.md#action).
 
 The EMA runs on the normalised action, before de-normalisation, during training as well as in
 deployment: it is part of the dynamics the policy learns.

@@ -1,7 +1,7 @@
 """A trained DreamerV3 agent as a mallet policy: observation -> network -> EMA -> target.
 
 The same object plays in training (as a frozen pool opponent), in evaluation and in the policy
-node, so all three run the identical pipeline of SPEC 7. The recurrent state and the frame
+node, so all three run the identical pipeline of docs/agent.md. The recurrent state and the frame
 stacks restart at every puck reset: `reset(obs)` is called at episode starts by the caller,
 and a reset seen in the observations (`detect_puck_reset`) restarts them as well.
 """

@@ -1,4 +1,4 @@
-"""The 40-value observation of the learned agents (shared/SPEC.md section 7).
+"""The 40-value observation of the learned agents (docs/agent.md#observation).
 
 Training, evaluation and the policy node build it with this one class, so a policy sees exactly
 the inputs it was trained on. Layout (robot frame, every value in [-1, 1]):
@@ -46,7 +46,8 @@ SLICES: dict[str, slice] = {
     "opponent_mallet_xy": slice(36, 40),
 }
 
-# A newly placed puck (SPEC 4): at rest, 0.2..0.7 m from the centre line, |y| <= 0.39105.
+# A newly placed puck: at rest, 0.2..0.7 m from the centre line, |y| <= 0.39105
+# (docs/rules_and_penalties.md#puck-placement).
 _START_X = (0.2, 0.7)
 _START_Y = 0.39105
 _START_MARGIN = 0.02
@@ -84,9 +85,10 @@ def _vector(obs: ArmObservation, name: str, size: int) -> np.ndarray:
 def detect_puck_reset(prev_obs: ArmObservation | None, obs: ArmObservation) -> bool:
     """True when a new puck was placed between two consecutive observations.
 
-    A reset shows as a position jump to a puck at rest inside the start area (SPEC 4). Requiring
-    rest and the start area keeps the jump after a loss of tracking (held readings, then the true
-    position) from counting as a reset.
+    A reset shows as a position jump to a puck at rest inside the start area
+    (docs/rules_and_penalties.md#puck-placement). Requiring rest and the start area keeps the
+    jump after a loss of tracking (held readings, then the true position) from counting as a
+    reset.
     """
     if prev_obs is None:
         return False

@@ -1,4 +1,4 @@
-"""Sparse rewards per strategy (shared/SPEC.md section 7): only score-affecting terminal events.
+"""Sparse rewards per strategy (docs/agent.md#rewards): only score-affecting terminal events.
 
 The opponent's fouls give nothing (they depend on the opponent, an ambiguous credit), and a
 stuck-puck reset gives 0.

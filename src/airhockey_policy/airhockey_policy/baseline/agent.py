@@ -1,4 +1,4 @@
-"""BaselinePolicy: the scripted opponent (SPEC 8) behind the same interface as every agent.
+"""BaselinePolicy: the scripted opponent (docs/opponents.md) behind every agent's interface.
 
 Per control step: track the puck (Kalman filter on the observed position), pick a tactic, rebuild
 the tactic's path every `replan_every` steps and return the path's next point as the mallet

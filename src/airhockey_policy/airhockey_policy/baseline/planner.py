@@ -21,7 +21,7 @@ from .predictor import PuckModel, PuckPredictor, PuckState
 
 CONTACT_DISTANCE = TABLE.mallet_radius + TABLE.puck_radius
 GOAL_X = BASE_OFFSET_X + TABLE.half_length  # opponent goal line, robot frame
-POST_RADIUS = 0.005  # goal-post cylinders at x = +-0.979, y = +-0.13 (SPEC 1)
+POST_RADIUS = 0.005  # goal posts at x = +-0.979, y = +-0.13 (docs/table_and_robot.md#table)
 POSTS = tuple(
     np.array([GOAL_X + POST_RADIUS, side * (TABLE.goal_half_width + POST_RADIUS)])
     for side in (1.0, -1.0)
@@ -30,7 +30,7 @@ POSTS = tuple(
 
 @dataclass(frozen=True)
 class PlannerConfig:
-    """Speeds and distances of the tactic paths (SPEC 8 gives hit 1.2 m/s, push 0.2 m/s)."""
+    """Speeds and distances of the tactic paths (the challenge: hit 1.2 m/s, push 0.2 m/s)."""
 
     ready_position: tuple[float, float] = (0.65, 0.0)
     x_min: float = WORKSPACES[Strategy.BASELINE].x_min + 0.02  # clear of the ee constraint

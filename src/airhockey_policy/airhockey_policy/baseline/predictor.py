@@ -15,7 +15,7 @@ import numpy as np
 from airhockey_description.frames import BASE_OFFSET_X
 from airhockey_description.geometry import TABLE
 
-CONTROL_DT = 0.02  # s, one control step (SPEC 3)
+CONTROL_DT = 0.02  # s, one control step (docs/control.md#timing)
 
 
 @dataclass(frozen=True)
@@ -195,7 +195,7 @@ class PuckTracker:
         self.initialised = False
 
     def reset(self, position: np.ndarray) -> None:
-        """Start from a puck at rest at `position` (puck resets start at rest, SPEC 4)."""
+        """Start from a puck at rest at `position` (docs/rules_and_penalties.md#puck-placement)."""
         self.mean = np.array([position[0], position[1], 0.0, 0.0], dtype=float)
         self._cov = [[self.config.position_noise**2, 0.0, 0.05**2] for _ in range(2)]
         self.initialised = True

@@ -1,4 +1,4 @@
-"""The baseline's tactic state machine: READY, SMASH, DEFEND, PREPARE (SPEC 8).
+"""The baseline's tactic state machine: READY, SMASH, DEFEND, PREPARE (docs/opponents.md).
 
 `choose_tactic` says which tactic the situation calls for (pure); `TacticMachine` adds the
 minimum dwell between switches so the mallet does not dither between plans.
@@ -23,11 +23,11 @@ class Tactic(Enum):
 
 @dataclass(frozen=True)
 class TacticConfig:
-    """Conditions of SPEC 8, robot frame (own goal at x ~ 0.536, centre line at x = 1.51)."""
+    """Conditions of docs/opponents.md, robot frame (own goal x ~ 0.536, centre line x = 1.51)."""
 
     slow_speed: float = 0.4  # m/s
     slow_steps: int = 3  # the puck must be slow for more than this many steps
-    # SPEC 8 says x in [0.8, 1.3]; 1.32 takes in every puck start (up to 1.31 m, SPEC 4).
+    # The challenge says x in [0.8, 1.3]; 1.32 takes in every puck start (up to 1.31 m).
     smash_x: tuple[float, float] = (0.8, 1.32)
     smash_y_abs: float = 0.39
     smash_lookahead: float = 0.3  # s, where the puck will be when the mallet gets there

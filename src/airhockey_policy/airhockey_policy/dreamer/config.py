@@ -1,4 +1,7 @@
-"""DreamerV3 hyper-parameters (SPEC section 9) as one frozen dataclass plus named size presets."""
+"""DreamerV3 hyper-parameters as one frozen dataclass plus named size presets.
+
+See docs/training_recipe.md#dreamerv3.
+"""
 
 from __future__ import annotations
 

@@ -1,4 +1,6 @@
-"""Score and expected-penalty estimate from one arm's observations alone (shared/SPEC.md 7).
+"""Score and expected-penalty estimate from one arm's observations alone.
+
+See docs/agent.md#score-estimate.
 
 The deployed agent is never told the score: like the paper's ensemble it infers every goal and
 foul from the last puck reading before a puck reset, and it tracks its own expected penalty
@@ -22,7 +24,7 @@ STEPS_PER_PENALTY_EPISODE = 500  # the challenge counts penalties per 500-step e
 
 @dataclass(frozen=True)
 class EstimatorConfig:
-    """Thresholds of the estimate; defaults are the SPEC 7 values."""
+    """Thresholds of the estimate; defaults: docs/agent.md#score-estimate."""
 
     goal_tolerance: float = 0.075  # m from the goal mouth for the last reading before a reset
     foul_time: float = 14.25  # s on one half (the rule says 15 s: margin for the held timer)

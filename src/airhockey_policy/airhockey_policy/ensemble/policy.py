@@ -1,4 +1,6 @@
-"""The multi-strategy ensemble (shared/SPEC.md 7): three strategy models, one plays at a time.
+"""The multi-strategy ensemble: three strategy models, one plays at a time.
+
+See docs/agent.md#multi-strategy-ensemble.
 
 Every member is stepped on every control cycle, the inactive ones included, so that each
 recurrent state has seen the whole episode when its strategy takes over; this costs three

@@ -1,4 +1,6 @@
-"""Which strategy the ensemble should play, and when it may change it (shared/SPEC.md 7).
+"""Which strategy the ensemble should play, and when it may change it.
+
+See docs/agent.md#strategy-rules and #switching.
 
 Pure functions of the estimate and the latest puck reading (robot frame), so every rule is
 tested on its own. The paper's idea: play balanced by default, gamble (aggressive) when behind

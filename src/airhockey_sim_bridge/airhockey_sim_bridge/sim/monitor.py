@@ -1,4 +1,4 @@
-"""Constraint monitor and penalty points of one arm (SPEC 5).
+"""Constraint monitor and penalty points of one arm (docs/rules_and_penalties.md#constraints).
 
 Checked on the measured state after every control step (joint velocity: the low-pass filtered
 velocity the agents observe, as the challenge's observation-based check). Each violation type
@@ -37,7 +37,7 @@ CONTROL_BUDGET = 0.02  # s per control step
 
 
 def computation_time_points(times: list[float]) -> float:
-    """Penalty of one episode's computation times (SPEC 5)."""
+    """Penalty of one episode's computation times (docs/rules_and_penalties.md#penalty-points)."""
     if not times:
         return 0.0
     worst, mean = max(times), float(np.mean(times))

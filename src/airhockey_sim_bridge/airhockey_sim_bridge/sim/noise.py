@@ -1,5 +1,6 @@
-"""Stochasticity (SPEC 6): per-arm observation noise, loss of puck tracking and latency, and
-table-wide disturbances of the puck. Everything is off by default and driven by seeded generators.
+"""Stochasticity: per-arm observation noise, loss of puck tracking and latency, and table-wide
+disturbances of the puck (docs/rules_and_penalties.md#stochasticity). Everything is off by
+default and driven by seeded generators.
 """
 
 from __future__ import annotations

@@ -1,4 +1,6 @@
-"""Game rules of the tournament (SPEC 4): start placement, goals, fouls, resets, score, winner.
+"""Game rules of the tournament: start placement, goals, fouls, resets, score, winner.
+
+See docs/rules_and_penalties.md.
 
 Pure Python on the world-frame puck state after each 20 ms control step; no MuJoCo here.
 """
