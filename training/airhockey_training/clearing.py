@@ -1,7 +1,7 @@
 """Clearing trials: can an agent get a puck resting on its own half out before the foul?
 
 Its fouls decide most lost matches of the learned agents (a puck resting in a corner beside its
-own goal for 15 s; training/runs/README.md, session 6). One trial: a fresh match, the agent on
+own goal for 15 s; docs/results.md#shipped-agents). One trial: a fresh match, the agent on
 the left arm against `opponent` on the right, the puck at rest at a curriculum spot
 (`starts.CurriculumStarts.spot`) of the left half; it ends when the puck crosses the centre line
 (cleared), at the agent's foul, at a goal either way, at a stuck-puck reset (pushed into the

@@ -49,13 +49,12 @@ def cpu() -> TrainConfig:
     steps, 1 M env steps; self-play snapshots every 200 episodes and history every 50, so the
     pool grows and two-step finds 8 checkpoints per strategy within hours. The demonstrator
     strikes once within 15 cm of its run-up point below 0.5 m/s (the baseline's own planner
-    waits for 5 mm and 0.1 m/s): a clone stops short, and with the strict line-up its labels
-    never said strike, so it never hit a resting puck and fouled (session 4: 10 losses of 10 vs
-    the baseline, 3.0 own fouls per match; resumed with 8 cm: 8 draws, 2 losses, 2.0); 15 cm
-    (session 6) counts a clone that shadows the puck at the contact point as lined up too.
-    A quarter of the puck placements are curriculum starts, at rest anywhere on the learner's
-    half (corners and rims the rules' start area never produces): session 6 halved the clones'
-    own fouls with them, and a half share eroded their defence. The learner update is
+    waits for 5 mm and 0.1 m/s): a clone stops short of the run-up point, and with the strict
+    line-up its labels never say strike, so it never hits a resting puck and fouls; at 15 cm a
+    clone that shadows the puck at the contact point counts as lined up too. A quarter of the
+    puck placements are curriculum starts, at rest anywhere on the learner's half (corners and
+    rims the rules' start area never produces), where the clones fouled; a half share eroded
+    their defence. Measured effects: docs/results.md#recipe-experiments. The learner update is
     torch.compiled (dreamer.compile: about 2x the eager updates per second at this batch; the
     first update compiles, minutes once per machine, then seconds from torch's disk cache)."""
     return TrainConfig(

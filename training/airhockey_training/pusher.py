@@ -3,7 +3,7 @@
 Why it exists: the baseline lines a shot up and then strikes along a timed path (LINE_UP, then
 STRIKE), so its label at one observation depends on a phase and a path clock the observation
 does not show. A clone of it averages those labels and shadows the resting puck instead of
-hitting it, which is where its own fouls come from (training/runs/README.md, sessions 4 and 6).
+hitting it, which is where its own fouls come from (docs/results.md#cloning-diagnostics).
 This rule's target is a function of the mallet and puck positions alone, so a clone can match it
 from what it observes. The demonstrator uses it only where the baseline would SMASH or PREPARE.
 
@@ -11,7 +11,7 @@ from what it observes. The demonstrator uses it only where the baseline would SM
 baseline, straight and single-bank shots never score (`baseline_check.py --fast-saves`), but a
 double bank whose second bounce lands about its defend line is not defended (the predicted
 crossing lies at the rim, outside the DEFEND window) and slides in behind its READY mallet
-(`baseline_check.py --bank-goals`, `strike_search.py`; training/runs/README.md, session 8).
+(`baseline_check.py --bank-goals`, `strike_search.py`; docs/results.md#scripted-baselines).
 """
 
 from __future__ import annotations

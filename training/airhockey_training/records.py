@@ -1,6 +1,6 @@
 """A run's small records, for keeping in the repository without its weights and replay.
 
-`training/runs/<name>/` folders hold what is needed to read a run later: the full config, the
+`experiments/records/<name>/` folders hold what is needed to read a run later: the full config, the
 progress counters, the episode log, the learning curve, and the TensorBoard scalars exported
 as one CSV (one row per logged env step, one column per tag), so they can be plotted or diffed
 without TensorBoard and without the event files' binary format.

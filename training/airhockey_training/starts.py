@@ -2,7 +2,7 @@
 
 The rules place every new puck 0.2-0.7 m from the centre line and within |y| <= 0.39 m, so a
 learner never starts from the spots where its clones foul: a puck that drifted into a deep
-corner beside its own goal, or against a side rim (training/runs/README.md, session 6). With
+corner beside its own goal, or against a side rim (docs/results.md#recipe-experiments). With
 `probability` p, an episode that starts at a rules placement starts instead with the puck at
 rest on a uniform spot of the learner's whole half (clear of the rims by a margin), so that the
 demonstrator's labels and the rewards cover those states. p = 0 (the paper) leaves the rules'
@@ -57,9 +57,8 @@ class CurriculumStarts:
 def serve_spot(rng: np.random.Generator) -> np.ndarray:
     """A spot of the rules' start area (RulesConfig) on the learner's half, in its robot frame
     (x, y): the serve a measurement replays with `TrainingEnv.reset(puck_spot=...)`. Drawn in
-    the robot frame directly; the recorded serve figures (training/runs/s8_scoring) use exactly
-    these draws, and contact-rich play turns even a 1e-17 m change of the spot into different
-    outcomes."""
+    the robot frame directly; the serve figures of docs/results.md use exactly these draws, and
+    contact-rich play turns even a 1e-17 m change of the spot into different outcomes."""
     rules = RulesConfig()
     return np.array(
         [BASE_OFFSET_X - rng.uniform(*rules.start_x), rng.uniform(-1.0, 1.0) * rules.start_y]

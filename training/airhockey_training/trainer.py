@@ -42,7 +42,7 @@ class Progress:
     updates: int = 0
     episodes: int = 0
     policy_version: int = -1
-    wall_s: float = 0.0  # training time summed over sessions
+    wall_s: float = 0.0  # training time summed over resumes
     task: str = "tournament"  # the task the run trains on now (tasks.py)
     # Each task change at a resume: {"from", "to", "env_steps", "updates", "episodes"}.
     task_changes: list[dict] = field(default_factory=list)
