@@ -1,4 +1,4 @@
-"""Keep a training run's records (no weights, no replay) in a folder such as experiments/records/<name>.
+"""Keep a training run's records (no weights, no replay) in a folder, e.g. experiments/records/NAME.
 
 Copies config.yaml, progress.json, episodes.csv and curve.png, and exports the run's TensorBoard
 scalars as scalars.csv (env_step plus one column per tag).
@@ -16,7 +16,7 @@ from airhockey_training.records import export_record
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("run_dir", type=Path, help="the run directory (train.py --run-dir)")
-    parser.add_argument("dest", type=Path, help="where the records go, e.g. experiments/records/<name>")
+    parser.add_argument("dest", type=Path, help="records folder, e.g. experiments/records/NAME")
     args = parser.parse_args(argv)
     try:
         written = export_record(args.run_dir, args.dest)
