@@ -37,6 +37,7 @@ from typing import Any
 
 import numpy as np
 from airhockey_description.types import Strategy
+from airhockey_ik.ik import IK_MODES
 from airhockey_policy.agent.action import denormalise
 from airhockey_policy.agent.registry import make_policy
 from airhockey_policy.baseline.predictor import CONTROL_DT
@@ -67,7 +68,13 @@ class Teacher:
 
 
 def _demonstrated(
-    strategy: Strategy, teacher: Teacher, opponent: str, match_steps: int, noise: bool, seed: int
+    strategy: Strategy,
+    teacher: Teacher,
+    opponent: str,
+    match_steps: int,
+    noise: bool,
+    seed: int,
+    ik_mode: str = "paper",
 ) -> tuple[TrainingEnv, BaselineDemonstrator]:
     """A training env against `opponent` (a fresh policy, reset at each episode start) and the
     demonstrator that plays its learner arm."""
@@ -75,6 +82,7 @@ def _demonstrated(
         strategy=strategy,
         match_steps=match_steps,
         noise=dataclasses.replace(NoiseConfig(), enabled=noise),
+        ik_mode=ik_mode,
     )
     rival = make_policy(opponent)
     env = TrainingEnv(config, lambda: (opponent, rival), seed=seed)
@@ -90,6 +98,7 @@ def check(
     steps: int,
     noise: bool,
     seed: int,
+    ik_mode: str = "paper",
 ) -> dict:
     """Play `matches` demonstrator matches; sum the learner's and the opponent's figures."""
     totals = dict.fromkeys(("goals", "fouls", "penalty_points", "opp_goals", "opp_fouls"), 0.0)
@@ -97,7 +106,9 @@ def check(
     shots = {"goal": 0, "own_foul": 0, "other": 0}
     for match in range(matches):
         # `steps` + 1: the report is read after `steps`, with the match still on
-        env, demo = _demonstrated(strategy, teacher, opponent, steps + 1, noise, seed + match)
+        env, demo = _demonstrated(
+            strategy, teacher, opponent, steps + 1, noise, seed + match, ik_mode
+        )
         obs, first = env.reset(), True
         from_rest, before = obs[PUCK_X] < 0.0, _own(env)
         for _ in range(steps):
@@ -167,6 +178,7 @@ def serves(
     noise: bool,
     seed: int,
     clone: Any | None = None,
+    ik_mode: str = "paper",
 ) -> dict[str, Any]:
     """`count` serves: a resting puck in the rules' start area of the learner's half, played by
     the demonstrator (or by `clone`, a loaded policy from `clone_actor`, with the demonstrator
@@ -174,7 +186,7 @@ def serves(
     goal conceded, its own foul, or none of these in time (the rally goes on); with a clone
     also its `CloneGap` summary under "clone_gap"."""
     rng = np.random.default_rng(seed)
-    env, demo = _demonstrated(strategy, teacher, opponent, 10**9, noise, seed)
+    env, demo = _demonstrated(strategy, teacher, opponent, 10**9, noise, seed, ik_mode)
     gap = CloneGap() if clone is not None else None
     out: dict[str, Any] = dict.fromkeys(SERVE_OUTCOMES, 0)
     for _ in range(count):
@@ -220,10 +232,14 @@ SPEED_MOVES = {
 }
 
 
-def top_speeds(strategy: Strategy, settle: int = 40, steps: int = 60) -> dict[str, float]:
-    """Peak mallet speed (m/s, true state) per target step of SPEED_MOVES, the action moving
-    the EMA filter onto the target at once (`ActionFilter.invert`), no noise, opponent holding."""
-    config = EnvConfig(strategy=strategy, noise=dataclasses.replace(NoiseConfig(), enabled=False))
+def top_speeds(
+    strategy: Strategy, settle: int = 40, steps: int = 60, ik_mode: str = "paper"
+) -> dict[str, float]:
+    """Peak mallet speed (m/s, true state) per target step of SPEED_MOVES through the whole
+    pipeline with IK step `ik_mode` (EMA, guard, simulated arm), the action moving the EMA
+    filter onto the target at once (`ActionFilter.invert`), no noise, opponent holding."""
+    noise = dataclasses.replace(NoiseConfig(), enabled=False)
+    config = EnvConfig(strategy=strategy, noise=noise, ik_mode=ik_mode)
     rival = make_policy("hold")
     env = TrainingEnv(config, lambda: ("hold", rival), seed=0)
     env.reset()
@@ -316,18 +332,31 @@ def main(argv: list[str] | None = None) -> int:
         help="with --serves: this policy directory plays, the demonstrator labels beside it",
     )
     parser.add_argument(
-        "--top-speed", action="store_true", help="peak mallet speeds per strategy, no matches"
+        "--top-speed",
+        action="store_true",
+        help="peak mallet speeds per strategy and IK mode (--ik-mode), no matches",
+    )
+    parser.add_argument(
+        "--ik-mode",
+        choices=IK_MODES,
+        action="append",
+        help="the learner pipeline's IK step (TrainConfig.ik_mode); repeatable; default: "
+        "paper, with --top-speed: both",
     )
     args = parser.parse_args(argv)
     if args.top_speed:
-        speeds = {name: top_speeds(Strategy[name.upper()]) for name in args.strategy or STRATEGIES}
-        for name, row in speeds.items():
-            print(
-                f"{name:10s} peak mallet speed (m/s): "
-                + ", ".join(f"{k} {v}" for k, v in row.items())
-            )
+        speeds: dict[str, dict] = {}
+        for mode in args.ik_mode or IK_MODES:
+            for name in args.strategy or STRATEGIES:
+                row = top_speeds(Strategy[name.upper()], ik_mode=mode)
+                speeds.setdefault(mode, {})[name] = row
+                peaks = ", ".join(f"{k} {v}" for k, v in row.items())
+                print(f"{mode:8s} {name:10s} peak mallet speed (m/s): {peaks}", flush=True)
         print(json.dumps({"top_speed": speeds, "moves": SPEED_MOVES}))
         return 0
+    if args.ik_mode and len(args.ik_mode) > 1:
+        print("demonstrator_check.py: --ik-mode once, except with --top-speed", file=sys.stderr)
+        return 2
     error = argument_error((), matches=args.matches, steps=args.steps)
     if error is not None:
         print(f"demonstrator_check.py: {error}", file=sys.stderr)
@@ -341,6 +370,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"demonstrator_check.py: {exc}", file=sys.stderr)
         return 2
     teacher = Teacher(args.mode, config.demo_planner, config.demo_push, config.demo_push_rule)
+    mode = (args.ik_mode or ["paper"])[0]
     clone = None
     if args.clone is not None:
         try:
@@ -366,9 +396,11 @@ def main(argv: list[str] | None = None) -> int:
                 not args.no_noise,
                 args.seed,
                 clone,
+                mode,
             )
             print(f"{name:10s} {args.serves} serves vs {args.opponent}: {rows[name]}", flush=True)
         summary = {"push": config.demo_push, "push_rule": config.demo_push_rule, "mode": args.mode}
+        summary["ik_mode"] = mode
         print(json.dumps({"serves": rows, "opponent": args.opponent, **summary}))
         return 0
     results = {}
@@ -381,6 +413,7 @@ def main(argv: list[str] | None = None) -> int:
             args.steps,
             not args.no_noise,
             args.seed,
+            mode,
         )
         results[name] = result
         m = result["per_match"]
@@ -395,6 +428,7 @@ def main(argv: list[str] | None = None) -> int:
         json.dumps(
             {
                 "mode": args.mode,
+                "ik_mode": mode,
                 "opponent": args.opponent,
                 "noise": not args.no_noise,
                 "planner": config.demo_planner,

@@ -15,6 +15,7 @@ import time
 from pathlib import Path
 
 from airhockey_description.files import atomic_write_text
+from airhockey_ik.ik import IK_MODES
 from airhockey_training.evaluation import argument_error, evaluate, plot_scores
 from airhockey_training.workers import default_workers
 
@@ -46,6 +47,13 @@ def main(argv: list[str] | None = None) -> int:
         "of taking the policy's mode",
     )
     parser.add_argument(
+        "--ik-mode",
+        choices=IK_MODES,
+        default="paper",
+        help="both arms' IK step: paper (the paper's) or posture (height first, null-space "
+        "posture control for a faster forward mallet)",
+    )
+    parser.add_argument(
         "--output", type=Path, help="results JSON (default runs/eval/<left>_vs_<right>.json)"
     )
     args = parser.parse_args(argv)
@@ -66,6 +74,7 @@ def main(argv: list[str] | None = None) -> int:
         args.workers,
         enforce_compute_time=not args.no_compute_limit,
         sample=args.sample,
+        ik_mode=args.ik_mode,
     )
     summary["wall_s"] = round(time.perf_counter() - start, 2)
     summary["results"] = str(output)

@@ -32,15 +32,23 @@ def _ik_strategy(strategy: Strategy) -> Strategy:
 
 
 class GuardedPolicy:
-    def __init__(self, policy: MalletPolicy, kinematics: ArmKinematics | None = None) -> None:
+    """`policy` behind a guard whose IK step is `ik_mode` (ik.IK_MODES) for every strategy."""
+
+    def __init__(
+        self,
+        policy: MalletPolicy,
+        kinematics: ArmKinematics | None = None,
+        ik_mode: str = "paper",
+    ) -> None:
         self.policy = policy
-        self.guard = CommandGuard(kinematics or ArmKinematics())
+        self.ik_mode = ik_mode
+        self.guard = CommandGuard(kinematics or ArmKinematics(), GuardConfig(ik_mode=ik_mode))
         self._configs: dict[Strategy, GuardConfig] = {}
 
     def _use(self, strategy: Strategy) -> None:
         strategy = _ik_strategy(Strategy(strategy))
         if strategy not in self._configs:
-            self._configs[strategy] = GuardConfig(strategy=strategy)
+            self._configs[strategy] = GuardConfig(strategy=strategy, ik_mode=self.ik_mode)
         self.guard.config = self._configs[strategy]
 
     def reset(self, obs: ArmObservation, policy: MalletPolicy | None = None) -> None:

@@ -91,6 +91,9 @@ class TrainConfig:
     # (baseline, hold, a policy directory), e.g. the paper's "trained only against the baseline".
     fixed_opponent: str = ""
     match_steps: int = 45_000  # a match restarts after this many control steps
+    # Both arms' IK step (airhockey_ik.ik.IK_MODES): "paper" (the paper's) or "posture" (height
+    # first and null-space posture control: a forward mallet about 1.5x as fast).
+    ik_mode: str = "paper"
     max_episode_steps: int = 3_000  # an episode without a puck reset is truncated here
     dreamer_size: str = "size1m"
     dreamer: dict[str, Any] = field(default_factory=dict)  # DreamerConfig overrides
@@ -115,6 +118,9 @@ class TrainConfig:
                 f"task {self.task!r} has its own starts and shaping: reward_shaping and "
                 "curriculum_starts must be 0"
             )
+        from airhockey_ik.ik import check_ik_mode
+
+        check_ik_mode(self.ik_mode)
         if self.backend not in BACKENDS:
             raise ValueError(f"backend must be one of {BACKENDS}, got {self.backend!r}")
         if self.workers < 0 or self.total_steps <= 0 or self.match_steps <= 0:

@@ -47,6 +47,7 @@ class EnvConfig:
     shaping: Shaping = field(default_factory=Shaping)  # off: the sparse rewards only
     starts: CurriculumStarts = field(default_factory=CurriculumStarts)  # off: rules' placements
     task: Task | None = None  # None: the tournament (episode = one puck of a long match)
+    ik_mode: str = "paper"  # both arms' IK step (ik.IK_MODES): paper | posture
 
 
 @dataclass
@@ -89,8 +90,9 @@ class TrainingEnv:
         self.builder = ObservationBuilder(self.kin)
         self.filter = ActionFilter(self.strategy)
         self.noise = AgentNoise(config.noise, np.random.default_rng([seed, 1]))
-        self._guard = CommandGuard(self.kin, GuardConfig(strategy=self.strategy))
-        self._opp = GuardedPolicy(_Idle(), self._opp_kin)
+        guard = GuardConfig(strategy=self.strategy, ik_mode=config.ik_mode)
+        self._guard = CommandGuard(self.kin, guard)
+        self._opp = GuardedPolicy(_Idle(), self._opp_kin, config.ik_mode)
         self.side = Side.LEFT
         self._obs: dict[Side, ArmObservation] | None = None
         self._learner_obs: ArmObservation | None = None

@@ -32,6 +32,7 @@ class MatchSpec:
     index: int
     enforce_compute_time: bool = True  # late answers are held (tournament rule)
     sample: bool = False  # learned agents sample their actions (as in training), not the mode
+    ik_mode: str = "paper"  # both arms' IK step (airhockey_ik.ik.IK_MODES)
 
 
 def argument_error(agents: tuple[str, ...], **counts: int) -> str | None:
@@ -51,10 +52,13 @@ def argument_error(agents: tuple[str, ...], **counts: int) -> str | None:
     return None
 
 
-def guarded_arms(obs: dict, left: str, right: str, **policy_options: Any) -> dict:
-    """Both arms' policies (registry specs) behind their own guards, reset on the match's
-    first observations; `policy_options` go to `make_policy` (seed, match_steps, ...). Sets
-    torch to one thread: each match process is one agent pair on one core."""
+def guarded_arms(
+    obs: dict, left: str, right: str, ik_mode: str = "paper", **policy_options: Any
+) -> dict:
+    """Both arms' policies (registry specs) behind their own guards (IK step `ik_mode`), reset
+    on the match's first observations; `policy_options` go to `make_policy` (seed,
+    match_steps, ...). Sets torch to one thread: each match process is one agent pair on one
+    core."""
     import torch
     from airhockey_description.frames import Side
     from airhockey_ik.kinematics import ArmKinematics
@@ -66,7 +70,8 @@ def guarded_arms(obs: dict, left: str, right: str, **policy_options: Any) -> dic
     arms = {}
     for side, name in ((Side.LEFT, left), (Side.RIGHT, right)):
         kin = ArmKinematics()
-        arms[side] = GuardedPolicy(make_policy(name, kinematics=kin, **policy_options), kin)
+        policy = make_policy(name, kinematics=kin, **policy_options)
+        arms[side] = GuardedPolicy(policy, kin, ik_mode)
         arms[side].reset(obs[side])
     return arms
 
@@ -91,6 +96,7 @@ def play_match(spec: MatchSpec) -> dict:
         obs,
         spec.left,
         spec.right,
+        spec.ik_mode,
         seed=spec.seed,
         match_steps=spec.steps,
         deterministic=not spec.sample,
@@ -108,6 +114,7 @@ def play_match(spec: MatchSpec) -> dict:
     report = env.report()
     report["index"], report["seed"] = spec.index, spec.seed
     report["agents"] = {"left": spec.left, "right": spec.right}
+    report["ik_mode"] = spec.ik_mode
     for side in Side:
         ms = 1000.0 * np.asarray(times[side])
         report["arms"][side.value]["inference_ms"] = {
@@ -127,11 +134,12 @@ def evaluate(
     workers: int = 1,
     enforce_compute_time: bool = True,
     sample: bool = False,
+    ik_mode: str = "paper",
 ) -> tuple[dict, list[dict]]:
     """Play the matches (in `workers` processes) and summarise them: (summary with
-    steps/seed/compute_limit/sampled, the per-match reports)."""
+    steps/seed/compute_limit/sampled/ik_mode, the per-match reports)."""
     specs = [
-        MatchSpec(left, right, steps, seed + i, i, enforce_compute_time, sample)
+        MatchSpec(left, right, steps, seed + i, i, enforce_compute_time, sample, ik_mode)
         for i in range(matches)
     ]
     reports = map_in_processes(play_match, specs, workers)
@@ -139,6 +147,7 @@ def evaluate(
     summary["steps"], summary["seed"] = steps, seed
     summary["compute_limit"] = enforce_compute_time
     summary["sampled"] = sample
+    summary["ik_mode"] = ik_mode
     return summary, reports
 
 

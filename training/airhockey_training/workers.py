@@ -121,6 +121,7 @@ class EnvWorker:
             shaping=Shaping(config.reward_shaping, discount),
             starts=CurriculumStarts(config.curriculum_starts),
             task=make_task(config.task, config.task_rules, discount),
+            ik_mode=config.ik_mode,
         )
         self.env = TrainingEnv(env_config, self._draw_opponent, seed=seed)
         self._actor: Any = None

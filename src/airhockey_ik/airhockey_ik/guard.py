@@ -34,8 +34,11 @@ from airhockey_ik.ik import (
     PAPER_WEIGHTS,
     VELOCITY_SCALE,
     WORKSPACES,
+    PostureConfig,
     Workspace,
+    check_ik_mode,
     pinv_apply,
+    posture_velocity,
     task_velocity,
 )
 from airhockey_ik.kinematics import ArmKinematics
@@ -83,6 +86,10 @@ class GuardConfig:
     # (the aggressive box IS the constraint box in x_min and |y|).
     box_margin: float = 0.003
     acceleration: np.ndarray = field(default_factory=lambda: IIWA14.acceleration.copy())
+    # The IK step (ik.py): "paper" (the paper's, the default) or "posture" (height first, the
+    # null-space posture term of `posture`); every later stage is the same for both.
+    ik_mode: str = "paper"
+    posture: PostureConfig = field(default_factory=PostureConfig)
     target_box: Workspace = field(init=False)  # workspace within the margin: what targets clamp to
 
     def __post_init__(self) -> None:
@@ -108,6 +115,7 @@ class GuardConfig:
         self.acceleration = np.asarray(self.acceleration, dtype=float)
         if self.acceleration.shape != (N_JOINTS,) or not np.all(self.acceleration > 0):
             raise ValueError("acceleration must be 7 positive values")
+        check_ik_mode(self.ik_mode)
 
 
 @dataclass
@@ -198,6 +206,8 @@ class CommandGuard:
         vmax = np.minimum(config.velocity_scale * IIWA14.velocity, VELOCITY_BOUND)
         self._inv_vmax = 1.0 / vmax
         self._inv_vmax_list = self._inv_vmax.tolist()
+        self._vmax_list = vmax.tolist()
+        self._posture = config.posture if config.ik_mode == "posture" else None
         self._dv = (config.acceleration * config.dt).tolist()
 
     @property
@@ -275,16 +285,24 @@ class CommandGuard:
         k = cfg.soft_limit_gain
         # 3. IK from q (the measured state: the paper's step); one common factor keeps every
         #    joint under min(strategy scale x limit, 95 % constraint), direction unchanged.
-        ee, jac, xdot = task_velocity(self.kin, q, np.array([*xy, MALLET_Z]), dt, cfg.weights)
-        qd_arr = pinv_apply(jac, xdot)
-        qd = qd_arr.tolist()
-        if math.isfinite(sum(qd)):  # then max in floats equals numpy's, at a third of the cost
-            ratio = max(map(mul, map(abs, qd), self._inv_vmax_list))
-        else:  # (numpy's max propagates NaN: no scaling)
-            ratio = float((np.abs(qd_arr) * self._inv_vmax).max())
-        if ratio > 1.0:
-            qd_arr, xdot = qd_arr / ratio, xdot / ratio
+        #    The posture mode's step keeps every joint under the same bounds itself.
+        goal = np.array([*xy, MALLET_Z])
+        if self._posture is not None:
+            ee, jac, qd_arr, xdot = posture_velocity(
+                self.kin, q, goal, self._vmax_list, dt, cfg.weights, self._posture
+            )
             qd = qd_arr.tolist()
+        else:
+            ee, jac, xdot = task_velocity(self.kin, q, goal, dt, cfg.weights)
+            qd_arr = pinv_apply(jac, xdot)
+            qd = qd_arr.tolist()
+            if math.isfinite(sum(qd)):  # then max in floats equals numpy's, at a third the cost
+                ratio = max(map(mul, map(abs, qd), self._inv_vmax_list))
+            else:  # (numpy's max propagates NaN: no scaling)
+                ratio = float((np.abs(qd_arr) * self._inv_vmax).max())
+            if ratio > 1.0:
+                qd_arr, xdot = qd_arr / ratio, xdot / ratio
+                qd = qd_arr.tolist()
         # Stages 4-6 work per joint on plain floats (7 elements: far cheaper than numpy calls).
         # 4. Soft velocity limits near the position limits (from q clipped into the bounds).
         #    Joints that would pass them are held at their bound and the task is re-solved

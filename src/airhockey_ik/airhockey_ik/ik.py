@@ -1,15 +1,20 @@
-"""The paper's inverse-Jacobian IK step and the per-strategy workspaces (shared/SPEC.md 7).
+"""The inverse-Jacobian IK step (two modes) and the per-strategy workspaces (shared/SPEC.md 7).
 
-One 20 ms cycle: dx = target - FK(q) with z held at the mallet height; dq = J+ (w * dx) with the
-(x, y, z) weights (0.25, 0.25, 0.5); qdot = dq / dt, scaled by ONE common factor so that no joint
-exceeds the strategy's fraction of its velocity limit (the direction of motion is kept); the
-command is q + dt * qdot with qdot. Safety is not this module's job: see `guard.py`.
+`paper` (the default), one 20 ms cycle: dx = target - FK(q) with z held at the mallet height;
+dq = J+ (w * dx) with the (x, y, z) weights (0.25, 0.25, 0.5); qdot = dq / dt, scaled by ONE
+common factor so that no joint exceeds the strategy's fraction of its velocity limit (the
+direction of motion is kept); the command is q + dt * qdot with qdot.
+
+`posture` (`posture_velocity`): the same task, height first, plus a posture term in the null
+space of the 3 x 7 position Jacobian that steers the redundant arm to the elbow angle with the
+highest forward speed ceiling (`PostureConfig`). Safety is not this module's job: see `guard.py`.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import lru_cache
+from itertools import pairwise
 
 import numpy as np
 from airhockey_description.frames import BASE_HEIGHT
@@ -23,6 +28,7 @@ MALLET_Z = TABLE.mallet_height - BASE_HEIGHT  # 0.1645: ee height above the base
 PAPER_WEIGHTS = (0.25, 0.25, 0.5)
 _INV_VELOCITY = 1.0 / IIWA14.velocity
 _SINGULAR_DET = 1e-12  # det(J J^T) below this: near a singularity, use a truncated pseudo-inverse
+IK_MODES = ("paper", "posture")
 
 
 @dataclass(frozen=True)
@@ -142,8 +148,16 @@ def ik_velocity(
     dt: float = 0.02,
     velocity_scale: float = 1.0,
     weights: tuple[float, float, float] | None = PAPER_WEIGHTS,
+    mode: str = "paper",
+    posture: PostureConfig | None = None,
 ) -> np.ndarray:
-    """qdot of the paper's IK step; weights None selects the singular-value weighting."""
+    """qdot of the IK step (`mode` paper or posture); weights None selects the singular-value
+    weighting."""
+    if check_ik_mode(mode) == "posture":
+        vmax = (velocity_scale * IIWA14.velocity).tolist()
+        return posture_velocity(kin, q, target_xyz, vmax, dt, weights, posture or DEFAULT_POSTURE)[
+            2
+        ]
     _, jac, xdot = task_velocity(kin, q, target_xyz, dt, weights)
     qdot = pinv_apply(jac, xdot)
     ratio = float((np.abs(qdot) * (_INV_VELOCITY / velocity_scale)).max())
@@ -157,7 +171,168 @@ def ik_step(
     dt: float = 0.02,
     velocity_scale: float = 1.0,
     weights: tuple[float, float, float] | None = PAPER_WEIGHTS,
+    mode: str = "paper",
+    posture: PostureConfig | None = None,
 ) -> ArmCommand:
-    """One cycle of the paper's IK: [q + dt * qdot, qdot] (target (2,) means z = MALLET_Z)."""
-    qdot = ik_velocity(kin, q, target_xyz, dt, velocity_scale, weights)
+    """One cycle of the IK: [q + dt * qdot, qdot] (target (2,) means z = MALLET_Z)."""
+    qdot = ik_velocity(kin, q, target_xyz, dt, velocity_scale, weights, mode, posture)
     return ArmCommand(position=np.asarray(q, dtype=float) + dt * qdot, velocity=qdot)
+
+
+def check_ik_mode(mode: str) -> str:
+    """`mode` if it is one of IK_MODES, else ValueError naming them (one line)."""
+    if mode not in IK_MODES:
+        raise ValueError(f"ik_mode must be one of {', '.join(IK_MODES)}, got {mode!r}")
+    return mode
+
+
+# Elbow (joint 4) angle [rad] with the highest forward (+x) speed ceiling of the pseudo-inverse
+# step, by the mallet's distance r [m] from the base axis: (r, q4). Measured on the planar
+# postures (joints 1, 3, 5, 7 at 0; joints 2 and 6 solved for the mallet point), all joints
+# within 80 % of their limits, elbow and wrist above 0.35 m: the ceiling is flat near the
+# optimum (within 3 % over +-0.15 rad) and 1.5-1.8x that of the initial posture's family
+# (joint 4 near -1.8) out to r = 1.1 m; `experiments/tools/posture_check.py --table` measures
+# it again (src/airhockey_ik/README.md).
+ELBOW_TABLE: tuple[tuple[float, float], ...] = (
+    (0.55, -1.25),
+    (0.70, -0.925),
+    (0.85, -0.65),
+    (1.00, -0.65),
+    (1.15, -0.40),
+    (1.30, -0.20),
+    (1.45, -0.025),
+)
+
+
+@dataclass(frozen=True)
+class PostureConfig:
+    """The `posture` mode's secondary objective and its gains (one source of truth).
+
+    The objective is a quadratic pull, projected into the null space of the position
+    Jacobian: joint 4 towards `ELBOW_TABLE` at the mallet's radius (the arm's forward speed
+    is bound by the shoulder, joint 2, and a straighter elbow lets joints 2, 4 and 6 share a
+    forward move; near the initial posture forward is the slow direction, about 1 m/s at
+    full scale), joints 3, 5 and 7 towards 0 (a planar arm, the family the table was measured
+    on; joint 7 only turns the mallet) and every joint back inside `limit_fraction` of its
+    limit (the paper mode lets joint 4 drift onto its 95 % bound in long play). Joints 1, 2
+    and 6 carry no pull: the mallet point fixes them given the others.
+    """
+
+    gain: float = 4.0  # 1/s: null-space pull towards the table posture
+    joint_weights: tuple[float, ...] = (0.0, 0.0, 1.0, 1.0, 1.0, 0.0, 1.0)
+    elbow_table: tuple[tuple[float, float], ...] = ELBOW_TABLE
+    limit_fraction: float = 0.8  # of the position limit: beyond it a joint is pulled back
+    limit_gain: float = 4.0  # 1/s: pull back inside limit_fraction
+
+    def __post_init__(self) -> None:
+        if not (0.0 <= self.gain <= 20.0 and 0.0 <= self.limit_gain <= 20.0):
+            raise ValueError("posture gains must be in [0, 20] 1/s")
+        if len(self.joint_weights) != IIWA14.position.size or min(self.joint_weights) < 0.0:
+            raise ValueError("joint_weights must be 7 values >= 0")
+        radii = [r for r, _ in self.elbow_table]
+        if len(radii) < 2 or radii != sorted(radii):
+            raise ValueError("elbow_table needs >= 2 (radius, angle) rows by increasing radius")
+        if not 0.0 < self.limit_fraction < 0.95:
+            raise ValueError("limit_fraction must be in (0, 0.95)")
+
+    def elbow_angle(self, radius: float) -> float:
+        """Joint 4's table angle at `radius` (linear between rows, constant beyond the ends)."""
+        table = self.elbow_table
+        if radius <= table[0][0]:
+            return table[0][1]
+        for (r0, a0), (r1, a1) in pairwise(table):
+            if radius <= r1:
+                return a0 + (a1 - a0) * (radius - r0) / (r1 - r0)
+        return table[-1][1]
+
+
+DEFAULT_POSTURE = PostureConfig()
+
+
+def pinv_matrix(jacobian: np.ndarray) -> np.ndarray:
+    """(7, 3) J+ = J^T (J J^T)^-1 of a full-row-rank J (truncated pseudo-inverse near singular)."""
+    (a00, a01, a02), (_, a11, a12), (_, _, a22) = np.dot(jacobian, jacobian.T).tolist()
+    c00 = a11 * a22 - a12 * a12
+    c01 = a02 * a12 - a01 * a22
+    c02 = a01 * a12 - a02 * a11
+    det = a00 * c00 + a01 * c01 + a02 * c02
+    if not abs(det) > _SINGULAR_DET:
+        return np.linalg.pinv(jacobian, rcond=1e-6)
+    c11 = a00 * a22 - a02 * a02
+    c12 = a01 * a02 - a00 * a12
+    c22 = a00 * a11 - a01 * a01
+    inv = np.array([[c00, c01, c02], [c01, c11, c12], [c02, c12, c22]])
+    return np.dot(jacobian.T, inv / det)  # cofactors: no LAPACK call (see pinv_apply)
+
+
+def _fit(base: list[float], extra: list[float], vmax: list[float]) -> float:
+    """The largest s in [0, 1] with |base + s * extra| <= vmax for every joint (base inside)."""
+    s = 1.0
+    for b, e, v in zip(base, extra, vmax, strict=True):
+        if e > 0.0:
+            room = (v - b) / e
+        elif e < 0.0:
+            room = (v + b) / -e
+        else:
+            continue
+        s = room if room < s else s
+    return s if s > 0.0 else 0.0
+
+
+def posture_velocity(
+    kin: ArmKinematics,
+    q: np.ndarray,
+    target_xyz: np.ndarray,
+    vmax: list[float],
+    dt: float = 0.02,
+    weights: tuple[float, float, float] | None = PAPER_WEIGHTS,
+    posture: PostureConfig = DEFAULT_POSTURE,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(ee, J, qdot, task velocity) of the `posture` mode's step, every |qdot_i| <= vmax_i.
+
+    In priority order, each part in the joint speed the ones before it left:
+    1. the whole height error this cycle (the paper's step corrects half of it and scales it
+       down with a fast move, so the commanded height drifts to the band's end);
+    2. the x, y move of the paper's weights, one common factor (its direction is kept);
+    3. the posture term N g, N = I - J+ J: it moves no mallet point to first order
+       (J N g = 0), so the task velocity returned is J qdot.
+    """
+    target = np.asarray(target_xyz, dtype=float)
+    if target.shape == (2,):
+        target = np.array([target[0], target[1], MALLET_Z])
+    ee, jac = kin.ee_jacobian(q)
+    w = singular_value_weights(jac) if weights is None else weights
+    ex, ey, ez = ((target - ee) / dt).tolist()
+    pinv = pinv_matrix(jac)
+    qd_z = pinv[:, 2] * ez
+    z = qd_z.tolist()
+    ratio = max(abs(d) / v for d, v in zip(z, vmax, strict=True))
+    if ratio > 1.0:
+        qd_z, ez = qd_z / ratio, ez / ratio
+        z = qd_z.tolist()
+    vx, vy = w[0] * ex, w[1] * ey
+    qd_xy = pinv[:, 0] * vx + pinv[:, 1] * vy
+    s = _fit(z, qd_xy.tolist(), vmax)
+    qd_task = qd_z + s * qd_xy
+    xdot = np.array([s * vx, s * vy, ez])
+    g = _posture_gradient(q, float(np.hypot(ee[0], ee[1])), posture)
+    qd_null = g - np.dot(pinv, np.dot(jac, g))
+    s_null = _fit(qd_task.tolist(), qd_null.tolist(), vmax)
+    return ee, jac, qd_task + s_null * qd_null, xdot
+
+
+_LIMIT = IIWA14.position.tolist()
+
+
+def _posture_gradient(q: np.ndarray, radius: float, posture: PostureConfig) -> np.ndarray:
+    """Joint velocity [rad/s] up the posture objective (before the null-space projection)."""
+    goal = q.tolist()
+    goal[2] = goal[4] = goal[6] = 0.0
+    goal[3] = posture.elbow_angle(radius)
+    g = []
+    k, kl, f = posture.gain, posture.limit_gain, posture.limit_fraction
+    for x, x_goal, wi, limit in zip(q.tolist(), goal, posture.joint_weights, _LIMIT, strict=True):
+        band = f * limit
+        outside = x - band if x > band else (x + band if x < -band else 0.0)
+        g.append(k * wi * (x_goal - x) - kl * outside)
+    return np.array(g)

@@ -11,8 +11,9 @@ fault holds until ``/<arm>/ik/reset_fault`` (std_srvs/Trigger).
 
 Parameters (read-only, logged at start): ``arm`` (left | right; default: the namespace),
 ``target_timeout`` (s), ``soft_limit_gain`` (1/s), ``box_margin`` (m), ``weights``
-(paper | singular_values), ``lockstep`` (answer each joint state with the target made from it,
-waiting up to ``lockstep_wait`` s; see lockstep.py) and the limits actually enforced
+(paper | singular_values), ``ik_mode`` (paper | posture: the IK step, see ik.py),
+``lockstep`` (answer each joint state with the target made from it, waiting up to
+``lockstep_wait`` s; see lockstep.py) and the limits actually enforced
 (``limits.*``, informational).
 """
 
@@ -35,7 +36,7 @@ from std_srvs.srv import Trigger
 
 from airhockey_bringup import interfaces
 from airhockey_ik.guard import GuardConfig, GuardResult, SafetyStatus
-from airhockey_ik.ik import PAPER_WEIGHTS
+from airhockey_ik.ik import PAPER_WEIGHTS, check_ik_mode
 from airhockey_ik.ik_cycle import (
     GUARD_STRATEGY,
     IkCycle,
@@ -82,6 +83,11 @@ class IkNode(Node):
             "weights", "paper", ParameterType.PARAMETER_STRING,
             "IK weights: paper (0.25, 0.25, 0.5) | singular_values",
         )  # fmt: skip
+        ik_mode = self._param(
+            "ik_mode", "paper", ParameterType.PARAMETER_STRING,
+            "IK step: paper (the paper's) | posture (height first, null-space posture control "
+            "for a faster forward mallet)",
+        )  # fmt: skip
         lockstep = self._param(
             "lockstep", False, ParameterType.PARAMETER_BOOL,
             "answer each joint state with the target stamped with its stamp (waits up to "
@@ -104,8 +110,14 @@ class IkNode(Node):
         if weights not in ("paper", "singular_values"):
             raise ConfigError(f"weights must be paper or singular_values, got {weights!r}")
         w = PAPER_WEIGHTS if weights == "paper" else None
+        try:
+            check_ik_mode(ik_mode)
+        except ValueError as exc:
+            raise ConfigError(str(exc)) from None
         guards = {
-            s: GuardConfig(strategy=s, weights=w, soft_limit_gain=gain, box_margin=margin)
+            s: GuardConfig(
+                strategy=s, weights=w, soft_limit_gain=gain, box_margin=margin, ik_mode=ik_mode
+            )
             for s in set(GUARD_STRATEGY.values())
         }
         try:
@@ -114,7 +126,7 @@ class IkNode(Node):
             raise ConfigError(str(exc)) from exc
         self.get_logger().info(
             f"arm={self.arm} target_timeout={timeout} soft_limit_gain={gain} "
-            f"box_margin={margin} weights={weights} lockstep={lockstep} "
+            f"box_margin={margin} weights={weights} ik_mode={ik_mode} lockstep={lockstep} "
             f"lockstep_wait={lockstep_wait}; limits: position 95 % "
             f"{[round(v, 4) for v in IIWA14.position_constraint.tolist()]} rad, velocity 95 % "
             f"{[round(v, 4) for v in IIWA14.velocity_constraint.tolist()]} rad/s, ee x > "
