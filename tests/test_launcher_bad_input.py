@@ -143,6 +143,12 @@ REFUSED = {
     "wrong_type": ("airhockey_ik", "ik_node", {"target_timeout": "abc"}, "expecting type 'DOUBLE'"),
     "out_of_range": ("airhockey_ik", "ik_node", {"target_timeout": -1.0}, "out of range"),
     "bogus_mode": ("airhockey_sim_bridge", "sim_bridge", {"mode": "bogus"}, "got 'bogus'"),
+    "bogus_ik_mode": (
+        "airhockey_ik",
+        "ik_node",
+        {"ik_mode": "fast"},
+        "ik_mode must be one of paper, posture, got 'fast'",
+    ),
     "corrupt_checkpoint": ("airhockey_policy", "policy_node", {"policy": "CORRUPT"}, "agent.pt"),
 }
 
