@@ -11,7 +11,9 @@ Every command the guard returns (what a node would publish) is re-checked indepe
 MuJoCo's kinematics of the same MJCF against the SPEC 5 bounds. Target: zero unsafe commands.
 Latches are counted and cleared at once (as the training env does at a reset).
 
-    make bench BENCH=ik [ARGS="--cycles 10000 --fuzz 100000"]
+    make bench BENCH=ik [ARGS="--cycles 10000 --fuzz 100000 --ik-mode posture"]
+
+`--ik-mode` picks the IK step (paper, the default, or posture) for both parts.
 
 Last stdout line: one JSON object.
 """
@@ -32,7 +34,7 @@ from airhockey_description.limits import CARTESIAN, IIWA14, Q0
 from airhockey_description.paths import ARM_MJCF
 from airhockey_description.types import Strategy
 from airhockey_ik.guard import CommandGuard, GuardConfig
-from airhockey_ik.ik import WORKSPACES
+from airhockey_ik.ik import IK_MODES, WORKSPACES
 from airhockey_ik.kinematics import ArmKinematics
 
 STRATEGIES = (Strategy.BALANCED, Strategy.AGGRESSIVE, Strategy.DEFENSIVE)
@@ -75,10 +77,10 @@ def track(q_meas: np.ndarray, q_cmd: np.ndarray, rng: np.random.Generator) -> np
     return q_meas + 0.6 * (q_cmd - q_meas) + rng.normal(0.0, 1e-4, size=7)
 
 
-def timing(cycles: int, seed: int) -> dict:
+def timing(cycles: int, seed: int, ik_mode: str = "paper") -> dict:
     rng = np.random.default_rng(seed)
     kin = ArmKinematics()
-    guard = CommandGuard(kin, GuardConfig(strategy=Strategy.BALANCED))
+    guard = CommandGuard(kin, GuardConfig(strategy=Strategy.BALANCED, ik_mode=ik_mode))
     guard.reset(Q0)
     w = WORKSPACES[Strategy.BALANCED]
     q, qd = Q0.copy(), np.zeros(7)
@@ -130,7 +132,7 @@ def fuzz_target(rng: np.random.Generator, w, previous: np.ndarray) -> object:
     return previous  # hold the last target for a while
 
 
-def fuzz(n: int, seed: int) -> dict:
+def fuzz(n: int, seed: int, ik_mode: str = "paper") -> dict:
     rng = np.random.default_rng(seed + 1)
     kin = ArmKinematics()
     check = IndependentCheck()
@@ -141,12 +143,12 @@ def fuzz(n: int, seed: int) -> dict:
     target: object = np.array([0.9, 0.0])
     q, qd = Q0.copy(), np.zeros(7)
     per_strategy = max(1, n // len(STRATEGIES))
-    guard = CommandGuard(kin, GuardConfig(strategy=STRATEGIES[0]))
+    guard = CommandGuard(kin, GuardConfig(strategy=STRATEGIES[0], ik_mode=ik_mode))
     guard.reset(Q0)
     for i in range(n):
         strategy = STRATEGIES[min(i // per_strategy, len(STRATEGIES) - 1)]
         if guard.config.strategy != strategy:
-            guard.config = GuardConfig(strategy=strategy)
+            guard.config = GuardConfig(strategy=strategy, ik_mode=ik_mode)
         w = WORKSPACES[strategy]
         if rng.random() < 0.5:  # half the cycles: a sudden jump to a new target
             target = fuzz_target(rng, w, np.asarray(target))
@@ -178,9 +180,10 @@ def main() -> None:
     parser.add_argument("--cycles", type=int, default=10_000)
     parser.add_argument("--fuzz", type=int, default=100_000)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--ik-mode", choices=IK_MODES, default="paper", help="the IK step")
     args = parser.parse_args()
     t0 = time.perf_counter()
-    timed = timing(args.cycles, args.seed)
+    timed = timing(args.cycles, args.seed, args.ik_mode)
     print(
         f"IK + guard per cycle over {args.cycles} cycles: p50 {timed['p50_ms']:.4f} ms, "
         f"p99 {timed['p99_ms']:.4f} ms, max {timed['max_ms']:.4f} ms (target p99 <= 0.2 ms)"
@@ -189,7 +192,7 @@ def main() -> None:
         f"  thread CPU time: p50 {timed['cpu_p50_ms']:.4f} ms, p99 {timed['cpu_p99_ms']:.4f} ms, "
         f"max {timed['cpu_max_ms']:.4f} ms (wall minus time descheduled by other load)"
     )
-    fuzzed = fuzz(args.fuzz, args.seed)
+    fuzzed = fuzz(args.fuzz, args.seed, args.ik_mode)
     print(
         f"fuzz: {fuzzed['published']} commands, {fuzzed['unsafe']} unsafe "
         f"{fuzzed['unsafe_by_reason']}, {fuzzed['latched_refusals']} latched refusals"
@@ -200,6 +203,7 @@ def main() -> None:
         json.dumps(
             {
                 "bench": "ik",
+                "ik_mode": args.ik_mode,
                 "cycles": args.cycles,
                 **timed,
                 "p99_target_ms": 0.2,

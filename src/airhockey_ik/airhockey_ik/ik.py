@@ -12,6 +12,7 @@ highest forward speed ceiling (`PostureConfig`). Safety is not this module's job
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from functools import lru_cache
 from itertools import pairwise
@@ -296,6 +297,7 @@ def posture_velocity(
     2. the x, y move of the paper's weights, one common factor (its direction is kept);
     3. the posture term N g, N = I - J+ J: it moves no mallet point to first order
        (J N g = 0), so the task velocity returned is J qdot.
+    Per-joint work is on plain floats (7 elements: numpy's per-call overhead would dominate).
     """
     target = np.asarray(target_xyz, dtype=float)
     if target.shape == (2,):
@@ -303,36 +305,36 @@ def posture_velocity(
     ee, jac = kin.ee_jacobian(q)
     w = singular_value_weights(jac) if weights is None else weights
     ex, ey, ez = ((target - ee) / dt).tolist()
-    pinv = pinv_matrix(jac)
-    qd_z = pinv[:, 2] * ez
-    z = qd_z.tolist()
+    pinv = pinv_matrix(jac).tolist()  # 7 rows (x, y, z)
+    z = [row[2] * ez for row in pinv]
     ratio = max(abs(d) / v for d, v in zip(z, vmax, strict=True))
     if ratio > 1.0:
-        qd_z, ez = qd_z / ratio, ez / ratio
-        z = qd_z.tolist()
+        z, ez = [d / ratio for d in z], ez / ratio
     vx, vy = w[0] * ex, w[1] * ey
-    qd_xy = pinv[:, 0] * vx + pinv[:, 1] * vy
-    s = _fit(z, qd_xy.tolist(), vmax)
-    qd_task = qd_z + s * qd_xy
+    xy = [row[0] * vx + row[1] * vy for row in pinv]
+    s = _fit(z, xy, vmax)
+    task = [a + s * b for a, b in zip(z, xy, strict=True)]
     xdot = np.array([s * vx, s * vy, ez])
-    g = _posture_gradient(q, float(np.hypot(ee[0], ee[1])), posture)
-    qd_null = g - np.dot(pinv, np.dot(jac, g))
-    s_null = _fit(qd_task.tolist(), qd_null.tolist(), vmax)
-    return ee, jac, qd_task + s_null * qd_null, xdot
+    x, y, _ = ee.tolist()
+    g = _posture_gradient(q.tolist(), math.sqrt(x * x + y * y), posture)
+    j0, j1, j2 = np.dot(jac, g).tolist()
+    null = [gi - r[0] * j0 - r[1] * j1 - r[2] * j2 for gi, r in zip(g, pinv, strict=True)]
+    s = _fit(task, null, vmax)
+    return ee, jac, np.array([a + s * b for a, b in zip(task, null, strict=True)]), xdot
 
 
 _LIMIT = IIWA14.position.tolist()
 
 
-def _posture_gradient(q: np.ndarray, radius: float, posture: PostureConfig) -> np.ndarray:
+def _posture_gradient(q: list[float], radius: float, posture: PostureConfig) -> list[float]:
     """Joint velocity [rad/s] up the posture objective (before the null-space projection)."""
-    goal = q.tolist()
+    goal = list(q)
     goal[2] = goal[4] = goal[6] = 0.0
     goal[3] = posture.elbow_angle(radius)
     g = []
     k, kl, f = posture.gain, posture.limit_gain, posture.limit_fraction
-    for x, x_goal, wi, limit in zip(q.tolist(), goal, posture.joint_weights, _LIMIT, strict=True):
+    for x, x_goal, wi, limit in zip(q, goal, posture.joint_weights, _LIMIT, strict=True):
         band = f * limit
         outside = x - band if x > band else (x + band if x < -band else 0.0)
         g.append(k * wi * (x_goal - x) - kl * outside)
-    return np.array(g)
+    return g
