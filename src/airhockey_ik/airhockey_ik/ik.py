@@ -191,8 +191,8 @@ def check_ik_mode(mode: str) -> str:
 # step, by the mallet's distance r [m] from the base axis: (r, q4). Measured on the planar
 # postures (joints 1, 3, 5, 7 at 0; joints 2 and 6 solved for the mallet point), all joints
 # within 80 % of their limits, elbow and wrist above 0.35 m: the ceiling is flat near the
-# optimum (within 3 % over +-0.15 rad) and 1.5-1.8x that of the initial posture's family
-# (joint 4 near -1.8) out to r = 1.1 m; `experiments/tools/posture_check.py` measures
+# optimum (within 3 % over +-0.15 rad) and 1.5x (r 0.55 m) to 2.5x (r 1.1 m) that of the
+# initial posture's family (joint 4 at -1.84); `experiments/tools/posture_check.py` measures
 # it again (src/airhockey_ik/README.md).
 ELBOW_TABLE: tuple[tuple[float, float], ...] = (
     (0.55, -1.25),
