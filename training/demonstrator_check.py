@@ -8,6 +8,7 @@ control steps against `--opponent`:
   python training/demonstrator_check.py --opponent hold --matches 10 --steps 3000
   python training/demonstrator_check.py --strategy aggressive --no-noise
   python training/demonstrator_check.py --top-speed    # how fast each pipeline moves the mallet
+  python training/demonstrator_check.py --ik-mode posture    # the posture IK step's pipeline
   python training/demonstrator_check.py --strategy aggressive --opponent baseline --push 0.3 \
       --push-rule bank_image=5 --push-rule behind=0.2   # the double-bank teacher
   python training/demonstrator_check.py --strategy aggressive --opponent baseline --serves 40
@@ -16,13 +17,14 @@ control steps against `--opponent`:
 Reports goals, own fouls and penalty points per match for the learner's arm and the opponent,
 and the shots from rest: episodes whose puck starts on the learner's half, by how they ended
 (goal, own foul, other). `--top-speed` instead measures the peak mallet speed each strategy's
-pipeline reaches on a step of its target, forwards, diagonally and sideways: what bounds the
-shots a demonstrator or a clone can play. `--serves N --clone POLICY` lets a trained clone
-(a policy directory) play the serves while the demonstrator labels every step beside it, as in
-DAgger, and adds how far the clone's targets are from the labels: the median distance, the share
-of steps where the clone stalls (its target within 3 cm of its own mallet while the label is
-over 10 cm away) and the share where the label itself jumps by over 10 cm from one step to the
-next (a teacher that no single-mode policy can follow). The last stdout line is one JSON object.
+pipeline reaches on a step of its target, forwards, diagonally and sideways, in each IK mode
+(`--ik-mode`, default both): what bounds the shots a demonstrator or a clone can play.
+`--serves N --clone POLICY` lets a trained clone (a policy directory) play the serves while the
+demonstrator labels every step beside it, as in DAgger, and adds how far the clone's targets are
+from the labels: the median distance, the share of steps where the clone stalls (its target
+within 3 cm of its own mallet while the label is over 10 cm away) and the share where the label
+itself jumps by over 10 cm from one step to the next (a teacher that no single-mode policy can
+follow). The last stdout line is one JSON object.
 """
 
 from __future__ import annotations

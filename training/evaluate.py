@@ -3,7 +3,8 @@
 AGENT: baseline | challenge_baseline | hold | ensemble | ensemble:<root> | balanced | aggressive |
 defensive | a policy directory (agent.json + agent.pt), e.g. <run>/policy. Writes a JSON results
 file (the per-match reports and the summary) and a PNG of the score per match; the last stdout
-line is the summary as one JSON object.
+line is the summary as one JSON object. `--ik-mode posture` puts both arms' guards on the posture
+IK step (height first, null-space posture control; default: the paper's step).
 """
 
 from __future__ import annotations
