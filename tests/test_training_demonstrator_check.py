@@ -34,15 +34,24 @@ def test_when_planner_override_names_no_planner_field_expect_exit_2_with_message
     assert "unknown PlannerConfig fields ['no_such_knob']" in capsys.readouterr().err
 
 
-def test_when_top_speed_is_asked_expect_aggressive_fastest_and_sideways_beyond_forward(capsys):
+def test_when_top_speed_is_asked_expect_aggressive_fastest_and_posture_mode_faster_forwards(
+    capsys,
+):
     # The IK's velocity scale (aggressive 1.0, balanced 0.5, defensive 0.45) bounds every move;
-    # reaching forwards needs the slow shoulder and elbow, sideways mostly the base joint.
+    # in the paper's posture reaching forwards needs the slow shoulder and elbow, sideways
+    # mostly the base joint; the posture mode straightens the elbow for forward moves.
     assert main(["--top-speed"]) == 0
     speeds = json.loads(capsys.readouterr().out.strip().splitlines()[-1])["top_speed"]
-    for move in ("forward", "diagonal", "sideways"):
-        assert speeds["aggressive"][move] > speeds["balanced"][move] > speeds["defensive"][move]
-    for row in speeds.values():
+    for mode in ("paper", "posture"):
+        rows = speeds[mode]
+        for move in ("forward", "diagonal", "sideways"):
+            assert rows["aggressive"][move] > rows["balanced"][move] > rows["defensive"][move]
+    for row in speeds["paper"].values():
         assert 0.3 < row["forward"] < row["diagonal"] < row["sideways"] < 3.5
+    assert speeds["paper"]["aggressive"]["forward"] < 1.1
+    assert speeds["posture"]["aggressive"]["forward"] >= 1.5
+    for name, row in speeds["posture"].items():
+        assert row["forward"] > 1.4 * speeds["paper"][name]["forward"]
 
 
 def test_when_aggressive_demonstrator_serves_against_hold_expect_every_serve_scored(capsys):

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import os
 import subprocess
 import sys
@@ -82,16 +81,3 @@ def test_when_evaluate_cli_gets_a_bad_ik_mode_expect_exit_2_naming_the_modes() -
     proc = subprocess.run(cmd, capture_output=True, text=True, timeout=120, env=os.environ)
     assert proc.returncode == 2
     assert "--ik-mode" in proc.stderr and "'paper', 'posture'" in proc.stderr
-
-
-@pytest.mark.slow
-def test_when_top_speed_is_measured_expect_both_modes_and_posture_faster_forwards() -> None:
-    cmd = [
-        sys.executable, str(ROOT / "training" / "demonstrator_check.py"),
-        "--top-speed", "--strategy", "aggressive",
-    ]  # fmt: skip
-    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=600, env=os.environ)
-    assert proc.returncode == 0, proc.stderr
-    speeds = json.loads(proc.stdout.strip().splitlines()[-1])["top_speed"]
-    assert speeds["paper"]["aggressive"]["forward"] < 1.1
-    assert speeds["posture"]["aggressive"]["forward"] >= 1.5
