@@ -11,6 +11,12 @@ family (joint 4 at -1.84, the paper mode's posture near home).
 
     python experiments/tools/posture_check.py [--limit-fraction 0.8 --min-height 0.35]
 
+`--jumps N` instead plays N control steps of random target jumps (a new uniform action every
+`--hold` steps, held) through the aggressive learner's whole pipeline (EMA, guard, simulated
+arm; the other arm holding, no noise) in each IK mode, and counts the simulation's constraint
+violations and the mallet's largest height error: how each mode's step holds the height when
+every move is a fast one.
+
 Last stdout line: one JSON object.
 """
 
@@ -66,13 +72,64 @@ def best_elbow(
     return best
 
 
+def jumps(steps: int, hold: int, seed: int, ik_mode: str) -> dict:
+    """Violations and height error [mm] of `steps` random target jumps (aggressive pipeline)."""
+    import dataclasses
+
+    from airhockey_description.limits import CARTESIAN
+    from airhockey_description.types import Strategy
+    from airhockey_policy.hold import HoldPolicy
+    from airhockey_training.config import NoiseConfig
+    from airhockey_training.env import EnvConfig, TrainingEnv
+
+    config = EnvConfig(
+        strategy=Strategy.AGGRESSIVE,
+        match_steps=steps + 1,
+        noise=dataclasses.replace(NoiseConfig(), enabled=False),
+        ik_mode=ik_mode,
+    )
+    env = TrainingEnv(config, lambda: ("hold", HoldPolicy()), seed=seed)
+    rng = np.random.default_rng(seed)
+    env.reset()
+    errors, outside, action = [], 0, np.zeros(2, dtype=np.float32)
+    for i in range(steps):
+        if i % hold == 0:
+            action = rng.uniform(-1.0, 1.0, 2).astype(np.float32)
+        if env.step(action).is_last:
+            env.reset()
+        z = float(env._match.ee_position(env.side)[2])
+        errors.append(abs(z - MALLET_Z))
+        outside += not CARTESIAN.ee_z_min < z < CARTESIAN.ee_z_max
+    return {
+        "violations": env.report()["arms"][env.side.value]["violations"],
+        "steps_outside_height_band": outside,
+        "height_error_max_mm": round(1e3 * max(errors), 2),
+        "height_error_p99_mm": round(1e3 * float(np.percentile(errors, 99)), 2),
+    }
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
     parser.add_argument("--limit-fraction", type=float, default=0.8)
     parser.add_argument("--min-height", type=float, default=0.35, help="m, elbow and wrist")
+    parser.add_argument("--jumps", type=int, default=0, metavar="N", help="see above")
+    parser.add_argument("--hold", type=int, default=15, help="steps each jump's target is held")
+    parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args(argv)
+    if args.jumps:
+        if args.jumps < 1 or args.hold < 1:
+            print("posture_check.py: --jumps and --hold must be >= 1", file=sys.stderr)
+            return 2
+        from airhockey_ik.ik import IK_MODES
+
+        rows = {}
+        for mode in IK_MODES:
+            rows[mode] = jumps(args.jumps, args.hold, args.seed, mode)
+            print(f"{mode:8s} {args.jumps} steps of target jumps: {rows[mode]}", flush=True)
+        print(json.dumps({"jumps": rows, "steps": args.jumps, "hold": args.hold}))
+        return 0
     if not (0.0 < args.limit_fraction <= 0.95 and args.min_height > 0.0):
         print(
             "posture_check.py: need 0 < --limit-fraction <= 0.95, --min-height > 0", file=sys.stderr
