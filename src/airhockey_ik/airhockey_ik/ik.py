@@ -156,9 +156,9 @@ def ik_velocity(
     weighting."""
     if check_ik_mode(mode) == "posture":
         vmax = (velocity_scale * IIWA14.velocity).tolist()
-        return posture_velocity(kin, q, target_xyz, vmax, dt, weights, posture or DEFAULT_POSTURE)[
-            2
-        ]
+        posture = posture or DEFAULT_POSTURE
+        _, _, qdot, _ = posture_velocity(kin, q, target_xyz, vmax, dt, weights, posture)
+        return qdot
     _, jac, xdot = task_velocity(kin, q, target_xyz, dt, weights)
     qdot = pinv_apply(jac, xdot)
     ratio = float((np.abs(qdot) * (_INV_VELOCITY / velocity_scale)).max())
@@ -316,7 +316,7 @@ def posture_velocity(
     task = [a + s * b for a, b in zip(z, xy, strict=True)]
     xdot = np.array([s * vx, s * vy, ez])
     x, y, _ = ee.tolist()
-    g = _posture_gradient(q.tolist(), math.sqrt(x * x + y * y), posture)
+    g = _posture_gradient(np.asarray(q, dtype=float).tolist(), math.hypot(x, y), posture)
     j0, j1, j2 = np.dot(jac, g).tolist()
     null = [gi - r[0] * j0 - r[1] * j1 - r[2] * j2 for gi, r in zip(g, pinv, strict=True)]
     s = _fit(task, null, vmax)
