@@ -3,7 +3,8 @@
 AGENT: baseline | challenge_baseline | hold | ensemble | ensemble:<root> | balanced | aggressive |
 defensive | a policy directory (agent.json + agent.pt), e.g. <run>/policy. Writes a JSON results
 file (the per-match reports and the summary) and a PNG of the score per match; the last stdout
-line is the summary as one JSON object.
+line is the summary as one JSON object. `--ik-mode posture` puts both arms' guards on the posture
+IK step (height first, null-space posture control; default: the paper's step).
 """
 
 from __future__ import annotations
@@ -15,6 +16,7 @@ import time
 from pathlib import Path
 
 from airhockey_description.files import atomic_write_text
+from airhockey_ik.ik import IK_MODES
 from airhockey_training.evaluation import argument_error, evaluate, plot_scores
 from airhockey_training.workers import default_workers
 
@@ -46,6 +48,13 @@ def main(argv: list[str] | None = None) -> int:
         "of taking the policy's mode",
     )
     parser.add_argument(
+        "--ik-mode",
+        choices=IK_MODES,
+        default="paper",
+        help="both arms' IK step: paper (the paper's) or posture (height first, null-space "
+        "posture control for a faster forward mallet)",
+    )
+    parser.add_argument(
         "--output", type=Path, help="results JSON (default runs/eval/<left>_vs_<right>.json)"
     )
     args = parser.parse_args(argv)
@@ -66,6 +75,7 @@ def main(argv: list[str] | None = None) -> int:
         args.workers,
         enforce_compute_time=not args.no_compute_limit,
         sample=args.sample,
+        ik_mode=args.ik_mode,
     )
     summary["wall_s"] = round(time.perf_counter() - start, 2)
     summary["results"] = str(output)
