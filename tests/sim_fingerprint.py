@@ -1,7 +1,8 @@
 """Bit-level fingerprint of seeded MatchEnv runs: the reference that speed work on the simulation
 must reproduce exactly (same hash before and after a change, on the same machine and wheels).
 
-Scenarios cover the fast affine path, limiter clipping, cubic and exact control, observation
+Scenarios cover the fast affine path, limiter clipping, cubic and exact control, both arm
+trackings (the challenge's, the default, and "ideal"), observation
 noise (incl. latency and tracking loss), disturbances with rule resets (goals, stuck, out of
 bounds, fouls), held / invalid / late commands, and the IK + guard closed loop. Every step's
 observations, events, true puck state, game status and the raw MuJoCo state are hashed, then the
@@ -150,6 +151,8 @@ def _scenarios(steps: int) -> dict[str, tuple[MatchConfig, Policy, int, dict]]:
         "q_linear": (_noisy(steps, interpolation="q_linear"), _scripted, short, {}),
         "cubic": (_noisy(steps, interpolation="cubic"), _scripted, short, {}),
         "exact": (_noisy(steps, control="exact"), _scripted, short, {}),
+        # the previous arm tracking (full-model feed-forward, true velocity damped)
+        "ideal": (_noisy(steps, tracking="ideal"), _scripted, steps, {}),
         "bare": (MatchConfig(rules_enabled=False, monitor_enabled=False), _scripted, short, {}),
     }
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import mujoco
 import numpy as np
 import pytest
 from airhockey_description.frames import Side
@@ -15,6 +16,7 @@ from airhockey_sim_bridge.sim.control import (
     interpolate,
 )
 from airhockey_sim_bridge.sim.match import VELOCITY_FILTER, MatchConfig, MatchEnv
+from airhockey_sim_bridge.sim.scene import MALLET_BODY, build_feedforward_model, build_model
 
 RNG_SEED = 7
 
@@ -99,11 +101,51 @@ def test_when_tracking_a_moving_target_expect_fast_control_to_match_the_exact_re
 def test_when_no_command_arrives_expect_the_arm_to_hold_its_position():
     env = MatchEnv(MatchConfig(rules_enabled=False), seed=0)
     start = {s: env.ee_position(s) for s in Side}
-    for _ in range(100):
+    for _ in range(50):
+        env.step({})
+    settled = {s: env.ee_position(s) for s in Side}
+    for _ in range(50):
         result = env.step({})
     for side in Side:
         assert result.events.held[side]
-        assert np.linalg.norm(env.ee_position(side) - start[side]) < 1e-3
+        assert np.linalg.norm(env.ee_position(side) - settled[side]) < 1e-4  # no drift
+        assert np.linalg.norm(env.ee_position(side) - start[side]) < 4e-3  # the mallet's sag
+
+
+@pytest.mark.parametrize("tracking, sag_mm", [("challenge", 2.32), ("ideal", 0.0)])
+def test_when_an_arm_holds_at_home_expect_the_mallet_to_sag_by_the_pinned_amount(tracking, sag_mm):
+    # The challenge's feed-forward leaves the mallet out: the PD carries its weight with a
+    # static error of Kp^-1 J^T m g: settled (4 s), 2.32 mm down at home, 1.8 mm short in x.
+    env = MatchEnv(MatchConfig(rules_enabled=False, tracking=tracking), seed=0)
+    for _ in range(200):
+        env.step({s: ArmCommand(env.initial_q, np.zeros(7)) for s in Side})
+    for side in Side:
+        sag = 1e3 * (0.1645 - env.ee_position(side)[2])
+        assert sag == pytest.approx(sag_mm, abs=0.01)
+
+
+def test_when_the_feedforward_model_is_built_expect_the_arms_without_their_mallets():
+    scene, ff = build_model(), build_feedforward_model()
+    mallets = [b for b in range(scene.nbody) if scene.body(b).name.endswith("/" + MALLET_BODY)]
+    mallet_mass = float(scene.body_mass[mallets].sum())
+    assert len(mallets) == 2 and mallet_mass == pytest.approx(2 * 0.283)
+    puck = scene.body_mass[scene.body("puck").id]
+    arms = scene.body_mass.sum() - puck - scene.body_mass[0]
+    table = sum(scene.body_mass[b] for b in range(1, scene.nbody) if "/" not in scene.body(b).name)
+    assert ff.body_mass.sum() == pytest.approx(arms - (table - puck) - mallet_mass)
+    # same gravity torques as the scene's arms less exactly the mallets' J^T m g
+    env = MatchEnv(MatchConfig(rules_enabled=False), seed=0)
+    m, d = env.model, env.data
+    mujoco.mj_forward(m, d)
+    q, qd = env._q_view.copy(), np.zeros((2, 7))
+    _, bias = env._feedforward_terms(q, qd)
+    jac = np.zeros((3, m.nv))
+    mallet_gravity = np.zeros(m.nv)
+    for b in mallets:
+        mujoco.mj_jacBodyCom(m, d, jac, None, b)
+        mallet_gravity += jac.T @ (m.body_mass[b] * -m.opt.gravity)
+    dofs = np.concatenate([env.arm[s].dof for s in Side])
+    np.testing.assert_allclose(bias, (d.qfrc_bias - mallet_gravity)[dofs], atol=1e-3)
 
 
 def test_when_command_is_late_expect_previous_position_with_zero_velocity():
@@ -139,8 +181,8 @@ def test_when_command_is_malformed_expect_hold_and_count(bad):
     assert np.all(np.isfinite(env.data.qpos))
 
 
-def test_when_joints_move_expect_reported_velocity_to_be_the_filtered_velocity():
-    env = MatchEnv(MatchConfig(rules_enabled=False), seed=0)
+def test_when_tracking_ideal_expect_reported_velocity_filtered_once_per_control_step():
+    env = MatchEnv(MatchConfig(rules_enabled=False, tracking="ideal"), seed=0)
     dofs = env.arm[Side.RIGHT].dof
     filtered = np.zeros(7)
     for k in range(20):
@@ -149,6 +191,57 @@ def test_when_joints_move_expect_reported_velocity_to_be_the_filtered_velocity()
         filtered = VELOCITY_FILTER * env.data.qvel[dofs] + (1 - VELOCITY_FILTER) * filtered
         np.testing.assert_allclose(result.observations[Side.RIGHT].joint_velocities, filtered)
     assert np.abs(filtered).max() > 0.1
+
+
+@pytest.mark.parametrize("control", ["fast", "exact"])
+def test_when_joints_accelerate_expect_reported_velocity_to_be_the_per_substep_filter_lagging(
+    control, monkeypatch
+):
+    env = MatchEnv(MatchConfig(rules_enabled=False, control=control), seed=0)
+    dofs = env.arm[Side.LEFT].dof
+    true = []
+    step, step2 = mujoco.mj_step, mujoco.mj_step2
+
+    def record(step_function):
+        def wrapped(m, d, *args):
+            step_function(m, d, *args)
+            true.append(d.qvel[dofs].copy())
+
+        return wrapped
+
+    monkeypatch.setattr(mujoco, "mj_step", record(step))
+    monkeypatch.setattr(mujoco, "mj_step2", record(step2))
+    filtered = np.zeros(7)
+    q = env.initial_q.copy()
+    for k in range(1, 6):
+        q = q + 0.004 * k  # accelerating
+        result = env.step({Side.LEFT: ArmCommand(q, np.full(7, 0.2 * k)), Side.RIGHT: None})
+        assert len(true) == 20 * k
+        for qd in true[-20:]:
+            filtered = VELOCITY_FILTER * qd + (1 - VELOCITY_FILTER) * filtered
+        reported = result.observations[Side.LEFT].joint_velocities
+        np.testing.assert_allclose(reported, filtered, rtol=1e-9, atol=1e-12)
+    assert np.all(reported[:4] < true[-1][:4])  # it lags the accelerating joints
+
+
+def test_when_a_joint_starts_from_rest_expect_the_filtered_damping_to_overshoot_its_velocity():
+    # The PD damps a velocity that lags by 2.65 ms: starting from rest, joint 2 overshoots
+    # the commanded speed; with the true velocity damped it stays near the command.
+    peaks = {}
+    for tracking in ("challenge", "ideal"):
+        env = MatchEnv(MatchConfig(rules_enabled=False, tracking=tracking), seed=0)
+        q, speed, true = env.initial_q.copy(), 0.0, []
+        for _ in range(15):
+            speed = min(speed + 0.02 * IIWA14.acceleration[1], 0.6 * IIWA14.velocity[1])
+            q = q.copy()
+            q[1] += speed * 0.02
+            qd = np.zeros(7)
+            qd[1] = speed
+            env.step({Side.LEFT: ArmCommand(q, qd), Side.RIGHT: None})
+            true.append(env.data.qvel[env.arm[Side.LEFT].dof[1]] - speed)
+        peaks[tracking] = max(true)
+    assert peaks["challenge"] > peaks["ideal"] + 0.01
+    assert peaks["challenge"] > 0.1
 
 
 @pytest.mark.parametrize("mode", [Interpolation.LINEAR, Interpolation.Q_LINEAR])

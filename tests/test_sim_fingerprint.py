@@ -7,6 +7,9 @@ the physics itself changes them all, since every scenario has damped joints. Flo
 results depend on the numeric libraries and the CPU's kernels, so the pin is only compared in the
 environment it was recorded in; elsewhere the replay test still checks that the same seed gives
 the same digests twice in one process.
+
+"ideal" (MatchConfig(tracking="ideal")) is pinned to the digest noisy_scripted had before the
+challenge's arm tracking became the default: the ideal tracking is that controller, bit for bit.
 """
 
 from __future__ import annotations
@@ -29,14 +32,15 @@ RECORDED_IN = {
     "cpu": "AMD EPYC",
 }
 PINNED = {
-    "noisy_scripted": "fc5f17b623fd0e798bb612427fb83ef55e0cc8abe7eef793e0bc0a7631ba86da",
-    "noisy_hold": "46e528bc8bf8fd885255b39f858aa7c28915c712b79d267619d87aedb2c594a5",
-    "plain_hold": "1bd35fe5ab79e93a2bb779ab84049c94e6da51b23f57f58dd1e56c35c85f1c25",
-    "q_linear": "db0e09ac59dab9377ad0cf1fc3b1e7294f91d24e29fbee09104e4b8357831ed8",
-    "cubic": "ab96b291ad04bb5e61104ddf706c0b36d8ad327d97d9edeb3f2fe70cd7d1a557",
-    "exact": "b1e39177c7e90493e37612d3869bffd4541a9aafdad259dd1384f74d075aa2b6",
-    "bare": "8e8959f3fd9698428f3dee3fdae6210a368b3f7415393ba12acae6d9631d6035",
-    "ik_track": "67ef203b8be14133c068a78a5143bb08261e50488355499ac0fa963252378ba0",
+    "noisy_scripted": "89245cf6c4a000f0516954810732bc3c10344c1c50bfcb7a3d3f1e4fe935a7d9",
+    "noisy_hold": "d934616fc4b2d8c52493a2dbcc8ea264f92115142d8bd0666d8f34b5fa3ffd80",
+    "plain_hold": "37123961b748b8dda3fcab73bcc275ac84b1145df06ef53e3ee0b5234a17fdd4",
+    "q_linear": "24ddd49356a5227a4afdae8fa68bd44fdfea1ddbc41aef2180ffb2ad094e8d58",
+    "cubic": "0b36a63abfffb265157e80e5bf0217eaa2ee51663f992bee8b06ee16f37b157e",
+    "exact": "4681eed56dd1f55bb9ba634ee878b05a6bec548864965cac1d87975e63672925",
+    "ideal": "fc5f17b623fd0e798bb612427fb83ef55e0cc8abe7eef793e0bc0a7631ba86da",
+    "bare": "8785feed0d7175c6358a18ffdf83adbcf1b723d013313a9ab85de4459f6b433c",
+    "ik_track": "1426cdd4d49a1a4be364ae7b8f6fdc2214a77bad14d8ee4e6d2f2078ff2271bf",
 }
 
 

@@ -4,11 +4,24 @@ One `step` is one 20 ms control cycle: both arms' [q, qdot] commands are interpo
 physics substeps of 1 ms, limited, turned into PD + feed-forward torques (control.py) and
 simulated; then the rules, the constraint monitor and each arm's observation are updated.
 
-Speed: for the affine interpolations ("linear", "q_linear") without limiter clipping the 20
-substeps are a single `mj_step(nstep=20)` call (the integrator actuators ramp their set points
-in C). Cubic interpolation or a clipped cycle steps substep by substep from Python with exact
-per-substep set points. `MatchConfig(control="exact")` recomputes the challenge's torque from
-the state at every substep: the reference the fast path is tested against. Around mj_step (about
+Arm tracking (`MatchConfig.tracking`) is the challenge's by default, with its two flaws, so
+that an agent meets here the tracking errors it will meet there:
+- the feed-forward (M qdd + bias) comes from an arm model without the mallet body
+  (scene.build_feedforward_model), so the PD alone holds the mallet's weight and it sags;
+- the PD damps the per-substep filtered joint velocity (control.VELOCITY_FILTER), not the
+  true one, and that filter state is the reported joint velocity.
+The damping term is therefore moved out of the actuators (their velocity gain is zeroed) into
+the activation, rewritten before each substep from the filter state: 20 `mj_step` calls per
+cycle with four small numpy calls between them. "ideal" is the full-model feed-forward with
+the true velocity damped (the actuators' own Kd) and the velocity filter applied once per
+control step to the reported velocity.
+
+Speed ("ideal"): for the affine interpolations ("linear", "q_linear") without limiter clipping
+the 20 substeps are a single `mj_step(nstep=20)` call (the integrator actuators ramp their set
+points in C). Cubic interpolation or a clipped cycle steps substep by substep from Python with
+exact per-substep set points. `MatchConfig(control="exact")` recomputes the challenge's torque
+from the state at every substep (with either tracking): the reference the fast path is tested
+against. Around mj_step (about
 two thirds of a step) the Python per step is kept small: MjData views and flat gathers cached at
 construction, few numpy calls on small arrays, plain floats where numpy's per-call cost would
 dominate. Any such change must keep seeded runs bit-identical: tests/test_sim_fingerprint.py.
@@ -27,6 +40,7 @@ from airhockey_description.limits import IIWA14, N_JOINTS, Q0
 from airhockey_description.types import ArmCommand, ArmObservation
 
 from .control import (
+    VELOCITY_FILTER,
     AffineCycle,
     Interpolation,
     JointLimiter,
@@ -45,15 +59,17 @@ from .scene import (
     KP,
     MALLET_KD,
     MALLET_KP,
+    PHYSICS_DT,
     SUBSTEPS,
     SceneOptions,
     arm_indices,
+    build_feedforward_model,
     build_model,
+    prefix,
     puck_indices,
 )
 
 EE_HOME = np.array([0.65, 0.0, 0.1645])  # robot frame
-VELOCITY_FILTER = 0.274  # qd_f = a qd + (1 - a) qd_f_prev per control step
 PUCK_HEIGHT = TABLE.puck_half_height  # world z of the puck centre
 
 SIDES = (Side.LEFT, Side.RIGHT)  # order of the stacked 14-joint vectors
@@ -63,6 +79,8 @@ _TORQUE14 = np.tile(IIWA14.torque, 2)
 _ZERO7 = np.zeros(N_JOINTS)
 _ZERO7.setflags(write=False)
 _MALLET_LEAD = MALLET_KD / MALLET_KP  # s: the velocity reference's share of the mallet set point
+_SUBSTEP_TIMES = (np.arange(SUBSTEPS) * PHYSICS_DT)[:, None]  # (20, 1) activation ramp times
+TRACKING = ("challenge", "ideal")
 
 
 @dataclass
@@ -81,6 +99,9 @@ class MatchConfig:
     monitor_enabled: bool = True
     record: bool = False  # keep every step's qpos (for render.py)
     control: str = "fast"  # "fast" (cycle-level feed-forward) or "exact" (per-substep reference)
+    # "challenge": its feed-forward without the mallet and PD on the per-substep filtered
+    # velocity (the mallet sags, joints overshoot from rest); "ideal": full model, true velocity
+    tracking: str = "challenge"
 
 
 @dataclass
@@ -148,13 +169,18 @@ class MatchEnv:
         self.interpolation = Interpolation(self.config.interpolation)
         if self.config.control not in ("fast", "exact"):
             raise ValueError(f"control must be 'fast' or 'exact', not {self.config.control!r}")
+        if self.config.tracking not in TRACKING:
+            raise ValueError(f"tracking must be one of {TRACKING}, not {self.config.tracking!r}")
         self._exact = self.config.control == "exact"
-        self._affine = self.interpolation.affine and not self._exact  # one mj_step per cycle
+        self._challenge = self.config.tracking == "challenge"
+        self._affine = self.interpolation.affine and not self._exact  # closed-form ramp
         self.model = build_model(self.config.scene)
         self.data = mujoco.MjData(self.model)
         self.arm = {side: arm_indices(self.model, side) for side in Side}
         self.puck = puck_indices(self.model)
         self._index_model()
+        if self._challenge:
+            self._index_feedforward()
         self.rules = Rules(self.config.rules)
         self.initial_q = self._refine_home(Q0)
         self.trajectory: list[np.ndarray] = []
@@ -231,6 +257,33 @@ class MatchEnv:
         self._base_list = [f.translation.tolist() for f in frames]
         self._yaw = [f.yaw for f in frames]
 
+    def _index_feedforward(self) -> None:
+        """The challenge's feed-forward model (no mallet) and the filtered-damping buffers."""
+        ff = self._ff_model = build_feedforward_model()
+        names = [prefix(s) + f"joint{j + 1}" for s in SIDES for j in range(N_JOINTS)]
+        if ff.nv != 2 * N_JOINTS or [ff.joint(i).name for i in range(ff.nv)] != names:
+            raise RuntimeError("unexpected joint layout in the feed-forward model")
+        self._ff_data = mujoco.MjData(ff)
+        self._ff_mass = np.zeros((ff.nv, ff.nv))
+        self._ff_q = self._ff_data.qpos.reshape(2, N_JOINTS)
+        self._ff_qd = self._ff_data.qvel.reshape(2, N_JOINTS)
+        # The actuators damp nothing themselves: the activation carries -Kd/Kp qd_f instead.
+        self.model.actuator_biasprm[self._act14, 2] = 0.0
+        # filter state scaled by Kd/Kp (the activation's damping share), and its gains
+        self._kd_over_kp = (_KD14 / _KP14).reshape(2, N_JOINTS)
+        self._damping = np.zeros((2, N_JOINTS))
+        self._damping_flat = self._damping.reshape(-1)
+        self._damping_gain = VELOCITY_FILTER * self._kd_over_kp
+        self._work = np.zeros((2, N_JOINTS))
+
+    def _feedforward_terms(self, q: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """M (14, 14) and bias (14,) of the mallet-less arms at joint state (q, qd), (2, 7) each."""
+        self._ff_q[:] = q
+        self._ff_qd[:] = qd
+        mujoco.mj_forward(self._ff_model, self._ff_data)
+        mujoco.mj_fullM(self._ff_model, self._ff_data, self._ff_mass)
+        return self._ff_mass, self._ff_data.qfrc_bias
+
     def _refine_home(self, q: np.ndarray) -> np.ndarray:
         """q0 refined (damped least squares on the ee site) to put the ee at EE_HOME."""
         m, d = self.model, mujoco.MjData(self.model)
@@ -302,6 +355,8 @@ class MatchEnv:
         self._mallet_target = target
         self._set_qd[:] = 0.0
         self._qd_f[:] = 0.0
+        if self._challenge:
+            self._damping[:] = 0.0
         self._place_puck(puck_position, puck_velocity, start_side)
         mujoco.mj_forward(m, d)
         self.trajectory = [d.qpos.copy()] if self.config.record else []
@@ -394,9 +449,12 @@ class MatchEnv:
             q_cmd[i * N_JOINTS : (i + 1) * N_JOINTS] = q
             qd_cmd[i * N_JOINTS : (i + 1) * N_JOINTS] = qd
         events = StepEvents(held=held)
-        mujoco.mj_fullM(m, d, self._mass)
-        mass = self._mass_flat[self._mass_ix14]  # (14, 14)
-        bias = self._bias_all[self._dof14]
+        if self._challenge:
+            mass, bias = self._feedforward_terms(self._q_view, self._qd_f)
+        else:
+            mujoco.mj_fullM(m, d, self._mass)
+            mass = self._mass_flat[self._mass_ix14]  # (14, 14)
+            bias = self._bias_all[self._dof14]
         set_q, set_qd = self._set_q, self._set_qd
         mode = self.interpolation
         ramp = None
@@ -417,17 +475,42 @@ class MatchEnv:
         self._ramp_mallets()
         if self.config.disturbance.impulse_probability > 0:
             self._disturb()
-        if ramp is not None:
+        if self._exact:
+            self._substeps_exact(q, qd, np.broadcast_to(qdd, q.shape))
+        elif not self._challenge and ramp is not None:
             self._act_arm[:] = ramp[0]
             self._ctrl_arm[:] = ramp[1]
             mujoco.mj_step(m, d, SUBSTEPS)
-        elif self._exact:
-            self._substeps_exact(q, qd, np.broadcast_to(qdd, q.shape))
         else:
-            self._substeps_table(activations(q, qd, qdd, mass, bias, _KP14, _KD14))
+            if ramp is not None:
+                act = ramp[0] + _SUBSTEP_TIMES * ramp[1]
+            else:
+                act = activations(q, qd, qdd, mass, bias, _KP14, _KD14)
+            if self._challenge:
+                self._substeps_filtered(act)
+            else:
+                self._substeps_table(act)
         mujoco.mj_kinematics(m, d)
+        if not self._challenge:
+            self._qd_f = self._filter_gain * self._qd_view + self._filter_keep * self._qd_f
         self.step_count += 1
         return self._after_physics(events, times)
+
+    def _substeps_filtered(self, act: np.ndarray) -> None:
+        """The 20 substeps with the PD damping the filtered velocity: before each, the
+        activation rows `act` (20, 14) less Kd/Kp qd_f; after each, the filter update (on its
+        Kd/Kp-scaled state, one multiply fewer per substep)."""
+        m, d = self.model, self.data
+        arm, qd, state, flat = self._act_arm, self._qd_view, self._damping, self._damping_flat
+        gain, keep, work = self._damping_gain, self._filter_keep, self._work
+        self._ctrl_arm[:] = 0.0
+        for row in act:
+            np.subtract(row, flat, out=arm)
+            mujoco.mj_step(m, d)
+            np.multiply(qd, gain, out=work)
+            np.multiply(state, keep, out=state)
+            np.add(state, work, out=state)
+        self._qd_f = state / self._kd_over_kp
 
     def _substeps_table(self, act: np.ndarray) -> None:
         d = self.data
@@ -437,27 +520,35 @@ class MatchEnv:
             mujoco.mj_step(self.model, d)
 
     def _substeps_exact(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> None:
-        """Reference controller: the challenge's torque recomputed from the state every substep."""
+        """Reference controller: the challenge's torque recomputed from the state every substep
+        (with "challenge" tracking: from the mallet-less model and the filtered velocity, the
+        filter updated after every substep, as the challenge's env does)."""
         m, d = self.model, self.data
         d.ctrl[self._act14] = 0.0
+        qd_f = self._qd_f.reshape(-1).copy()
         for i in range(SUBSTEPS):
             mujoco.mj_step1(m, d)
-            mujoco.mj_fullM(m, d, self._mass)
             q_now, qd_now = d.qpos[self._qpos14], d.qvel[self._dof14]
+            if self._challenge:
+                mass, bias = self._feedforward_terms(q_now.reshape(2, -1), qd_f.reshape(2, -1))
+                qd_damped = qd_f
+            else:
+                mujoco.mj_fullM(m, d, self._mass)
+                mass, bias = self._mass[self._ix14], d.qfrc_bias[self._dof14]
+                qd_damped = qd_now
             tau = pd_torque(
-                q[i],
-                qd[i],
-                qdd[i],
-                q_now,
-                qd_now,
-                self._mass[self._ix14],
-                d.qfrc_bias[self._dof14],
-                _KP14,
-                _KD14,
-                _TORQUE14,
+                q[i], qd[i], qdd[i], q_now, qd_damped, mass, bias, _KP14, _KD14, _TORQUE14
             )
-            d.act[self._act14] = (tau + _KP14 * q_now + _KD14 * qd_now) / _KP14
+            if self._challenge:  # the actuators' bias is -Kp q only
+                d.act[self._act14] = (tau + _KP14 * q_now) / _KP14
+            else:
+                d.act[self._act14] = (tau + _KP14 * q_now + _KD14 * qd_now) / _KP14
             mujoco.mj_step2(m, d)
+            if self._challenge:
+                qd_f = VELOCITY_FILTER * d.qvel[self._dof14] + (1 - VELOCITY_FILTER) * qd_f
+        if self._challenge:
+            self._qd_f = qd_f.reshape(2, N_JOINTS)
+            self._damping[:] = self._qd_f * self._kd_over_kp
 
     def _ramp_mallets(self) -> None:
         """Mallet PD set points: the flat angles now, ramped (and fed forward as a velocity
@@ -485,7 +576,6 @@ class MatchEnv:
 
     def _after_physics(self, events: StepEvents, times: dict[Side, float]) -> StepResult:
         d = self.data
-        self._qd_f = self._filter_gain * self._qd_view + self._filter_keep * self._qd_f
         ee_world = [row.tolist() for row in self._ee_rows]
         if self.config.monitor_enabled:
             flat, index = self._link_z

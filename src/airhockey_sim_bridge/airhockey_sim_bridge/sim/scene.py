@@ -45,6 +45,7 @@ KD = np.array([60.0, 80.0, 60.0, 30.0, 10.0, 1.0, 0.5])
 MALLET_KP = 4.0
 MALLET_KD = 0.31
 MALLET_JOINTS = ("mallet_joint_x", "mallet_joint_y")
+MALLET_BODY = "mallet"  # the mallet below the universal joint (its mass: iiwa14.xml)
 
 MALLET_CONTYPE = 4  # collides with the puck (conaffinity 5) only
 MALLET_CONAFFINITY = 0
@@ -170,6 +171,32 @@ def _use_explicit_pairs(spec: mujoco.MjSpec) -> None:
 
 def build_model(options: SceneOptions | None = None) -> mujoco.MjModel:
     return build_spec(options).compile()
+
+
+def build_feedforward_model() -> mujoco.MjModel:
+    """Both arms without their mallet bodies: the inverse-dynamics model of the challenge's
+    feed-forward.
+
+    The challenge's position controller takes M and the bias (gravity + Coriolis) for its
+    feed-forward from a separate arm-only model (its iiwa_only.xml) that ends at the universal
+    joint: the 0.283 kg mallet below it is missing, so the PD alone carries the mallet's weight
+    and the mallet sags a few mm below its commanded height. Same arms and base frames as
+    build_spec, so its 14 dofs are both arms' joints in SIDES order; no geoms, no constraints
+    (only M and qfrc_bias are read from it).
+    """
+    spec = mujoco.MjSpec()
+    spec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONSTRAINT
+    for side in Side:
+        arm = mujoco.MjSpec.from_file(str(ARM_MJCF))
+        arm.delete(arm.body(MALLET_BODY))
+        for geom in list(arm.geoms):
+            arm.delete(geom)
+        for actuator in list(arm.actuators):
+            arm.delete(actuator)
+        frame = BASE_FRAMES[side]
+        attach = spec.worldbody.add_frame(pos=frame.translation, quat=frame.quat_wxyz)
+        attach.attach_body(arm.body("base"), prefix(side), "")
+    return spec.compile()
 
 
 @dataclass(frozen=True)
