@@ -13,6 +13,9 @@ Cases (each on a fresh MatchEnv, same seed):
 - hold_no_friction: as `hold` with the joints' frictionloss off (SceneOptions(joint_friction=False))
 - track_cubic: as `track` with cubic (order 3) interpolation (substeps stepped from Python)
 - hold_exact: as `hold` with the per-substep reference controller (control="exact")
+- hold_ideal, track_ideal: as `hold`, `track` with the ideal arm tracking (tracking="ideal":
+  full-model feed-forward, true velocity damped, one mj_step(nstep=20) per affine cycle); the
+  other cases run the challenge's tracking (the default), 20 mj_step calls per cycle
 
 Rates are given per wall-clock second and per CPU second of this process (the machine's two
 cores are shared, so the CPU rate is the steadier figure).
@@ -70,6 +73,8 @@ CASES = {
     "hold_no_friction": (dict(scene=SceneOptions(joint_friction=False)), _hold),
     "track_cubic": (dict(interpolation="cubic"), _track),
     "hold_exact": (dict(control="exact"), _hold),
+    "hold_ideal": (dict(tracking="ideal"), _hold),
+    "track_ideal": (dict(tracking="ideal"), _track),
 }
 
 

@@ -32,15 +32,15 @@ RECORDED_IN = {
     "cpu": "AMD EPYC",
 }
 PINNED = {
-    "noisy_scripted": "89245cf6c4a000f0516954810732bc3c10344c1c50bfcb7a3d3f1e4fe935a7d9",
-    "noisy_hold": "d934616fc4b2d8c52493a2dbcc8ea264f92115142d8bd0666d8f34b5fa3ffd80",
-    "plain_hold": "37123961b748b8dda3fcab73bcc275ac84b1145df06ef53e3ee0b5234a17fdd4",
-    "q_linear": "24ddd49356a5227a4afdae8fa68bd44fdfea1ddbc41aef2180ffb2ad094e8d58",
-    "cubic": "0b36a63abfffb265157e80e5bf0217eaa2ee51663f992bee8b06ee16f37b157e",
-    "exact": "4681eed56dd1f55bb9ba634ee878b05a6bec548864965cac1d87975e63672925",
+    "noisy_scripted": "39568e0c140b70db948ff31fff9102de456fd671a420cac49e24c24f3418a721",
+    "noisy_hold": "1393857766c6063df1d3c7c4011b77b82e2b170ef544464d125cf9ac9cdfc7c3",
+    "plain_hold": "c538ad14b7559d5b841db6233f0dfa1b1370e3b4af3eb2692782fe79e7ec351f",
+    "q_linear": "236658ecb54d021ecf24108b7d75e9b60c8ca3a91ef01c42cd4a54b062440c57",
+    "cubic": "6489ddd2c3db37cb88ab8534bb1652638defb123037177a8602db91e0a2774cf",
+    "exact": "c93271f3a9e44598b10f0aafcba6a36ca72a7d98baa140fb4976cee78e44f11e",
     "ideal": "fc5f17b623fd0e798bb612427fb83ef55e0cc8abe7eef793e0bc0a7631ba86da",
-    "bare": "8785feed0d7175c6358a18ffdf83adbcf1b723d013313a9ab85de4459f6b433c",
-    "ik_track": "1426cdd4d49a1a4be364ae7b8f6fdc2214a77bad14d8ee4e6d2f2078ff2271bf",
+    "bare": "7875da33fcd40e0d59a97547e474fabe0c6455f0e350e9e80b1d0e0a325eeabc",
+    "ik_track": "1ed9a4957d1d55f7f62444ead345702c1b8a8ceedccb573afe8e541d23bcd908",
 }
 
 

@@ -157,7 +157,8 @@ def test_when_command_is_far_away_expect_torques_within_limits():
     far = env.initial_q + np.array([1.0, 0.6, -1.0, 0.8, 1.0, -0.8, 1.5])
     for _ in range(30):
         env.step({s: ArmCommand(far, IIWA14.velocity.copy()) for s in Side})
-        force = env.data.actuator_force[:14].reshape(2, 7)
+        dofs = np.concatenate([env.arm[s].dof for s in Side])
+        force = env.data.qfrc_actuator[dofs].reshape(2, 7)  # the total on each joint
         assert np.all(np.abs(force) <= IIWA14.torque + 1e-9)
 
 

@@ -24,18 +24,6 @@ from .scene import PHYSICS_DT, SUBSTEPS
 
 LIMITER_K = 20.0
 
-VELOCITY_FILTER = 0.274
-"""Gain a of the challenge's joint-velocity filter, qd_f = a qd + (1 - a) qd_f_prev, applied
-after every 1 ms physics substep (the challenge's iiwa envs, `filter_ratio` in
-air_hockey_challenge/environments/iiwas/env_single.py and env_double.py, update it in
-`_create_observation`, which mushroom-rl's MuJoCo env calls after each substep). Its state is
-both the joint velocity the env reports and the velocity the PD damps (the controller reads q
-and qd from that observation), so it matters twice: the damping acts on a velocity that lags
-the true one by (1 - a) / a = 2.65 substeps (2.65 ms), which lets joints overshoot their
-velocity when they start from rest, and the constraint on the reported velocity sees the
-filtered value. The discrete form is kept (not a continuous low-pass) because it is what the
-challenge computes."""
-
 
 class Interpolation(Enum):
     LINEAR = "linear"  # challenge order -1: q and qdot each linear (the paper's choice)

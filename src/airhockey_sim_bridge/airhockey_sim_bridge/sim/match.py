@@ -10,11 +10,11 @@ that an agent meets here the tracking errors it will meet there:
   (scene.build_feedforward_model), so the PD alone holds the mallet's weight and it sags;
 - the PD damps the per-substep filtered joint velocity (control.VELOCITY_FILTER), not the
   true one, and that filter state is the reported joint velocity.
-The damping term is therefore moved out of the actuators (their velocity gain is zeroed) into
-the activation, rewritten before each substep from the filter state: 20 `mj_step` calls per
-cycle with four small numpy calls between them. "ideal" is the full-model feed-forward with
-the true velocity damped (the actuators' own Kd) and the velocity filter applied once per
-control step to the reported velocity.
+The filter runs inside MuJoCo (scene.py: one filter-dynamics damping actuator per joint); the
+step loop only copies qvel into their ctrl before each substep, so a cycle is 20 `mj_step`
+calls with one small numpy call between them. "ideal" is the full-model feed-forward with the
+true velocity damped (the actuators' own Kd) and the velocity filter applied once per control
+step to the reported velocity.
 
 Speed ("ideal"): for the affine interpolations ("linear", "q_linear") without limiter clipping
 the 20 substeps are a single `mj_step(nstep=20)` call (the integrator actuators ramp their set
@@ -40,7 +40,6 @@ from airhockey_description.limits import IIWA14, N_JOINTS, Q0
 from airhockey_description.types import ArmCommand, ArmObservation
 
 from .control import (
-    VELOCITY_FILTER,
     AffineCycle,
     Interpolation,
     JointLimiter,
@@ -59,8 +58,9 @@ from .scene import (
     KP,
     MALLET_KD,
     MALLET_KP,
-    PHYSICS_DT,
     SUBSTEPS,
+    TRACKING,
+    VELOCITY_FILTER,
     SceneOptions,
     arm_indices,
     build_feedforward_model,
@@ -79,8 +79,6 @@ _TORQUE14 = np.tile(IIWA14.torque, 2)
 _ZERO7 = np.zeros(N_JOINTS)
 _ZERO7.setflags(write=False)
 _MALLET_LEAD = MALLET_KD / MALLET_KP  # s: the velocity reference's share of the mallet set point
-_SUBSTEP_TIMES = (np.arange(SUBSTEPS) * PHYSICS_DT)[:, None]  # (20, 1) activation ramp times
-TRACKING = ("challenge", "ideal")
 
 
 @dataclass
@@ -174,7 +172,7 @@ class MatchEnv:
         self._exact = self.config.control == "exact"
         self._challenge = self.config.tracking == "challenge"
         self._affine = self.interpolation.affine and not self._exact  # closed-form ramp
-        self.model = build_model(self.config.scene)
+        self.model = build_model(self.config.scene, self.config.tracking)
         self.data = mujoco.MjData(self.model)
         self.arm = {side: arm_indices(self.model, side) for side in Side}
         self.puck = puck_indices(self.model)
@@ -267,14 +265,11 @@ class MatchEnv:
         self._ff_mass = np.zeros((ff.nv, ff.nv))
         self._ff_q = self._ff_data.qpos.reshape(2, N_JOINTS)
         self._ff_qd = self._ff_data.qvel.reshape(2, N_JOINTS)
-        # The actuators damp nothing themselves: the activation carries -Kd/Kp qd_f instead.
-        self.model.actuator_biasprm[self._act14, 2] = 0.0
-        # filter state scaled by Kd/Kp (the activation's damping share), and its gains
-        self._kd_over_kp = (_KD14 / _KP14).reshape(2, N_JOINTS)
-        self._damping = np.zeros((2, N_JOINTS))
-        self._damping_flat = self._damping.reshape(-1)
-        self._damping_gain = VELOCITY_FILTER * self._kd_over_kp
-        self._work = np.zeros((2, N_JOINTS))
+        # the filtered-damping actuators (scene.py): their activations are the filter state,
+        # their ctrl the velocity it is fed before each substep
+        damping = _block(np.concatenate([self.arm[s].damping_actuators for s in SIDES]))
+        self._act_damping = self.data.act[damping].reshape(2, N_JOINTS)
+        self._ctrl_damping = self.data.ctrl[damping].reshape(2, N_JOINTS)
 
     def _feedforward_terms(self, q: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """M (14, 14) and bias (14,) of the mallet-less arms at joint state (q, qd), (2, 7) each."""
@@ -355,8 +350,6 @@ class MatchEnv:
         self._mallet_target = target
         self._set_qd[:] = 0.0
         self._qd_f[:] = 0.0
-        if self._challenge:
-            self._damping[:] = 0.0
         self._place_puck(puck_position, puck_velocity, start_side)
         mujoco.mj_forward(m, d)
         self.trajectory = [d.qpos.copy()] if self.config.record else []
@@ -477,40 +470,45 @@ class MatchEnv:
             self._disturb()
         if self._exact:
             self._substeps_exact(q, qd, np.broadcast_to(qdd, q.shape))
-        elif not self._challenge and ramp is not None:
+        elif ramp is not None:
             self._act_arm[:] = ramp[0]
             self._ctrl_arm[:] = ramp[1]
-            mujoco.mj_step(m, d, SUBSTEPS)
-        else:
-            if ramp is not None:
-                act = ramp[0] + _SUBSTEP_TIMES * ramp[1]
+            if self._challenge:
+                self._substeps_filtered()
             else:
-                act = activations(q, qd, qdd, mass, bias, _KP14, _KD14)
+                mujoco.mj_step(m, d, SUBSTEPS)
+        else:
+            act = activations(q, qd, qdd, mass, bias, _KP14, _KD14)
             if self._challenge:
                 self._substeps_filtered(act)
             else:
                 self._substeps_table(act)
         mujoco.mj_kinematics(m, d)
-        if not self._challenge:
+        if self._challenge and not self._exact:
+            # what the challenge reports: the filter fed once more, the cycle's last velocity
+            self._qd_f = self._filter_gain * self._qd_view + self._filter_keep * self._act_damping
+        elif not self._challenge:
             self._qd_f = self._filter_gain * self._qd_view + self._filter_keep * self._qd_f
         self.step_count += 1
         return self._after_physics(events, times)
 
-    def _substeps_filtered(self, act: np.ndarray) -> None:
-        """The 20 substeps with the PD damping the filtered velocity: before each, the
-        activation rows `act` (20, 14) less Kd/Kp qd_f; after each, the filter update (on its
-        Kd/Kp-scaled state, one multiply fewer per substep)."""
-        m, d = self.model, self.data
-        arm, qd, state, flat = self._act_arm, self._qd_view, self._damping, self._damping_flat
-        gain, keep, work = self._damping_gain, self._filter_keep, self._work
+    def _substeps_filtered(self, act: np.ndarray | None = None) -> None:
+        """The 20 substeps with the PD damping the filtered velocity: before each, qvel into
+        the damping actuators' ctrl (their filter dynamics update the state in the step) and,
+        unless the set point ramps in the actuators, the activation row of `act` (20, 14)."""
+        m, d, step, copy = self.model, self.data, mujoco.mj_step, np.copyto
+        ctrl, qd = self._ctrl_damping, self._qd_view
+        if act is None:
+            for _ in range(SUBSTEPS):
+                copy(ctrl, qd)
+                step(m, d)
+            return
+        arm = self._act_arm
         self._ctrl_arm[:] = 0.0
         for row in act:
-            np.subtract(row, flat, out=arm)
-            mujoco.mj_step(m, d)
-            np.multiply(qd, gain, out=work)
-            np.multiply(state, keep, out=state)
-            np.add(state, work, out=state)
-        self._qd_f = state / self._kd_over_kp
+            copy(arm, row)
+            copy(ctrl, qd)
+            step(m, d)
 
     def _substeps_table(self, act: np.ndarray) -> None:
         d = self.data
@@ -525,6 +523,9 @@ class MatchEnv:
         filter updated after every substep, as the challenge's env does)."""
         m, d = self.model, self.data
         d.ctrl[self._act14] = 0.0
+        if self._challenge:  # the damping is in tau: the damping actuators stay at 0
+            self._act_damping[:] = 0.0
+            self._ctrl_damping[:] = 0.0
         qd_f = self._qd_f.reshape(-1).copy()
         for i in range(SUBSTEPS):
             mujoco.mj_step1(m, d)
@@ -548,7 +549,6 @@ class MatchEnv:
                 qd_f = VELOCITY_FILTER * d.qvel[self._dof14] + (1 - VELOCITY_FILTER) * qd_f
         if self._challenge:
             self._qd_f = qd_f.reshape(2, N_JOINTS)
-            self._damping[:] = self._qd_f * self._kd_over_kp
 
     def _ramp_mallets(self) -> None:
         """Mallet PD set points: the flat angles now, ramped (and fed forward as a velocity

@@ -7,7 +7,14 @@ here on a copy of its spec, so the shared file stays a plain kinematic/dynamic d
   force = Kp act - Kp q - Kd qd, clipped to the datasheet torque (forcerange). The activation
   act = q_d + (Kd qd_d + tau_ff) / Kp carries the set point and the feed-forward, and it
   integrates ctrl, so an affine-in-time set point over the 20 substeps is one (act, slope) pair
-  and the substeps run inside one mj_step call (see control.py, match.py).
+  and the substeps run inside one mj_step call (see control.py, match.py). That is the "ideal"
+  tracking; with the challenge's (the default, `tracking="challenge"`) the PD damps the
+  filtered velocity (VELOCITY_FILTER): the set-point actuator's force is Kp act - Kp q, and a
+  second actuator per joint, with first-order filter dynamics (time constant 1 ms / a, Euler:
+  act' = keep act + a ctrl) evaluated early (actearly), has the filter state as its activation
+  and applies -Kd act. The step loop copies qvel into its ctrl before each substep; the sum of
+  both is clipped to the datasheet torque at the joint (actuatorfrcrange), as the challenge
+  clips its total torque.
 - The passive mallet joints get the challenge's small PD (Kp 4, Kd 0.31) as integrator
   actuators whose target keeps the mallet axis vertical (ramped over the cycle, with a velocity
   reference, see match.py).
@@ -54,6 +61,19 @@ SUBSTEPS = 20
 PHYSICS_DT = 0.001
 CONTROL_DT = SUBSTEPS * PHYSICS_DT
 
+VELOCITY_FILTER = 0.274
+"""Gain a of the challenge's joint-velocity filter, qd_f = a qd + (1 - a) qd_f_prev, applied
+after every 1 ms physics substep (the challenge's iiwa envs, `filter_ratio` in
+air_hockey_challenge/environments/iiwas/env_single.py and env_double.py, update it in
+`_create_observation`, which mushroom-rl's MuJoCo env calls after each substep). Its state is
+both the joint velocity the env reports and the velocity the PD damps (the controller reads q
+and qd from that observation), so it matters twice: the damping acts on a velocity that lags
+the true one by (1 - a) / a = 2.65 substeps (2.65 ms), which lets joints overshoot their
+velocity when they start from rest, and the constraint on the reported velocity sees the
+filtered value. The discrete form is kept (not a continuous low-pass) because it is what the
+challenge computes."""
+TRACKING = ("challenge", "ideal")
+
 assert N_JOINTS == len(KP) == len(KD)
 
 
@@ -72,7 +92,7 @@ def prefix(side: Side) -> str:
 
 def _add_pd_actuator(
     arm: mujoco.MjSpec, joint: str, kp: float, kd: float, torque: float | None
-) -> None:
+) -> mujoco.MjsActuator:
     act = arm.add_actuator()
     act.name = joint
     act.target = joint
@@ -89,6 +109,24 @@ def _add_pd_actuator(
     else:
         act.forcelimited = mujoco.mjtLimited.mjLIMITED_TRUE
         act.forcerange = [-torque, torque]
+    return act
+
+
+def _add_filtered_damping(spec: mujoco.MjSpec, joint: str, kd: float) -> None:
+    """-Kd qd_f on `joint`, qd_f the activation: filter dynamics fed qvel through ctrl."""
+    act = spec.add_actuator()
+    act.name = joint + "/damping"
+    act.target = joint
+    act.trntype = mujoco.mjtTrn.mjTRN_JOINT
+    act.dyntype = mujoco.mjtDyn.mjDYN_FILTER
+    act.dynprm[0] = PHYSICS_DT / VELOCITY_FILTER  # Euler: act += a (ctrl - act) per substep
+    act.actearly = True  # the force uses the updated state, as the challenge's PD does
+    act.gaintype = mujoco.mjtGain.mjGAIN_FIXED
+    act.gainprm[0] = -kd
+    act.biastype = mujoco.mjtBias.mjBIAS_NONE
+    act.ctrllimited = mujoco.mjtLimited.mjLIMITED_FALSE
+    act.actlimited = mujoco.mjtLimited.mjLIMITED_FALSE
+    act.forcelimited = mujoco.mjtLimited.mjLIMITED_FALSE
 
 
 def _prepare_arm(arm: mujoco.MjSpec, options: SceneOptions) -> None:
@@ -109,7 +147,10 @@ def _drop_visual_geoms(spec: mujoco.MjSpec) -> None:
             spec.delete(geom)
 
 
-def build_spec(options: SceneOptions | None = None) -> mujoco.MjSpec:
+def build_spec(options: SceneOptions | None = None, tracking: str = "challenge") -> mujoco.MjSpec:
+    """The scene; `tracking` ("challenge" or "ideal", see MatchConfig) shapes the arm actuators."""
+    if tracking not in TRACKING:
+        raise ValueError(f"tracking must be one of {TRACKING}, not {tracking!r}")
     options = options or SceneOptions()
     spec = mujoco.MjSpec.from_file(str(TABLE_MJCF))
     spec.compiler.fusestatic = True  # joint-less bodies (bases, mallet rods) merge into parents
@@ -122,14 +163,27 @@ def build_spec(options: SceneOptions | None = None) -> mujoco.MjSpec:
         frame = BASE_FRAMES[side]
         attach = spec.worldbody.add_frame(pos=frame.translation, quat=frame.quat_wxyz)
         attach.attach_body(arm.body("base"), prefix(side), "")
-    # Actuator order: both arms' joints (0..13), then the mallet joints (14..17), so that the
-    # simulation writes them as two contiguous blocks.
+    # Actuator order: both arms' joints (0..13), then the mallet joints (14..17), then (with
+    # the challenge's tracking) the joints' filtered damping (18..31), so that the simulation
+    # writes them as contiguous blocks.
+    filtered = tracking == "challenge"
     for side in Side:
         for i, name in enumerate(JOINT_NAMES):
-            _add_pd_actuator(spec, prefix(side) + name, KP[i], KD[i], float(IIWA14.torque[i]))
+            torque = float(IIWA14.torque[i])
+            act = _add_pd_actuator(spec, prefix(side) + name, KP[i], KD[i], torque)
+            if filtered:
+                act.biasprm[2] = 0.0
+                act.forcelimited = mujoco.mjtLimited.mjLIMITED_FALSE
+                joint = spec.joint(prefix(side) + name)
+                joint.actfrclimited = mujoco.mjtLimited.mjLIMITED_TRUE
+                joint.actfrcrange = [-torque, torque]
     for side in Side:
         for name in MALLET_JOINTS:
             _add_pd_actuator(spec, prefix(side) + name, MALLET_KP, MALLET_KD, None)
+    if filtered:
+        for side in Side:
+            for i, name in enumerate(JOINT_NAMES):
+                _add_filtered_damping(spec, prefix(side) + name, KD[i])
     if not options.visual:
         _drop_visual_geoms(spec)
     if options.explicit_pairs:
@@ -169,8 +223,8 @@ def _use_explicit_pairs(spec: mujoco.MjSpec) -> None:
         g.conaffinity = 0
 
 
-def build_model(options: SceneOptions | None = None) -> mujoco.MjModel:
-    return build_spec(options).compile()
+def build_model(options: SceneOptions | None = None, tracking: str = "challenge") -> mujoco.MjModel:
+    return build_spec(options, tracking).compile()
 
 
 def build_feedforward_model() -> mujoco.MjModel:
@@ -209,6 +263,7 @@ class ArmIndices:
     mallet_dof: np.ndarray  # (2,)
     actuators: np.ndarray  # (7,)
     mallet_actuators: np.ndarray  # (2,)
+    damping_actuators: np.ndarray  # (7,) filtered damping; empty with the ideal tracking
     ee_site: int
     elbow_body: int  # link4
     wrist_body: int  # link7
@@ -232,10 +287,19 @@ def arm_indices(model: mujoco.MjModel, side: Side) -> ArmIndices:
         mallet_dof=np.array([int(j.dofadr[0]) for j in mallet_joints]),
         actuators=np.array([model.actuator(p + n).id for n in JOINT_NAMES]),
         mallet_actuators=np.array([model.actuator(p + n).id for n in MALLET_JOINTS]),
+        damping_actuators=np.array(
+            [model.actuator(p + n + "/damping").id for n in JOINT_NAMES if _has(model, p + n)],
+            dtype=int,
+        ),
         ee_site=model.site(p + "ee").id,
         elbow_body=model.body(p + "link4").id,
         wrist_body=model.body(p + "link7").id,
     )
+
+
+def _has(model: mujoco.MjModel, joint: str) -> bool:
+    """True when `joint` has a filtered-damping actuator."""
+    return mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, joint + "/damping") >= 0
 
 
 def puck_indices(model: mujoco.MjModel) -> PuckIndices:
