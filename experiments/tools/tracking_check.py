@@ -49,18 +49,19 @@ import numpy as np
 
 STEPS = 600
 SEGMENT = 40  # control steps per target of the point-to-point part
-# Point-to-point targets (robot frame, m): moves from rest between corners and edges; targets
-# outside the guard's box are clamped into it, so the box edges are met at speed.
+# Point-to-point targets (robot frame, m): moves from rest to the corners and edges of the box;
+# most lie beyond it and are clamped by the guard, so its box margin decides how close to the
+# constraint box the mallet arrives at speed.
 POINTS = (
     (0.65, 0.0),
-    (1.25, 0.40),
-    (0.60, 0.45),
-    (0.60, -0.45),
-    (1.30, -0.40),
+    (1.25, 0.50),
+    (0.55, 0.50),
+    (0.55, -0.50),
+    (1.30, -0.50),
     (0.90, 0.0),
-    (0.62, 0.0),
-    (1.10, 0.45),
-    (1.10, -0.45),
+    (0.55, 0.0),
+    (1.10, 0.50),
+    (1.10, -0.50),
     (0.70, 0.30),
 )
 CIRCLE_CENTRE, CIRCLE_RADIUS, CIRCLE_HZ = (0.95, 0.0), 0.3, 1.0

@@ -56,7 +56,10 @@
                     <body name="mallet_link">
                       <inertial pos="0 0 0.29" mass="0.1" diaginertia="0.0028 0.0028 0.00001"/>
                       <geom fromto="0 0 0.04 0 0 0.585" size="0.012" rgba="0.7 0.7 0.7 1"/>
-                      <!-- Universal joint point = the end-effector point (robot-frame z 0.1645). -->
+                      <!-- Universal joint point = the end-effector point (robot-frame z 0.1645).
+                           The mallet's 0.283 kg is the challenge's striker_mallet; its
+                           position controller's feed-forward model lacks this body, and so
+                           does the sim's (sim/scene.py build_feedforward_model). -->
                       <body name="mallet" pos="0 0 0.585">
                         <joint name="mallet_joint_x" axis="1 0 0" range="-1.5707963 1.5707963"
                                damping="0" frictionloss="0"/>
