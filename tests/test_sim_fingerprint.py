@@ -7,6 +7,9 @@ the physics itself changes them all, since every scenario has damped joints. Flo
 results depend on the numeric libraries and the CPU's kernels, so the pin is only compared in the
 environment it was recorded in; elsewhere the replay test still checks that the same seed gives
 the same digests twice in one process.
+
+"ideal" (MatchConfig(tracking="ideal")) is pinned to the digest noisy_scripted had before the
+challenge's arm tracking became the default: the ideal tracking is that controller, bit for bit.
 """
 
 from __future__ import annotations
@@ -30,14 +33,15 @@ RECORDED_IN = {
     "simd": "avx2,fma,avx512f",
 }
 PINNED = {
-    "noisy_scripted": "4834ff8be58726fa7812506d08eb3ccbe76170749357b6ce8875d952714192a9",
-    "noisy_hold": "46e528bc8bf8fd885255b39f858aa7c28915c712b79d267619d87aedb2c594a5",
-    "plain_hold": "1bd35fe5ab79e93a2bb779ab84049c94e6da51b23f57f58dd1e56c35c85f1c25",
-    "q_linear": "db0e09ac59dab9377ad0cf1fc3b1e7294f91d24e29fbee09104e4b8357831ed8",
-    "cubic": "da6b3c145223adea9cd51bd0b8c0a43e4ac62c9d25339238e9286142668227e6",
-    "exact": "b1e39177c7e90493e37612d3869bffd4541a9aafdad259dd1384f74d075aa2b6",
-    "bare": "8e8959f3fd9698428f3dee3fdae6210a368b3f7415393ba12acae6d9631d6035",
-    "ik_track": "67ef203b8be14133c068a78a5143bb08261e50488355499ac0fa963252378ba0",
+    "noisy_scripted": "a9df9b53eb6eab627b58b4407d69ae76650df48c4a9ff40a281f74db2ea5aebc",
+    "noisy_hold": "1393857766c6063df1d3c7c4011b77b82e2b170ef544464d125cf9ac9cdfc7c3",
+    "plain_hold": "c538ad14b7559d5b841db6233f0dfa1b1370e3b4af3eb2692782fe79e7ec351f",
+    "q_linear": "236658ecb54d021ecf24108b7d75e9b60c8ca3a91ef01c42cd4a54b062440c57",
+    "cubic": "6489ddd2c3db37cb88ab8534bb1652638defb123037177a8602db91e0a2774cf",
+    "exact": "c93271f3a9e44598b10f0aafcba6a36ca72a7d98baa140fb4976cee78e44f11e",
+    "ideal": "4834ff8be58726fa7812506d08eb3ccbe76170749357b6ce8875d952714192a9",
+    "bare": "7875da33fcd40e0d59a97547e474fabe0c6455f0e350e9e80b1d0e0a325eeabc",
+    "ik_track": "1ed9a4957d1d55f7f62444ead345702c1b8a8ceedccb573afe8e541d23bcd908",
 }
 
 
