@@ -1,4 +1,4 @@
-"""The paper's IK step and the per-strategy workspaces (airhockey_ik.ik, SPEC 7)."""
+"""The paper's IK step and the per-strategy workspaces (airhockey_ik.ik, docs/agent.md)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""The two-agent MatchEnv API (issue 3, item 6) and its stochasticity (SPEC 6)."""
+"""The two-agent MatchEnv API and its stochasticity (docs/rules_and_penalties.md)."""
 
 from __future__ import annotations
 

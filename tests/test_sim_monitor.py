@@ -1,4 +1,4 @@
-"""Constraint monitor and penalty points (SPEC 5) and the per-arm match report."""
+"""Constraint monitor and penalty points (docs/rules_and_penalties.md) and the per-arm match report."""
 
 from __future__ import annotations
 

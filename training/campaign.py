@@ -1,8 +1,9 @@
-"""Keep one long training campaign going across working periods and fresh machines.
+"""Keep one long training campaign going across jobs and fresh machines.
 
-A training process dies with its working period, and the next one may start on a fresh clone.
-So a stage of the campaign (one run directory, e.g. hit_aggressive) leaves, at least hourly, a
-slim checkpoint committed to git under experiments/records/campaign/<stage>/: learner.pt
+A training process dies with its job or machine (a time limit, a shut-down host), and the next
+job may start on a fresh clone. So a stage of the campaign (one run directory, e.g.
+hit_aggressive) leaves, at least hourly, a slim checkpoint committed to git under
+experiments/records/campaign/<stage>/: learner.pt
 (weights + optimiser, ~8 MB for size1m), progress.json, config.yaml, episodes.csv, curve.png,
 policy/ (agent.json + agent.pt, ~3 MB) and snapshot.json (the stage's record, also gathered in
 experiments/records/campaign/campaign.json). Not kept: replay.npz (a resume prefills a new

@@ -24,7 +24,7 @@ PINNABLE = ("baseline", "challenge_baseline")  # scripted registry policies for 
 
 @dataclass
 class NoiseConfig:
-    """Learner-only stochasticity (SPEC 6); opponents always see the clean game."""
+    """Learner-only stochasticity (docs/rules_and_penalties.md); opponents always see the clean game."""
 
     enabled: bool = True
     own_mallet_std: float = 0.0005  # m
@@ -38,7 +38,7 @@ class NoiseConfig:
 
 @dataclass
 class SelfPlayConfig:
-    """Fictitious self-play (SPEC 7): the pool starts with the pinned baseline."""
+    """Fictitious self-play (docs/training_recipe.md): the pool starts with the pinned baseline."""
 
     enabled: bool = True
     # The registry policy that plays the pool's pinned scripted entry 0: "baseline" (the strong
@@ -78,7 +78,7 @@ class TrainConfig:
     # PlannerConfig overrides of the demonstrator's baseline (never the baseline opponent's),
     # e.g. {"line_up_tolerance": 0.08}: the baseline strikes only once its mallet sits within
     # 5 mm of the run-up point, a precision a clone does not reach, so its DAgger labels on the
-    # clone's states would keep saying "line up" (training/runs/README.md, session 4).
+    # clone's states would keep saying "line up" (docs/results.md, Cloning diagnostics).
     demo_planner: dict[str, Any] = field(default_factory=dict)
     # > 0: where the demonstrator's baseline would SMASH or PREPARE a slow puck, it follows the
     # memoryless push rule instead (pusher.py), driving its target this far (m) past the puck: a

@@ -1,6 +1,6 @@
 """The command guard: turns a mallet target into a joint command that is safe to send.
 
-Order every cycle (shared/SPEC.md 10): reject non-finite input; clamp the target to the
+Order every cycle (docs/control.md, Command guard): reject non-finite input; clamp the target to the
 workspace; IK; soft velocity limits near the position limits; step limited around the previous
 command; acceleration limited; a final hard check of the command against the constraint table
 (joint position 95 %, joint velocity 95 %, end-effector box, elbow/wrist height) that REFUSES

@@ -1,4 +1,4 @@
-"""The inverse-Jacobian IK step (two modes) and the per-strategy workspaces (shared/SPEC.md 7).
+"""The inverse-Jacobian IK step (two modes) and the per-strategy workspaces (docs/agent.md).
 
 `paper` (the default), one 20 ms cycle: dx = target - FK(q) with z held at the mallet height;
 dq = J+ (w * dx) with the (x, y, z) weights (0.25, 0.25, 0.5); qdot = dq / dt, scaled by ONE

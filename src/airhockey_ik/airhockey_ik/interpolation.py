@@ -1,7 +1,7 @@
 """Within-cycle interpolation of a [q, qdot] command (the command is the state at the END of the
 20 ms cycle; the low-level loop runs at 1 kHz).
 
-`linear` is the paper's choice (SPEC 3, order -1: position and velocity each linear).
+`linear` is the paper's choice (docs/control.md, order -1: position and velocity each linear).
 `JerkLimitedInterpolator` is the option that respects velocity, acceleration and jerk limits
 (ruckig, online): where the command cannot be reached within the cycle under the limits, it
 keeps going towards it and the next cycle continues from where it got to.
