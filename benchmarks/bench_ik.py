@@ -8,7 +8,8 @@ other processes: on a shared, loaded machine the wall p99 measures the load, not
 Fuzz: `--fuzz` targets (random in the workspace, far outside, NaN, inf, 1e9, sudden jumps every
 cycle, malformed arrays, a NaN measured state now and then), the three strategies in turn.
 Every command the guard returns (what a node would publish) is re-checked independently with
-MuJoCo's kinematics of the same MJCF against the constraint bounds (docs/rules_and_penalties.md). Target: zero unsafe commands.
+MuJoCo's kinematics of the same MJCF against the constraint bounds
+(docs/rules_and_penalties.md). Target: zero unsafe commands.
 Latches are counted and cleared at once (as the training env does at a reset).
 
     make bench BENCH=ik [ARGS="--cycles 10000 --fuzz 100000 --ik-mode posture"]
@@ -41,7 +42,7 @@ STRATEGIES = (Strategy.BALANCED, Strategy.AGGRESSIVE, Strategy.DEFENSIVE)
 
 
 class IndependentCheck:
-    """The constraints (docs/rules_and_penalties.md) evaluated with MuJoCo (not the guard's Pinocchio code)."""
+    """The constraints (docs/rules_and_penalties.md) checked by MuJoCo, not by the guard."""
 
     def __init__(self) -> None:
         self.model = mujoco.MjModel.from_xml_path(str(ARM_MJCF))

@@ -1,4 +1,4 @@
-"""Low-level control of the simulation (docs/control.md): interpolation, limiter, PD, holds, filter."""
+"""Low-level control of the sim (docs/control.md): interpolation, limiter, PD, holds, filter."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Constraint monitor and penalty points (docs/rules_and_penalties.md) and the per-arm match report."""
+"""Constraint monitor, penalty points and the per-arm report (docs/rules_and_penalties.md)."""
 
 from __future__ import annotations
 

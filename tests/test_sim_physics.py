@@ -1,4 +1,4 @@
-"""Puck, rim and mallet physics of the tournament simulation (docs/table_and_robot.md), seeded and deterministic."""
+"""Puck, rim and mallet physics (docs/table_and_robot.md), seeded and deterministic."""
 
 from __future__ import annotations
 

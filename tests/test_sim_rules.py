@@ -1,4 +1,5 @@
-"""Game rules (docs/rules_and_penalties.md): goals, fouls, stuck and out-of-bounds resets, placement, the win rule."""
+"""Game rules (docs/rules_and_penalties.md): goals, fouls, stuck and out-of-bounds resets,
+placement, the win rule."""
 
 from __future__ import annotations
 

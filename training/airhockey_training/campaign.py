@@ -1,11 +1,11 @@
 """A training campaign that outlives its machines: slim checkpoints of a run, kept in git.
 
 A training process lives at most as long as its job (a time limit, a shut-down host), and the
-next job may start on a fresh machine with nothing but the repository. So a campaign keeps, per stage, a slim
-copy of its run directory under `experiments/records/campaign/<stage>/`: everything a resume
-needs except the replay (hundreds of MB; the trainer rebuilds it by prefill on resume) and the
-policy history, pool and TensorBoard logs. Each stage folder holds `snapshot.json`, its record;
-`campaign.json` beside the folders gathers all the records.
+next job may start on a fresh machine with nothing but the repository. So a campaign keeps, per
+stage, a slim copy of its run directory under `experiments/records/campaign/<stage>/`:
+everything a resume needs except the replay (hundreds of MB; the trainer rebuilds it by prefill
+on resume) and the policy history, pool and TensorBoard logs. Each stage folder holds
+`snapshot.json`, its record; `campaign.json` beside the folders gathers all the records.
 
 A snapshot copies one checkpoint (checkpoints.py): the folder `ckpt/LATEST` names, whose files
 never change once it is named, or the top-level files of a run in the flat layout (written one

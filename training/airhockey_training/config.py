@@ -24,7 +24,7 @@ PINNABLE = ("baseline", "challenge_baseline")  # scripted registry policies for 
 
 @dataclass
 class NoiseConfig:
-    """Learner-only stochasticity (docs/rules_and_penalties.md); opponents always see the clean game."""
+    """Learner-only stochasticity (docs/rules_and_penalties.md); opponents see the clean game."""
 
     enabled: bool = True
     own_mallet_std: float = 0.0005  # m

@@ -3,9 +3,10 @@
 The learner plays one arm (drawn per match), the opponent the other; both go through their own
 CommandGuard, exactly as in deployment. One episode is one puck: it ends at the next puck reset
 (goal, foul, stuck, out of bounds), at the end of the match, or after `max_episode_steps`
-(a truncation). Noise and loss of tracking apply to the learner only (docs/rules_and_penalties.md); the opponent is
-drawn from the pool at every episode start (docs/training_recipe.md). With a task (`EnvConfig.task`, tasks.py)
-every episode is a fresh match instead, started, ended, judged and rewarded by the task.
+(a truncation). Noise and loss of tracking apply to the learner only
+(docs/rules_and_penalties.md); the opponent is drawn from the pool at every episode start
+(docs/training_recipe.md). With a task (`EnvConfig.task`, tasks.py) every episode is a fresh
+match instead, started, ended, judged and rewarded by the task.
 
 The network's raw action is what the replay stores; the EMA and de-normalisation are part of
 the environment dynamics, as in deployment (`airhockey_policy.agent.action`).
@@ -113,7 +114,7 @@ class TrainingEnv:
         return self._learner_obs
 
     def _set_learner_noise(self) -> None:
-        """Only the learner's arm observes with noise and loss of tracking (docs/rules_and_penalties.md)."""
+        """Only the learner's arm sees noise and loss of tracking (docs/rules_and_penalties.md)."""
         self._match.config.noise = {
             self.side: sim_noise(self.config.noise),
             self.side.other: SimNoiseConfig(),

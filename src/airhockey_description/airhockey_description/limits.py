@@ -1,4 +1,4 @@
-"""The one limits table of the iiwa14 (datasheet values; docs/table_and_robot.md and docs/rules_and_penalties.md).
+"""The one limits table of the iiwa14 (datasheet values; docs/table_and_robot.md, constraints).
 
 Everything that checks or enforces a joint limit imports it from here. Units are converted to SI
 in this module only: the datasheet gives velocity limits in deg/s.
@@ -58,14 +58,15 @@ def _build() -> JointLimits:
 
 IIWA14 = _build()
 
-# Initial posture (docs/table_and_robot.md), before the sim refines it by IK to put the mallet at home.
+# Initial posture (docs/table_and_robot.md), before the sim refines it by IK to put the mallet
+# at home.
 Q0 = np.array([0.0, -0.1961, 0.0, -1.8436, 0.0, 0.9704, 0.0])
 Q0.setflags(write=False)
 
 
 @dataclass(frozen=True)
 class CartesianConstraints:
-    """End-effector, elbow and wrist constraints in the robot frame (docs/rules_and_penalties.md), metres."""
+    """End-effector, elbow and wrist bounds, robot frame, metres (docs/rules_and_penalties.md)."""
 
     ee_x_min: float = 0.58415
     ee_y_abs_max: float = 0.47085

@@ -1,4 +1,4 @@
-"""Low-level joint control over a 20 ms control cycle (docs/control.md), vectorised over substeps and arms.
+"""Low-level joint control over a 20 ms cycle (docs/control.md), vectorised over substeps and arms.
 
 Per substep i (t_i = i ms, i = 1..20) the challenge computes: interpolated set point
 (q_d, qd_d, qdd_d) -> k = 20 safety limiter -> tau = M qdd_d + bias + Kp e + Kd ed, clipped.

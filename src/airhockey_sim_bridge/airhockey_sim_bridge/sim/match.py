@@ -126,7 +126,10 @@ class StepEvents:
 
 @dataclass
 class GameStatus:
-    """Score keeping after a step; fault_timer/fault_side drive the foul rule (docs/rules_and_penalties.md)."""
+    """Score keeping after a step; fault_timer/fault_side drive the foul rule.
+
+    The rules: docs/rules_and_penalties.md.
+    """
 
     step: int
     score: dict[Side, int]
@@ -249,7 +252,8 @@ class MatchEnv:
         self._filter_gain = np.full((2, N_JOINTS), VELOCITY_FILTER)
         self._filter_keep = np.full((2, N_JOINTS), 1 - VELOCITY_FILTER)
         frames = [BASE_FRAMES[s] for s in SIDES]
-        for f in frames:  # the arms' bases (docs/table_and_robot.md): yaw 0 or pi, so robot = sign * (world - t) in x, y
+        # The arms' bases (docs/table_and_robot.md): yaw 0 or pi, so robot = sign * (world - t).
+        for f in frames:
             assert np.allclose(np.abs(np.diag(f.rotation)), 1.0)
         self._sign = [float(f.rotation[0, 0]) for f in frames]  # +1 / -1 per arm
         self._base_list = [f.translation.tolist() for f in frames]
@@ -720,7 +724,10 @@ def _arm_layout(first: int) -> np.ndarray:
 
 
 def match_report(env: MatchEnv) -> dict:
-    """Per-arm JSON-able match report (docs/rules_and_penalties.md): winner, score, goals, faults, penalties, timing."""
+    """Per-arm JSON-able match report: winner, score, goals, faults, penalties, timing.
+
+    The fields: docs/rules_and_penalties.md, Match report.
+    """
     status = env.status()
     winner = env.rules.winner(status.penalty_points, env.config.steps)
     arms = {}
