@@ -31,7 +31,7 @@ def _first_reset(kinds: dict[Side, str], puck_world, steps: int):
 
 # Starts whose shot clears the holding mallet cleanly: a shot that grazes it turns the arms'
 # round-off (~1e-14 m) into a visible difference at the contact, in either direction.
-@pytest.mark.parametrize("puck", [(-0.456, 0.351), (-0.5, 0.1), (-0.3, -0.2)])
+@pytest.mark.parametrize("puck", [(-0.456, 0.351), (-0.45, 0.15), (-0.3, -0.2)])
 def test_when_sides_are_swapped_and_start_turned_expect_the_turned_game(puck):
     p = np.array(puck)
     left_track, left_event = _first_reset({Side.LEFT: "baseline", Side.RIGHT: "hold"}, p, 400)

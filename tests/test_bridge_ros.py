@@ -220,9 +220,13 @@ def test_when_no_command_arrived_expect_arms_held_until_one_does(ros_processes, 
     right = ros_probe.subscribe(joint_states(Side.RIGHT), JointState, DEEP_QOS)
     ros_probe.spin_until(lambda: game.last is not None and game.last.step >= 40, 30, "40 steps")
     for msg in [*left.messages, *right.messages]:
-        # held at home up to rounding: implicit joint damping moves a held arm by ~1e-18 rad
-        np.testing.assert_allclose(msg.position, home, rtol=0, atol=1e-12)
-        np.testing.assert_allclose(msg.velocity, 0.0, rtol=0, atol=1e-12)
+        # Held at home: under the challenge's tracking the PD alone carries the mallet's weight,
+        # so a held arm settles ~1.75 mrad from home within 5 steps and stays there.
+        np.testing.assert_allclose(msg.position, home, rtol=0, atol=3e-3)
+        np.testing.assert_allclose(msg.velocity, 0.0, rtol=0, atol=0.05)
+    for arm in (left, right):
+        np.testing.assert_allclose(arm.messages[-1].position, arm.messages[-2].position, atol=1e-4)
+    left_held = np.array(left.last.position)
     pub = ros_probe.publisher(joint_command(Side.RIGHT), JointCommand)
     ros_probe.wait_for_subscribers(pub)
     target = home.copy()
@@ -238,8 +242,8 @@ def test_when_no_command_arrived_expect_arms_held_until_one_does(ros_processes, 
     settled = [m.position[0] - home[0] for m in right.messages[-3:]]
     assert 0.01 < settled[-1] < 0.05
     assert max(settled) - min(settled) < 1e-4
-    # (rounding only: a clipped cycle of one arm takes the per-substep path for both arms)
-    np.testing.assert_allclose(left.last.position, home, rtol=0, atol=1e-9)
+    # the other arm goes on holding where it had settled
+    np.testing.assert_allclose(left.last.position, left_held, rtol=0, atol=1e-4)
 
 
 def test_when_services_are_called_expect_pause_step_reset_and_report_on_sigint(

@@ -68,10 +68,19 @@ def test_when_targets_are_random_in_workspace_expect_reached_within_bounded_cycl
 
 
 @pytest.mark.slow
-def test_when_targets_are_far_outside_expect_measured_mallet_on_border_within_constraints(kin):
+@pytest.mark.parametrize("ik_mode, dip", [("posture", 0.0), ("paper", 0.006)])
+def test_when_targets_are_far_outside_expect_measured_mallet_on_border_within_constraints(
+    kin, ik_mode, dip
+):
+    """`dip`: how far below the height band the measured mallet may go. Under the challenge's
+    arm tracking (the PD alone carries the mallet, damping a lagging velocity) the paper's IK lets
+    the mallet sag 4.6 mm below the band when it swings away from full reach (the challenge's env
+    does the same: experiments/tools/tracking_check.py); the posture mode corrects height first
+    and stays 14 mm inside it."""
     env = _env()
     obs = env.reset(puck_position=np.array([0.0, 0.45]))
-    guards = {side: CommandGuard(kin, GuardConfig(strategy=Strategy.BALANCED)) for side in Side}
+    config = GuardConfig(strategy=Strategy.BALANCED, ik_mode=ik_mode)
+    guards = {side: CommandGuard(kin, config) for side in Side}
     for side, guard in guards.items():
         guard.reset(obs[side].joint_positions)
     box = guards[Side.LEFT].config.target_box
@@ -85,7 +94,7 @@ def test_when_targets_are_far_outside_expect_measured_mallet_on_border_within_co
                 assert np.all(np.abs(q) <= IIWA14.position_constraint)
                 x, y, z = kin.fk(q)
                 assert x > CARTESIAN.ee_x_min and abs(y) < CARTESIAN.ee_y_abs_max
-                assert CARTESIAN.ee_z_min < z < CARTESIAN.ee_z_max
+                assert CARTESIAN.ee_z_min - dip < z < CARTESIAN.ee_z_max
         for side in Side:
             ee = kin.fk(obs[side].joint_positions)
             np.testing.assert_allclose(ee[:2], box.clamp(np.array(far)), atol=TOLERANCE)

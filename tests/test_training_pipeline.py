@@ -50,8 +50,10 @@ def test_when_two_workers_train_a_few_hundred_steps_expect_checkpoint_curve_and_
     # return their chunks in either order, so a demonstration episode may be recorded late.
     demo = [r.opponent.endswith("[demo]") for r in records]
     assert demo[0] and not all(demo)
+    # Demonstration chunks are those requested before step 100 (two of 64 steps); an episode
+    # begun in one may run on for up to max_episode_steps (50) in each worker.
     demo_steps = sum(r.length for r, d in zip(records, demo, strict=True) if d)
-    assert demo_steps < sum(r.length for r, d in zip(records, demo, strict=True) if not d)
+    assert demo_steps <= 2 * 64 + 2 * 50
     saved = json.loads((run / "progress.json").read_text())
     assert saved["env_steps"] == progress.env_steps
     pool = OpponentPool.open(run / "pool", capacity=25)
