@@ -8,7 +8,7 @@ Arm tracking (`MatchConfig.tracking`) is the challenge's by default, with its tw
 that an agent meets here the tracking errors it will meet there:
 - the feed-forward (M qdd + bias) comes from an arm model without the mallet body
   (scene.build_feedforward_model), so the PD alone holds the mallet's weight and it sags;
-- the PD damps the per-substep filtered joint velocity (control.VELOCITY_FILTER), not the
+- the PD damps the per-substep filtered joint velocity (scene.VELOCITY_FILTER), not the
   true one, and that filter state is the reported joint velocity.
 The filter runs inside MuJoCo (scene.py: one filter-dynamics damping actuator per joint); the
 step loop only copies qvel into their ctrl before each substep, so a cycle is 20 `mj_step`
