@@ -4,7 +4,7 @@ strategy: aggressive
 preset: cpu
 seed: 0
 device: cpu
-total_steps: 2000000
+total_steps: 6000000
 workers: 1
 backend: mp
 torch_threads: 1
