@@ -124,6 +124,24 @@ def test_when_target_is_outside_workspace_expect_mallet_ends_on_border(kin, stra
     assert ee[2] == pytest.approx(MALLET_Z, abs=1e-3)
 
 
+def test_when_target_is_outside_workspace_expect_ok_status_saying_it_was_clamped(kin):
+    guard = CommandGuard(kin, GuardConfig(strategy=Strategy.BALANCED))
+    guard.reset(Q0)
+    r = guard.step(np.array([1e9, 0.0]), Q0, np.zeros(7))
+    assert r.status == SafetyStatus.OK
+    assert "outside the workspace: clamped to (1.360, 0.000)" in r.message
+
+
+def test_when_target_is_on_the_workspace_edge_expect_no_clamp_message(kin):
+    """A de-normalised action reaches the workspace's edges: the margin strip is not news."""
+    w = WORKSPACES[Strategy.AGGRESSIVE]
+    guard = CommandGuard(kin, GuardConfig(strategy=Strategy.AGGRESSIVE))
+    guard.reset(Q0)
+    for corner in ([w.x_min, w.y_max], [w.x_max, -w.y_max]):
+        r = guard.step(np.array(corner), Q0, np.zeros(7))
+        assert r.status == SafetyStatus.OK and r.message == ""
+
+
 # 3. IK within the velocity bound -------------------------------------------------------------
 
 

@@ -123,6 +123,28 @@ def test_when_first_joint_state_arrives_expect_hold_at_measured_position_with_it
     assert ros_processes.stop(node) == 0  # SIGINT: a clean shutdown
 
 
+def test_when_target_is_far_outside_the_workspace_expect_ok_status_saying_it_was_clamped(
+    ros_processes, ros_probe
+):
+    _start(ros_processes)
+    bridge = Bridge(ros_probe)
+
+    def clamped() -> bool:
+        return any(
+            m.status == SafetyStatus.OK and "clamped to (1.360" in m.message
+            for m in bridge.status.messages
+        )
+
+    for step in range(1, 51):
+        bridge.send_target(1e9, 0.0)
+        bridge.send_joints(step)
+        bridge.command_for(step)
+        if clamped():
+            break
+    ros_probe.spin_until(clamped, 5.0, "an OK status saying the target was clamped")
+    ros_processes.assert_alive()
+
+
 def test_when_target_stream_stops_expect_decelerated_hold_within_timeout_plus_one_cycle(
     ros_processes, ros_probe
 ):

@@ -118,6 +118,21 @@ class GuardConfig:
         check_ik_mode(self.ik_mode)
 
 
+def _also(message: str, more: str) -> str:
+    """A result's message with one more reason appended."""
+    return f"{message}; {more}" if message else more
+
+
+def _clamp_message(workspace: Workspace, target: np.ndarray, xy: list[float]) -> str:
+    """Why a target moved, if it lay outside the workspace; empty when it was inside."""
+    x, y = float(target[0]), float(target[1])
+    if workspace.x_min <= x <= workspace.x_max and abs(y) <= workspace.y_max:
+        return ""
+    return (
+        f"target ({x:.4g}, {y:.4g}) m outside the workspace: clamped to ({xy[0]:.3f}, {xy[1]:.3f})"
+    )
+
+
 @dataclass
 class GuardResult:
     command: ArmCommand  # always safe to send; a hold when refused
@@ -273,7 +288,10 @@ class CommandGuard:
             self.reset(q)
         self._hold_xy = None
         # 2. Clamp the target to the workspace (within the box margin); z at the mallet height.
-        return self._plan(self.config.target_box.clamp_floats(target), q, SafetyStatus.OK, "")
+        #    A target outside the strategy's workspace itself is reported (status stays OK):
+        #    actions de-normalise inside it, so only a faulty or foreign publisher gets here.
+        xy = self.config.target_box.clamp_floats(target)
+        return self._plan(xy, q, SafetyStatus.OK, _clamp_message(self.config.workspace, target, xy))
 
     def _plan(
         self, xy: list[float], q: np.ndarray, status: SafetyStatus, message: str
@@ -312,7 +330,9 @@ class CommandGuard:
         #    moving back in is not refused.
         if not _in_box(*ee.tolist()):
             q = prev.position
-            message = message or "measured mallet outside the box: integrating from the command"
+            message = _also(
+                message, "measured mallet outside the box: integrating from the command"
+            )
         q_ref, lo, hi = [], [], []
         saturated = False
         for x, p, v, d in zip(q.tolist(), _P, _V, qd, strict=True):
@@ -367,7 +387,7 @@ class CommandGuard:
                 milder = ArmCommand(q_ref_arr + dt * velocity, velocity)
                 if check_command(self.kin, milder) is None:
                     command, violation = milder, None
-                    message = message or f"{what} to stay in the box"
+                    message = _also(message, f"{what} to stay in the box")
                     break
         return self._finish(command, violation, status, message)
 

@@ -133,7 +133,7 @@ class IkNode(Node):
             f"{CARTESIAN.ee_x_min}, |y| < {CARTESIAN.ee_y_abs_max}, {CARTESIAN.ee_z_min} < z < "
             f"{CARTESIAN.ee_z_max}, elbow/wrist z > {CARTESIAN.link_z_min} m"
         )
-        self._last_status: tuple[int, bool] | None = None
+        self._last_status: tuple[int, bool, bool] | None = None
         self._status_time = -float("inf")
         self._joint_state_time = -float("inf")  # steady time of the last valid joint state
         self._logged: dict[str, float] = {}
@@ -255,11 +255,13 @@ class IkNode(Node):
     # -- status and logging ---------------------------------------------------------------------
 
     def _publish_result(self, stamp: Any, result: GuardResult) -> None:
+        was = self._last_status[:2] if self._last_status is not None else None
+        newly_latched = result.latched and was != (int(result.status), True)
         self._publish_status(
             stamp, result.status, result.message, result.latched, result.joint, result.value,
             result.bound,
         )  # fmt: skip
-        if result.latched and self._last_status != (int(result.status), True):
+        if newly_latched:
             self.get_logger().error(result.message)
 
     def _publish_status(
@@ -272,8 +274,11 @@ class IkNode(Node):
         value: float = 0.0,
         bound: float = 0.0,
     ) -> None:
-        """Publish when the status changes, and at least once a second while it does not."""
-        key = (int(status), bool(latched))
+        """Publish when the status changes, and at least once a second while it does not.
+
+        An OK status with a message (a target clamped to the workspace) counts as a change too.
+        """
+        key = (int(status), bool(latched), bool(message))
         now = time.monotonic()
         if key == self._last_status and now - self._status_time < STATUS_REPEAT:
             return
