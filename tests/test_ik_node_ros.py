@@ -123,11 +123,24 @@ def test_when_first_joint_state_arrives_expect_hold_at_measured_position_with_it
     assert ros_processes.stop(node) == 0  # SIGINT: a clean shutdown
 
 
-def test_when_target_is_far_outside_the_workspace_expect_ok_status_saying_it_was_clamped(
-    ros_processes, ros_probe
-):
+def test_when_target_is_rejected_or_clamped_expect_a_status_saying_why(ros_processes, ros_probe):
     _start(ros_processes)
     bridge = Bridge(ros_probe)
+    bridge.send_joints(1)
+    bridge.status_for(SafetyStatus.STALE_TARGET)  # the status stream is there
+    wrong = MalletTarget(strategy=MalletTarget.STRATEGY_BALANCED)
+    wrong.header.frame_id = "world"
+    bridge.targets.publish(wrong)
+    rejected = bridge.status_for(SafetyStatus.MALFORMED_COMMAND)
+    assert "target rejected" in rejected.message and "'world'" in rejected.message
+    bogus = MalletTarget(strategy=77)
+    bogus.header.frame_id = interfaces.base_frame(ARM)
+    bridge.targets.publish(bogus)
+    ros_probe.spin_until(
+        lambda: any("unknown strategy 77" in m.message for m in bridge.status.messages),
+        10.0,
+        "a status naming the unknown strategy",
+    )
 
     def clamped() -> bool:
         return any(

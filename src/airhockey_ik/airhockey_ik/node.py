@@ -133,7 +133,7 @@ class IkNode(Node):
             f"{CARTESIAN.ee_x_min}, |y| < {CARTESIAN.ee_y_abs_max}, {CARTESIAN.ee_z_min} < z < "
             f"{CARTESIAN.ee_z_max}, elbow/wrist z > {CARTESIAN.link_z_min} m"
         )
-        self._last_status: tuple[int, bool, bool] | None = None
+        self._last_status: tuple[int, bool, str | bool] | None = None
         self._status_time = -float("inf")
         self._joint_state_time = -float("inf")  # steady time of the last valid joint state
         self._logged: dict[str, float] = {}
@@ -187,11 +187,15 @@ class IkNode(Node):
             self.cycle.on_target((msg.position.x, msg.position.y), msg.strategy, now)
         except RejectedInput as exc:
             self._reject(str(exc))
-        else:
-            released = None if self._gate is None else self._gate.target(_ns(msg.header.stamp))
-            if released is not None:
-                self._answer(*released)
-                return  # a held joint state answered: the bridge is there
+            self._publish_status(
+                msg.header.stamp, _rejection_status(exc), f"target rejected: {exc}",
+                self.cycle.guard.latched, reason_is_news=True,
+            )  # fmt: skip
+            return  # the rejection is this target's status
+        released = None if self._gate is None else self._gate.target(_ns(msg.header.stamp))
+        if released is not None:
+            self._answer(*released)
+            return  # a held joint state answered: the bridge is there
         age = now - self._joint_state_time
         if age > self.cycle.config.target_timeout:  # targets but no bridge: say so, send nothing
             text = "no joint state yet" if self._joint_state_time < 0 else f"{age:.2f} s old"
@@ -205,13 +209,10 @@ class IkNode(Node):
             q, qd = match_joints(msg.name, msg.position, msg.velocity)
         except RejectedInput as exc:
             self._reject(str(exc))
-            status = (
-                SafetyStatus.NONFINITE_INPUT
-                if "not finite" in str(exc)
-                else SafetyStatus.MALFORMED_COMMAND
-            )
             latched = self.cycle.guard.latched
-            self._publish_status(msg.header.stamp, status, str(exc), latched)
+            self._publish_status(
+                msg.header.stamp, _rejection_status(exc), str(exc), latched, reason_is_news=True
+            )
             return  # no command: the bridge keeps holding the last one
         self._joint_state_time = time.monotonic()
         if self._gate is not None:
@@ -273,12 +274,15 @@ class IkNode(Node):
         joint: str = "",
         value: float = 0.0,
         bound: float = 0.0,
+        reason_is_news: bool = False,
     ) -> None:
         """Publish when the status changes, and at least once a second while it does not.
 
-        An OK status with a message (a target clamped to the workspace) counts as a change too.
+        An OK status with a message (a target clamped to the workspace) counts as a change too,
+        and so does a new reason where `reason_is_news` (rejected input: a flood of one bad
+        message publishes once a second, a different fault at once).
         """
-        key = (int(status), bool(latched), bool(message))
+        key = (int(status), bool(latched), message if reason_is_news else bool(message))
         now = time.monotonic()
         if key == self._last_status and now - self._status_time < STATUS_REPEAT:
             return
@@ -303,6 +307,13 @@ class IkNode(Node):
         if now - self._logged.get(kind, -float("inf")) >= REJECT_LOG_PERIOD:
             self._logged[kind] = now
             self.get_logger().warning(f"rejected input: {reason} ({self.rejected} so far)")
+
+
+def _rejection_status(exc: RejectedInput) -> SafetyStatus:
+    """The status code of a rejected message: non-finite values, or malformed otherwise."""
+    return (
+        SafetyStatus.NONFINITE_INPUT if "not finite" in str(exc) else SafetyStatus.MALFORMED_COMMAND
+    )
 
 
 def _ns(stamp: Any) -> int:
