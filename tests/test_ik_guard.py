@@ -145,7 +145,7 @@ def test_when_target_is_on_the_workspace_edge_expect_no_clamp_message(kin):
 # 3. IK within the velocity bound -------------------------------------------------------------
 
 
-def test_when_ik_asks_more_than_the_constraint_expect_one_common_factor_to_95_percent(kin):
+def test_when_ik_asks_more_than_the_constraint_expect_one_common_factor_to_the_cap(kin):
     fast = GuardConfig(strategy=Strategy.AGGRESSIVE, acceleration=np.full(7, 1e6))
     guard = CommandGuard(kin, fast)
     guard.reset(Q0)
@@ -154,7 +154,7 @@ def test_when_ik_asks_more_than_the_constraint_expect_one_common_factor_to_95_pe
     raw = ik_velocity(kin, Q0, target, velocity_scale=1.0)
     assert np.max(np.abs(raw) / VELOCITY_BOUND) > 1.0  # the paper's scale 1.0 would break 95 %
     qd = r.command.velocity
-    assert np.max(np.abs(qd) / VELOCITY_BOUND) == pytest.approx(1.0)
+    assert np.max(np.abs(qd) / IIWA14.velocity) == pytest.approx(fast.velocity_cap)
     np.testing.assert_allclose(qd / np.linalg.norm(qd), raw / np.linalg.norm(raw), atol=1e-12)
 
 
@@ -375,10 +375,13 @@ def test_when_config_is_swapped_expect_new_strategy_speed_applies(kin) -> None:
     guard.config = GuardConfig(strategy=Strategy.AGGRESSIVE, acceleration=fast)
     quick = guard.step(np.array([1.3, 0.4]), Q0, np.zeros(7)).command.velocity
     assert np.max(np.abs(slow) / IIWA14.velocity) == pytest.approx(0.45)
-    assert np.max(np.abs(quick) / IIWA14.velocity) == pytest.approx(0.95)
+    assert np.max(np.abs(quick) / IIWA14.velocity) == pytest.approx(0.85)  # the velocity cap
 
 
-@pytest.mark.parametrize("bad", [{"dt": 0.0}, {"velocity_scale": 1.5}, {"soft_limit_gain": 60.0}])
+@pytest.mark.parametrize(
+    "bad",
+    [{"dt": 0.0}, {"velocity_scale": 1.5}, {"soft_limit_gain": 60.0}, {"velocity_cap": 0.96}],
+)
 def test_when_config_is_invalid_expect_value_error(bad) -> None:
     with pytest.raises(ValueError):
         GuardConfig(**bad)

@@ -26,7 +26,13 @@ from operator import le, mul
 from typing import NamedTuple
 
 import numpy as np
-from airhockey_description.limits import CARTESIAN, IIWA14, JOINT_NAMES, N_JOINTS
+from airhockey_description.limits import (
+    CARTESIAN,
+    CONSTRAINT_FRACTION,
+    IIWA14,
+    JOINT_NAMES,
+    N_JOINTS,
+)
 from airhockey_description.types import ArmCommand, Strategy
 
 from airhockey_ik.ik import (
@@ -78,6 +84,12 @@ class GuardConfig:
     strategy: Strategy = Strategy.BALANCED
     dt: float = 0.02
     velocity_scale: float | None = None  # None: VELOCITY_SCALE[strategy]
+    # The fastest joint velocity commanded, as a fraction of the limit, whatever the scale: the
+    # challenge's arm tracking damps a lagging filtered velocity and so overshoots a commanded
+    # speed by up to ~10 %, and the constraint trips at 95 %. Random aggressive target jumps
+    # (experiments/tools/posture_check.py --jumps 3000) broke it in 481 (paper IK) / 515
+    # (posture) of 3000 steps with the cap at 0.95, 107 / 92 at 0.9, 4 / 0 at 0.85.
+    velocity_cap: float = 0.85
     workspace: Workspace | None = None  # None: WORKSPACES[strategy]
     weights: tuple[float, float, float] | None = PAPER_WEIGHTS  # None: singular-value weights
     soft_limit_gain: float = 20.0  # 1/s: velocity bound k * (distance to the position bound)
@@ -102,6 +114,8 @@ class GuardConfig:
             self.velocity_scale = VELOCITY_SCALE.get(self.strategy, default)
         if not 0.0 < self.velocity_scale <= 1.0:
             raise ValueError(f"velocity_scale must be in (0, 1], got {self.velocity_scale}")
+        if not 0.0 < self.velocity_cap <= CONSTRAINT_FRACTION:
+            raise ValueError(f"velocity_cap must be in (0, {CONSTRAINT_FRACTION}]")
         if self.workspace is None:
             self.workspace = WORKSPACES.get(self.strategy, WORKSPACES[Strategy.BALANCED])
         if not 0.0 <= self.box_margin < 0.05:
@@ -218,7 +232,7 @@ class CommandGuard:
     def config(self, config: GuardConfig) -> None:
         """Swappable between cycles (e.g. when the strategy changes); keeps the last command."""
         self._config = config
-        vmax = np.minimum(config.velocity_scale * IIWA14.velocity, VELOCITY_BOUND)
+        vmax = min(config.velocity_scale, config.velocity_cap) * IIWA14.velocity
         self._inv_vmax = 1.0 / vmax
         self._inv_vmax_list = self._inv_vmax.tolist()
         self._vmax_list = vmax.tolist()
