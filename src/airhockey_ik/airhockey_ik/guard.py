@@ -13,6 +13,9 @@ construction. The Cartesian constraints are kept by targets 3 mm inside the box,
 straightening of steps that would leave it and, before a refusal, milder variants of the
 command; the hard check then refuses only what none of that saved (and any bug).
 Bad input or no target: a decelerated hold, run through the same stages.
+Stages 3-7 are module-level pure functions (`speed_ratio`, `soft_velocity_bounds`, `saturate`,
+`straighten`, `step_limit`, `acceleration_limit`, `first_safe_command`) composed by
+`CommandGuard._plan`, so that each rule can be tested alone (tests/test_ik_guard_stages.py).
 The per-joint stages work on plain floats: at 7 elements that is several times faster than
 numpy's per-call overhead, and training calls this for both arms every 20 ms cycle.
 """
@@ -22,7 +25,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from enum import IntEnum
-from operator import le, mul
+from operator import gt, le, lt, mul
 from typing import NamedTuple
 
 import numpy as np
@@ -300,7 +303,6 @@ class CommandGuard:
         cfg = self.config
         prev = self._last
         dt = cfg.dt
-        k = cfg.soft_limit_gain
         # 3. IK from q (the measured state: the paper's step); one common factor keeps every
         #    joint under min(strategy scale x limit, 95 % constraint), direction unchanged.
         #    The posture mode's step keeps every joint under the same bounds itself.
@@ -309,19 +311,13 @@ class CommandGuard:
             ee, jac, qd_arr, xdot = posture_velocity(
                 self.kin, q, goal, self._vmax_list, dt, cfg.weights, self._posture
             )
-            qd = qd_arr.tolist()
         else:
             ee, jac, xdot = task_velocity(self.kin, q, goal, dt, cfg.weights)
             qd_arr = pinv_apply(jac, xdot)
-            qd = qd_arr.tolist()
-            if math.isfinite(sum(qd)):  # then max in floats equals numpy's, at a third the cost
-                ratio = max(map(mul, map(abs, qd), self._inv_vmax_list))
-            else:  # (numpy's max propagates NaN: no scaling)
-                ratio = float((np.abs(qd_arr) * self._inv_vmax).max())
+            ratio = speed_ratio(qd_arr.tolist(), self._inv_vmax_list)
             if ratio > 1.0:
                 qd_arr, xdot = qd_arr / ratio, xdot / ratio
-                qd = qd_arr.tolist()
-        # Stages 4-6 work per joint on plain floats (7 elements: far cheaper than numpy calls).
+        qd = qd_arr.tolist()
         # 4. Soft velocity limits near the position limits (from q clipped into the bounds).
         #    Joints that would pass them are held at their bound and the task is re-solved
         #    with the others, which keeps the mallet height steady.
@@ -333,80 +329,23 @@ class CommandGuard:
             message = _also(
                 message, "measured mallet outside the box: integrating from the command"
             )
-        q_ref, lo, hi = [], [], []
-        saturated = False
-        for x, p, v, d in zip(q.tolist(), _P, _V, qd, strict=True):
-            x = p if x > p else (-p if x < -p else x)
-            low, high = k * (-p - x), k * (p - x)
-            low = -v if low < -v else low
-            high = v if high > v else high
-            saturated = saturated or d < low or d > high
-            q_ref.append(x)
-            lo.append(low)
-            hi.append(high)
-        if saturated:
-            qd = _saturate(jac, xdot, qd_arr, np.array(lo), np.array(hi)).tolist()
-        #    Then keep the step's end in the target box: a joint-space step curves off the
-        #    straight line the IK planned, and the common speed factor scales the IK's
-        #    cross-track and height corrections down with the rest (by ~8 on a fast move along
-        #    the border), so a mallet running along a face would drift out ~0.5 mm a step.
+        q_ref, lo, hi = soft_velocity_bounds(q.tolist(), cfg.soft_limit_gain)
+        if any(map(lt, qd, lo)) or any(map(gt, qd, hi)):
+            qd = saturate(jac, xdot, qd_arr, np.array(lo), np.array(hi)).tolist()
+        #    Then keep the step's end in the target box (see `straighten`).
         q_ref_arr = np.array(q_ref)
-        qd = self._straighten(q_ref_arr, jac, np.array(qd), lo, hi).tolist()
-        # 5. Step limited around the previous command (|q_cmd - q_prev| <= 95 % v_max * dt);
-        #    where the arm lags that far behind, the safety bounds win.
-        # 6. Acceleration limited by one common factor on the change (a per-joint clip would
-        #    bend the Cartesian path); the position-safety bounds win a conflict.
-        prev_v = prev.velocity.tolist()
-        ratio = 0.0
-        for i, (pp, v) in enumerate(zip(prev.position.tolist(), _V, strict=True)):
-            offset = (pp - q_ref[i]) / dt
-            d = qd[i]
-            d = offset - v if d < offset - v else (offset + v if d > offset + v else d)
-            d = lo[i] if d < lo[i] else (hi[i] if d > hi[i] else d)
-            qd[i] = d
-            change = abs(d - prev_v[i]) / self._dv[i]
-            ratio = change if change > ratio else ratio
-        free = None
-        if ratio > 1.0:
-            free = np.array(qd)
-            qd = [
-                min(max(pv + (v - pv) / ratio, lo_i), hi_i)
-                for v, pv, lo_i, hi_i in zip(qd, prev_v, lo, hi, strict=True)
-            ]
-        qd_arr = np.array(qd)
-        # 7. Final hard check: refuses (holds) and latches. Before refusing a command that
-        #    only leaves the Cartesian box, milder ones are checked: the acceleration limit is
-        #    a comfort limit, not a constraint, so a fast approach to the border may brake
-        #    harder than it allows; then a half and a quarter step.
-        command = ArmCommand(q_ref_arr + dt * qd_arr, qd_arr)
-        violation = check_command(self.kin, command)
-        if violation is not None and violation.status in _CARTESIAN:
-            fallbacks = [] if free is None else [(free, "acceleration limit overridden")]
-            fallbacks += [(0.5 * qd_arr, "step halved"), (0.25 * qd_arr, "step quartered")]
-            for velocity, what in fallbacks:
-                milder = ArmCommand(q_ref_arr + dt * velocity, velocity)
-                if check_command(self.kin, milder) is None:
-                    command, violation = milder, None
-                    message = _also(message, f"{what} to stay in the box")
-                    break
+        qd = straighten(self.kin, cfg.target_box, dt, q_ref_arr, jac, np.array(qd), lo, hi)
+        # 5. Step limited around the previous command; the safety bounds win.
+        qd = step_limit(qd.tolist(), q_ref, prev.position.tolist(), dt, lo, hi)
+        # 6. Acceleration limited by one common factor on the change.
+        limited, overridden = acceleration_limit(qd, prev.velocity.tolist(), self._dv, lo, hi)
+        qd_arr = np.array(limited)
+        # 7. Final hard check, with milder commands tried before a Cartesian refusal.
+        free = np.array(qd) if overridden else None
+        command, violation, what = first_safe_command(self.kin, q_ref_arr, qd_arr, free, dt)
+        if what:
+            message = _also(message, f"{what} to stay in the box")
         return self._finish(command, violation, status, message)
-
-    def _straighten(
-        self, q_ref: np.ndarray, jac: np.ndarray, qd: np.ndarray, lo: list, hi: list
-    ) -> np.ndarray:
-        """Where the step's end would leave the target box (or the mallet height by more than
-        Z_TOLERANCE), one Newton step moves it to the planned point (the IK's straight line;
-        xy projected into the box). Its height is not pulled any further to the table: on a
-        lagging arm that extra gain makes the height oscillate."""
-        dt = self.config.dt
-        x, y, z = self.kin.fk(q_ref + dt * qd).tolist()
-        box = self.config.target_box
-        if box.x_min <= x <= box.x_max and abs(y) <= box.y_max and abs(z - MALLET_Z) <= Z_TOLERANCE:
-            return qd
-        px, py, pz = (self.kin.fk(q_ref) + dt * (jac @ qd)).tolist()
-        px, py = box.clamp_floats((px, py))
-        correction = pinv_apply(jac, np.array([px - x, py - y, pz - z])) / dt
-        return np.minimum(np.maximum(qd + correction, lo), hi)
 
     def _require_last(self) -> ArmCommand:
         if self._last is None:
@@ -435,10 +374,43 @@ class CommandGuard:
         )  # fmt: skip
 
 
-def _saturate(
+# -- stages 3-7 of a cycle: module-level and pure (arrays or plain floats in, out), so that
+# each rule can be tested alone; the per-joint ones work on plain floats for speed.
+
+
+def speed_ratio(qd: list[float], inv_vmax: list[float]) -> float:
+    """Stage 3: max |qd_i| / vmax_i, the one common factor that brings every joint under its
+    speed bound with the direction (the Cartesian path) unchanged. NaN where qd is not finite
+    (no scaling then; the hard check refuses it)."""
+    if math.isfinite(sum(qd)):  # then max in floats equals numpy's, at a third the cost
+        return max(map(mul, map(abs, qd), inv_vmax))
+    return float((np.abs(np.array(qd)) * np.array(inv_vmax)).max())  # numpy's NaN/inf rules
+
+
+def soft_velocity_bounds(
+    q: list[float], gain: float, position: list[float] = _P, velocity: list[float] = _V
+) -> tuple[list[float], list[float], list[float]]:
+    """Stage 4: (q clipped into the position bounds, lower, upper joint velocity bounds).
+
+    The bounds are gain x the distance to each position bound, capped at the velocity bound:
+    with gain * dt < 1 a step from the clipped q can approach a position bound but never pass
+    it, and a joint at its bound may only move inwards.
+    """
+    q_ref, lo, hi = [], [], []
+    for x, p, v in zip(q, position, velocity, strict=True):
+        x = p if x > p else (-p if x < -p else x)
+        low, high = gain * (-p - x), gain * (p - x)
+        q_ref.append(x)
+        lo.append(-v if low < -v else low)
+        hi.append(v if high > v else high)
+    return q_ref, lo, hi
+
+
+def saturate(
     jac: np.ndarray, xdot: np.ndarray, qd: np.ndarray, lo: np.ndarray, hi: np.ndarray
 ) -> np.ndarray:
-    """Hold joints that break [lo, hi] at the bound, re-solve the task with the free ones."""
+    """Stage 4: hold joints that break [lo, hi] at the bound and re-solve the task with the free
+    ones, so a joint at its limit does not drag the mallet off its path (or off the table)."""
     qd = qd.copy()
     saturated = np.zeros(N_JOINTS, dtype=bool)
     for _ in range(N_JOINTS):
@@ -452,6 +424,102 @@ def _saturate(
             return qd
         qd[free] = pinv_apply(jac[:, free], xdot - jac[:, saturated] @ qd[saturated])
     return np.minimum(np.maximum(qd, lo), hi)
+
+
+def straighten(
+    kin: ArmKinematics,
+    box: Workspace,
+    dt: float,
+    q_ref: np.ndarray,
+    jac: np.ndarray,
+    qd: np.ndarray,
+    lo: list[float],
+    hi: list[float],
+) -> np.ndarray:
+    """Stage 4: qd, or where the step's end would leave the target box (or the mallet height by
+    more than Z_TOLERANCE) qd plus one Newton step to the planned point (the IK's straight line,
+    xy projected into the box), within [lo, hi].
+
+    A joint-space step curves off the straight line the IK planned, and the common speed factor
+    scales the IK's cross-track and height corrections down with the rest (by ~8 on a fast move
+    along the border), so a mallet running along a face would drift out ~0.5 mm a step. The
+    height is not pulled any further to the table: on a lagging arm that extra gain makes it
+    oscillate.
+    """
+    x, y, z = kin.fk(q_ref + dt * qd).tolist()
+    if box.x_min <= x <= box.x_max and abs(y) <= box.y_max and abs(z - MALLET_Z) <= Z_TOLERANCE:
+        return qd
+    px, py, pz = (kin.fk(q_ref) + dt * (jac @ qd)).tolist()
+    px, py = box.clamp_floats((px, py))
+    correction = pinv_apply(jac, np.array([px - x, py - y, pz - z])) / dt
+    return np.minimum(np.maximum(qd + correction, lo), hi)
+
+
+def step_limit(
+    qd: list[float],
+    q_ref: list[float],
+    previous: list[float],
+    dt: float,
+    lo: list[float],
+    hi: list[float],
+    velocity: list[float] = _V,
+) -> list[float]:
+    """Stage 5: qd such that |q_ref + dt qd - previous| <= dt x the 95 % velocity bound, then
+    within [lo, hi]: the command never jumps away from the last one, even when the measured
+    arm lags far behind it; where both cannot hold the position-safety bounds win."""
+    out = []
+    for d, x, pp, v, low, high in zip(qd, q_ref, previous, velocity, lo, hi, strict=True):
+        offset = (pp - x) / dt
+        d = offset - v if d < offset - v else (offset + v if d > offset + v else d)
+        out.append(low if d < low else (high if d > high else d))
+    return out
+
+
+def acceleration_limit(
+    qd: list[float], previous: list[float], dv: list[float], lo: list[float], hi: list[float]
+) -> tuple[list[float], bool]:
+    """Stage 6: (qd, whether it was limited). The change from the previous velocity is scaled
+    by one common factor until every joint changes by at most dv (acceleration x dt): a
+    per-joint clip would bend the Cartesian path. [lo, hi] win a conflict (position safety)."""
+    ratio = 0.0
+    for d, pv, dv_i in zip(qd, previous, dv, strict=True):
+        change = abs(d - pv) / dv_i
+        ratio = change if change > ratio else ratio  # NaN changes are left to the hard check
+    if not ratio > 1.0:
+        return qd, False
+    limited = [
+        min(max(pv + (d - pv) / ratio, low), high)
+        for d, pv, low, high in zip(qd, previous, lo, hi, strict=True)
+    ]
+    return limited, True
+
+
+def first_safe_command(
+    kin: ArmKinematics,
+    q_ref: np.ndarray,
+    qd: np.ndarray,
+    unlimited: np.ndarray | None,
+    dt: float,
+) -> tuple[ArmCommand, Violation | None, str]:
+    """Stage 7: (command, its violation or None, what was softened to pass, or "").
+
+    The command q_ref + dt qd goes through the final hard check. Before one that only leaves
+    the Cartesian box is refused, milder ones are checked: the acceleration limit is a comfort
+    limit, not a constraint, so a fast approach to the border may brake harder than it allows
+    (`unlimited`: the velocity before stage 6, None if it did not limit); then a half and a
+    quarter step.
+    """
+    command = ArmCommand(q_ref + dt * qd, qd)
+    violation = check_command(kin, command)
+    if violation is None or violation.status not in _CARTESIAN:
+        return command, violation, ""
+    fallbacks = [] if unlimited is None else [(unlimited, "acceleration limit overridden")]
+    fallbacks += [(0.5 * qd, "step halved"), (0.25 * qd, "step quartered")]
+    for velocity, what in fallbacks:
+        milder = ArmCommand(q_ref + dt * velocity, velocity)
+        if check_command(kin, milder) is None:
+            return milder, None, what
+    return command, violation, ""
 
 
 def _as_array(values: object) -> np.ndarray | None:
