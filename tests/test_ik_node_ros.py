@@ -1,4 +1,5 @@
-"""ik_node over ROS: start-up hold, stale-target watchdog, silence without joint states, faults.
+"""ik_node over ROS: start-up hold, stale-target watchdog, silence without joint states, faults,
+return home.
 
 The probe plays both the bridge (joint states, fed back from the commands: a perfect tracker)
 and the policy (mallet targets), paced at the 20 ms control cycle.
@@ -218,6 +219,29 @@ def test_when_fault_latches_expect_reset_service_then_silence_when_bridge_dies(
         ros_probe.executor.spin_once(timeout_sec=CYCLE)
     assert len(bridge.commands.messages) == count  # silence, not blind commands
     assert "no command sent" in bridge.status_for(SafetyStatus.NO_JOINT_STATE).message
+    ros_processes.assert_alive()
+
+
+def test_when_go_home_is_called_expect_commands_to_reach_home_at_rest(ros_processes, ros_probe):
+    _start(ros_processes)
+    bridge = Bridge(ros_probe)
+    refused = ros_probe.call(interfaces.ik_go_home(ARM), Trigger, Trigger.Request())
+    assert not refused.success and "no joint state" in refused.message
+    for step in range(1, 31):  # away from home
+        bridge.send_target(0.95, 0.3)
+        bridge.send_joints(step)
+        bridge.command_for(step)
+    assert np.max(np.abs(bridge.q - Q0)) > 0.1
+    reply = ros_probe.call(interfaces.ik_go_home(ARM), Trigger, Trigger.Request())
+    assert reply.success and reply.message.startswith("going home")
+    cycles = int(reply.message.split(", ")[-1].split()[0])
+    for step in range(31, 31 + cycles):
+        bridge.send_target(0.95, 0.3)  # ignored until home
+        bridge.send_joints(step)
+        cmd = bridge.command_for(step)
+    np.testing.assert_array_equal(cmd.position, Q0)
+    np.testing.assert_array_equal(cmd.velocity, 0.0)
+    assert any(m.message.startswith("going home") for m in bridge.status.messages)
     ros_processes.assert_alive()
 
 

@@ -20,6 +20,7 @@ def test_when_arm_given_expect_topics_under_its_namespace():
     assert ifc.safety_status("right") == "/right/safety_status"
     assert ifc.bridge_status("left") == "/left/bridge_status"
     assert ifc.ik_reset_fault("left") == "/left/ik/reset_fault"
+    assert ifc.ik_go_home("right") == "/right/ik/go_home"
     assert ifc.namespace("right") == "/right"
     assert ifc.base_frame("left") == "left/base"
 
@@ -77,7 +78,7 @@ def test_when_every_airhockey_message_type_expect_a_topic_that_carries_it():
     assert srv_types and srv_types <= {s.type for s in ifc.services()}
 
 
-def test_when_services_listed_expect_sim_control_and_per_arm_reset():
+def test_when_services_listed_expect_sim_control_and_per_arm_reset_and_home():
     names = [s.name for s in ifc.services()]
     assert names == [
         "/sim/reset",
@@ -85,4 +86,6 @@ def test_when_services_listed_expect_sim_control_and_per_arm_reset():
         "/sim/step",
         "/left/ik/reset_fault",
         "/right/ik/reset_fault",
+        "/left/ik/go_home",
+        "/right/ik/go_home",
     ]

@@ -13,6 +13,7 @@ name                           type                               direction
 /<arm>/safety_status           airhockey_msgs/SafetyStatus        IK node (latched)
 /<arm>/bridge_status           airhockey_msgs/SafetyStatus        bridge (latched)
 /<arm>/ik/reset_fault          std_srvs/Trigger                   service of the IK node
+/<arm>/ik/go_home              std_srvs/Trigger                   service of the IK node
 =============================  =================================  ==================
 
 Global: ``/game_state`` (GameState, latched), ``/match_report`` (MatchReport, latched),
@@ -118,6 +119,10 @@ def ik_reset_fault(arm: object) -> str:
     return f"/{_arm(arm)}/ik/reset_fault"
 
 
+def ik_go_home(arm: object) -> str:
+    return f"/{_arm(arm)}/ik/go_home"
+
+
 @dataclass(frozen=True)
 class Topic:
     """A topic with its message type and QoS, so publisher and subscriber cannot disagree."""
@@ -155,10 +160,11 @@ def global_topics() -> tuple[Topic, ...]:
 
 
 def services(arms: tuple[str, ...] = ARMS) -> tuple[Service, ...]:
-    """Every service: the sim-control ones and each arm's IK fault reset."""
+    """Every service: the sim-control ones and each arm's IK fault reset and return home."""
     return (
         Service(SIM_RESET, ResetMatch),
         Service(SIM_PAUSE, SetBool),
         Service(SIM_STEP, StepSim),
         *(Service(ik_reset_fault(a), Trigger) for a in arms),
+        *(Service(ik_go_home(a), Trigger) for a in arms),
     )

@@ -121,6 +121,11 @@ class GuardConfig:
         check_ik_mode(self.ik_mode)
 
 
+def speed_bound(config: GuardConfig) -> np.ndarray:
+    """The joint speed every command keeps to: min(strategy scale x limit, 95 % constraint)."""
+    return np.minimum(config.velocity_scale * IIWA14.velocity, VELOCITY_BOUND)
+
+
 def _also(message: str, more: str) -> str:
     """A result's message with one more reason appended."""
     return f"{message}; {more}" if message else more
@@ -221,7 +226,7 @@ class CommandGuard:
     def config(self, config: GuardConfig) -> None:
         """Swappable between cycles (e.g. when the strategy changes); keeps the last command."""
         self._config = config
-        vmax = np.minimum(config.velocity_scale * IIWA14.velocity, VELOCITY_BOUND)
+        vmax = speed_bound(config)
         self._inv_vmax = 1.0 / vmax
         self._inv_vmax_list = self._inv_vmax.tolist()
         self._vmax_list = vmax.tolist()
@@ -270,6 +275,17 @@ class CommandGuard:
             ee = self.kin.fk(prev.position)
             self._hold_xy = self.config.target_box.clamp_floats(ee[:2])
         return self._plan(self._hold_xy, prev.position, status, message)
+
+    def follow(self, command: ArmCommand, message: str = "") -> GuardResult:
+        """Send a command planned elsewhere (the home trajectory) through the final hard check
+        alone: it already keeps the speed, acceleration and position bounds, and a refusal
+        latches like any other."""
+        self._require_last()
+        if self._fault is not None:
+            return self._latched_result()
+        self._resync = False  # the plan starts from the measured state itself
+        self._hold_xy = None
+        return self._finish(command, check_command(self.kin, command), SafetyStatus.OK, message)
 
     def step(
         self, target_xy_or_xyz: np.ndarray, q_measured: np.ndarray, qd_measured: np.ndarray

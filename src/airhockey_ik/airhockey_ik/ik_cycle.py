@@ -3,7 +3,9 @@ and the guard. The node only converts messages and supplies steady-clock times.
 
 Work is driven by joint states: each valid one gives exactly one command (a guarded step towards
 a fresh target, or a decelerated hold when the target is missing or older than the timeout).
-No joint state, no command: silence downstream means the bridge holds.
+No joint state, no command: silence downstream means the bridge holds. On `go_home` the
+following joint states are answered with the samples of the home trajectory (homing.py), each
+through the guard's final hard check, targets being ignored until it has arrived.
 """
 
 from __future__ import annotations
@@ -15,7 +17,8 @@ import numpy as np
 from airhockey_description.joints import JointMismatch, match_by_name
 from airhockey_description.types import Strategy
 
-from airhockey_ik.guard import CommandGuard, GuardConfig, GuardResult, SafetyStatus
+from airhockey_ik.guard import CommandGuard, GuardConfig, GuardResult, SafetyStatus, speed_bound
+from airhockey_ik.homing import HomeTrajectory, HomingError, first_violation, plan_home
 from airhockey_ik.kinematics import ArmKinematics
 
 # The guard's box and speed follow the strategy the target was made for; a hold policy's
@@ -80,6 +83,9 @@ class IkCycle:
         self.guard = CommandGuard(kin or ArmKinematics(), self.config.guard[Strategy.BALANCED])
         self._target: _Target | None = None
         self._started = False
+        self._measured: tuple[np.ndarray, np.ndarray] | None = None  # the last joint state
+        self._home: HomeTrajectory | None = None
+        self._home_sample = 0  # index of the next sample to send
 
     @property
     def started(self) -> bool:
@@ -103,6 +109,9 @@ class IkCycle:
         if not self._started:
             self.guard.reset(q)
             self._started = True
+        self._measured = (q, qd)
+        if self._home is not None:
+            return self._homing_step()
         target = self._target
         if target is None:
             return self.guard.decelerate(SafetyStatus.STALE_TARGET, "no target yet: holding")
@@ -120,3 +129,37 @@ class IkCycle:
         latched = self.guard.latched
         self.guard.clear_fault()
         return latched
+
+    @property
+    def homing(self) -> bool:
+        """True while the arm follows the home trajectory."""
+        return self._home is not None
+
+    def go_home(self) -> HomeTrajectory:
+        """Plan the return to the home posture from the last joint state; the next joint states
+        get its samples. Raises HomingError (nothing moves) without a joint state, while a
+        fault is latched (clear it first: homing is no way around an acknowledgement), or
+        where a sample would fail the hard check."""
+        if self._measured is None:
+            raise HomingError("no joint state yet")
+        if self.guard.latched:
+            raise HomingError("a fault is latched: reset_fault first")
+        cfg = self.guard.config
+        trajectory = plan_home(*self._measured, speed_bound(cfg), cfg.acceleration, cfg.dt)
+        refused = first_violation(self.guard.kin, trajectory)
+        if refused is not None:
+            k, violation = refused
+            raise HomingError(
+                f"sample {k + 1} of {len(trajectory)} would break: {violation.message}"
+            )
+        self._home, self._home_sample = trajectory, 0
+        return trajectory
+
+    def _homing_step(self) -> GuardResult:
+        trajectory, k = self._home, self._home_sample
+        message = f"going home: {k + 1} of {len(trajectory)}"
+        result = self.guard.follow(trajectory.command(k), message)
+        self._home_sample = k + 1
+        if result.latched or self._home_sample == len(trajectory):
+            self._home = None
+        return result

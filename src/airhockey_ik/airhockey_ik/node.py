@@ -7,7 +7,10 @@ It starts by holding the measured position and never sends a default or zero com
 joint states it publishes nothing (a dead bridge means silence, not blind commands; targets
 arriving then give a NO_JOINT_STATE status). A target
 older than ``target_timeout`` on the steady clock gives a decelerated hold. A latched guard
-fault holds until ``/<arm>/ik/reset_fault`` (std_srvs/Trigger).
+fault holds until ``/<arm>/ik/reset_fault`` (std_srvs/Trigger); ``/<arm>/ik/go_home``
+(std_srvs/Trigger) returns the arm to the home posture along a jerk-limited trajectory
+(homing.py), refused with the reason while a fault is latched or where the path would break a
+constraint.
 
 Parameters (read-only, logged at start): ``arm`` (left | right; default: the namespace),
 ``target_timeout`` (s), ``soft_limit_gain`` (1/s), ``box_margin`` (m), ``weights``
@@ -36,6 +39,7 @@ from std_srvs.srv import Trigger
 
 from airhockey_bringup import interfaces
 from airhockey_ik.guard import GuardConfig, GuardResult, SafetyStatus
+from airhockey_ik.homing import HomingError
 from airhockey_ik.ik import PAPER_WEIGHTS, check_ik_mode
 from airhockey_ik.ik_cycle import (
     GUARD_STRATEGY,
@@ -150,6 +154,7 @@ class IkNode(Node):
             JointState, interfaces.joint_states(self.arm), self._on_joint_state, qos
         )
         self.create_service(Trigger, interfaces.ik_reset_fault(self.arm), self._on_reset_fault)
+        self.create_service(Trigger, interfaces.ik_go_home(self.arm), self._on_go_home)
         self._gate: LockstepGate | None = None
         if lockstep:
             self._gate = LockstepGate(lockstep_wait)
@@ -251,6 +256,18 @@ class IkNode(Node):
         response.success = True
         response.message = "fault cleared" if was_latched else "no fault was latched"
         self.get_logger().info(f"reset_fault: {response.message}")
+        return response
+
+    def _on_go_home(self, _request: Trigger.Request, response: Trigger.Response):
+        try:
+            trajectory = self.cycle.go_home()
+        except HomingError as exc:
+            response.success, response.message = False, f"not going home: {exc}"
+            self.get_logger().warning(f"go_home: {response.message}")
+            return response
+        response.success = True
+        response.message = f"going home: {trajectory.duration:.2f} s, {len(trajectory)} cycles"
+        self.get_logger().info(f"go_home: {response.message}")
         return response
 
     # -- status and logging ---------------------------------------------------------------------
