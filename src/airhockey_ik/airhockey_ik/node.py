@@ -27,6 +27,7 @@ import time
 from typing import Any
 
 from airhockey_description.limits import CARTESIAN, IIWA14, JOINT_NAMES
+from airhockey_description.rejections import RejectionLog, first_words
 from rcl_interfaces.msg import (
     FloatingPointRange,
     ParameterDescriptor,
@@ -55,7 +56,6 @@ from airhockey_msgs.msg import SafetyStatus as SafetyStatusMsg
 
 EXIT_BAD_CONFIG = 2
 STATUS_REPEAT = 1.0  # s of steady time between repeats of an unchanged safety status
-REJECT_LOG_PERIOD = 1.0
 LOCKSTEP_POLL = 0.005  # s of steady time between checks of a held joint state's wait
 
 
@@ -140,8 +140,7 @@ class IkNode(Node):
         self._last_status: tuple[int, bool, str | bool] | None = None
         self._status_time = -float("inf")
         self._joint_state_time = -float("inf")  # steady time of the last valid joint state
-        self._logged: dict[str, float] = {}
-        self.rejected = 0
+        self.rejections = RejectionLog(self.get_logger().warning)
         qos = interfaces.STATE_QOS
         self._cmd_pub = self.create_publisher(JointCommand, interfaces.joint_command(self.arm), qos)
         self._status_pub = self.create_publisher(
@@ -317,13 +316,8 @@ class IkNode(Node):
         self._status_pub.publish(msg)
 
     def _reject(self, reason: str) -> None:
-        """Count every rejection; log each kind at most once a second."""
-        self.rejected += 1
-        kind = " ".join(reason.split(" ", 3)[:3])
-        now = time.monotonic()
-        if now - self._logged.get(kind, -float("inf")) >= REJECT_LOG_PERIOD:
-            self._logged[kind] = now
-            self.get_logger().warning(f"rejected input: {reason} ({self.rejected} so far)")
+        """Count every rejection; log each kind (its first three words) at most once a second."""
+        self.rejections.reject(first_words(reason, 3), f"rejected input: {reason}")
 
 
 def _rejection_status(exc: RejectedInput) -> SafetyStatus:

@@ -20,9 +20,7 @@ inference timing reports), ``torch_threads`` (intra-op threads of a torch policy
 
 from __future__ import annotations
 
-import math
 import sys
-import time
 from dataclasses import dataclass
 from typing import Any, Protocol
 
@@ -30,6 +28,7 @@ import numpy as np
 from airhockey_description.frames import BASE_HEIGHT, BASE_OFFSET_X
 from airhockey_description.geometry import TABLE
 from airhockey_description.limits import N_JOINTS
+from airhockey_description.rejections import RejectionLog, first_words
 from airhockey_description.types import ArmObservation, MalletTargetCommand
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PointStamped
@@ -55,7 +54,6 @@ from airhockey_policy.node_io import (
 from airhockey_policy.worker import LatestOnlyWorker
 
 EXIT_LOAD_FAILED = 2
-REJECT_LOG_PERIOD = 1.0  # s between log lines for one kind of rejected input
 MALLET_Z = TABLE.mallet_height - BASE_HEIGHT  # ee height in a robot frame (0.1645 m)
 
 
@@ -191,8 +189,7 @@ class PolicyNode(Node):
         self._opponent: Opponent | None = None
         self._last_stamp: Time | None = None  # of the last joint state handed to the worker
         self._last_time: float | None = None  # worker thread only
-        self.rejected = 0
-        self._logged: dict[str, float] = {}  # kind of rejection -> monotonic time last logged
+        self.rejections = RejectionLog(self.get_logger().warning)
         self._pub = self.create_publisher(
             MalletTarget, interfaces.mallet_target(self.arm), interfaces.STATE_QOS
         )
@@ -226,12 +223,7 @@ class PolicyNode(Node):
 
     def _reject(self, reason: str) -> None:
         """Count every rejection; log each kind (its first two words) at most once a second."""
-        self.rejected += 1
-        kind = " ".join(reason.split(" ", 2)[:2])
-        now = time.monotonic()
-        if now - self._logged.get(kind, -math.inf) >= REJECT_LOG_PERIOD:
-            self._logged[kind] = now
-            self.get_logger().warning(f"rejected input: {reason} ({self.rejected} so far)")
+        self.rejections.reject(first_words(reason, 2), f"rejected input: {reason}")
 
     def _report(self) -> None:
         line = self._stats_line()
@@ -242,7 +234,7 @@ class PolicyNode(Node):
         stats = self._worker.stats()
         if stats is None:
             return None
-        line = f"{stats.line()}; rejected inputs {self.rejected}"
+        line = f"{stats.line()}; rejected inputs {self.rejections.count}"
         active = getattr(self.policy, "active", None)
         estimate = getattr(self.policy, "estimate", None)
         if active is not None and estimate is not None:

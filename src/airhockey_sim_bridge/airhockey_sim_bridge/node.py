@@ -15,7 +15,6 @@ Parameters: see config.PARAMETERS (all read-only, logged at start) and config/si
 from __future__ import annotations
 
 import json
-import math
 import signal
 import sys
 import time
@@ -24,6 +23,7 @@ from typing import Any
 
 from airhockey_description.files import atomic_write_text
 from airhockey_description.frames import Side
+from airhockey_description.rejections import RejectionLog
 from airhockey_description.types import ArmObservation
 from geometry_msgs.msg import PointStamped
 from rcl_interfaces.msg import ParameterDescriptor, ParameterType
@@ -49,7 +49,6 @@ from .sim.scene import CONTROL_DT
 
 EXIT_BAD_CONFIG = 2
 IDLE_WAIT = 0.1  # s: longest spin between checks of the stop flag, pause and deadlines
-REJECT_LOG_PERIOD = 1.0  # s between log lines for one arm and kind of rejected command
 REOFFER_PERIOD = 0.5  # s: lockstep re-publishes the observation until every arm has answered once
 _STEP_NS = round(CONTROL_DT * 1e9)
 
@@ -94,9 +93,8 @@ class SimBridgeNode(Node):
         self.pacer = RealTimePacer(CONTROL_DT / cfg.real_time_factor, cfg.max_lag)
         self.paused = cfg.start_paused
         self.done = False  # exit_on_match_end fired
-        self.rejected = dict.fromkeys(Side, 0)
+        self.rejections = {side: RejectionLog(self.get_logger().warning) for side in Side}
         self._faulted = dict.fromkeys(Side, False)  # last status sent was a rejection
-        self._logged: dict[tuple[Side, int, str], float] = {}
         self._reported = False
         self._record_offset_ns = 0  # keeps recording log times increasing across resets
         self._last_ns = 0
@@ -196,18 +194,13 @@ class SimBridgeNode(Node):
 
     def _reject(self, side: Side, rejection: Rejection, msg: JointCommand) -> None:
         """Count and report every rejection; log each arm, kind and joint at most once a second."""
-        self.rejected[side] += 1
         self._faulted[side] = True
         ns = conv.from_time(msg.header.stamp)
         self._emit(self._status_pubs[side], conv.status_msg(rejection, msg.header.stamp), ns)
-        key = (side, int(rejection.fault), rejection.joint)
-        now = time.monotonic()
-        if now - self._logged.get(key, -math.inf) >= REJECT_LOG_PERIOD:
-            self._logged[key] = now
-            self.get_logger().warning(
-                f"rejected {side.value} command (stamp {ns / 1e9:.3f}): {rejection.reason}; "
-                f"holding ({self.rejected[side]} rejected so far)"
-            )
+        self.rejections[side].reject(
+            (int(rejection.fault), rejection.joint),
+            f"rejected {side.value} command (stamp {ns / 1e9:.3f}): {rejection.reason}; holding",
+        )
 
     # -- stepping ------------------------------------------------------------------------------
 
@@ -275,7 +268,7 @@ class SimBridgeNode(Node):
             "physics_time_s": self._physics_s,
             "steps_per_wall_s": report["steps"] / wall if wall > 0 else 0.0,
             "arms": {
-                side.value: {"rejected_commands": self.rejected[side], **counters.summary()}
+                side.value: {"rejected_commands": self.rejections[side].count, **counters.summary()}
                 for side, counters in self.inbox.counters.items()
             },
         }
