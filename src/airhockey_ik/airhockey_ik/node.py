@@ -7,7 +7,10 @@ It starts by holding the measured position and never sends a default or zero com
 joint states it publishes nothing (a dead bridge means silence, not blind commands; targets
 arriving then give a NO_JOINT_STATE status). A target
 older than ``target_timeout`` on the steady clock gives a decelerated hold. A latched guard
-fault holds until ``/<arm>/ik/reset_fault`` (std_srvs/Trigger).
+fault holds until ``/<arm>/ik/reset_fault`` (std_srvs/Trigger); ``/<arm>/ik/go_home``
+(std_srvs/Trigger) returns the arm to the home posture along a jerk-limited trajectory
+(homing.py), refused with the reason while a fault is latched or where the path would break a
+constraint.
 
 Parameters (read-only, logged at start): ``arm`` (left | right; default: the namespace),
 ``target_timeout`` (s), ``soft_limit_gain`` (1/s), ``box_margin`` (m), ``weights``
@@ -24,6 +27,7 @@ import time
 from typing import Any
 
 from airhockey_description.limits import CARTESIAN, IIWA14, JOINT_NAMES
+from airhockey_description.rejections import RejectionLog, first_words
 from rcl_interfaces.msg import (
     FloatingPointRange,
     ParameterDescriptor,
@@ -36,6 +40,7 @@ from std_srvs.srv import Trigger
 
 from airhockey_bringup import interfaces
 from airhockey_ik.guard import GuardConfig, GuardResult, SafetyStatus
+from airhockey_ik.homing import HomingError
 from airhockey_ik.ik import PAPER_WEIGHTS, check_ik_mode
 from airhockey_ik.ik_cycle import (
     GUARD_STRATEGY,
@@ -51,7 +56,6 @@ from airhockey_msgs.msg import SafetyStatus as SafetyStatusMsg
 
 EXIT_BAD_CONFIG = 2
 STATUS_REPEAT = 1.0  # s of steady time between repeats of an unchanged safety status
-REJECT_LOG_PERIOD = 1.0
 LOCKSTEP_POLL = 0.005  # s of steady time between checks of a held joint state's wait
 
 
@@ -136,8 +140,7 @@ class IkNode(Node):
         self._last_status: tuple[int, bool, str | bool] | None = None
         self._status_time = -float("inf")
         self._joint_state_time = -float("inf")  # steady time of the last valid joint state
-        self._logged: dict[str, float] = {}
-        self.rejected = 0
+        self.rejections = RejectionLog(self.get_logger().warning)
         qos = interfaces.STATE_QOS
         self._cmd_pub = self.create_publisher(JointCommand, interfaces.joint_command(self.arm), qos)
         self._status_pub = self.create_publisher(
@@ -150,6 +153,7 @@ class IkNode(Node):
             JointState, interfaces.joint_states(self.arm), self._on_joint_state, qos
         )
         self.create_service(Trigger, interfaces.ik_reset_fault(self.arm), self._on_reset_fault)
+        self.create_service(Trigger, interfaces.ik_go_home(self.arm), self._on_go_home)
         self._gate: LockstepGate | None = None
         if lockstep:
             self._gate = LockstepGate(lockstep_wait)
@@ -253,6 +257,18 @@ class IkNode(Node):
         self.get_logger().info(f"reset_fault: {response.message}")
         return response
 
+    def _on_go_home(self, _request: Trigger.Request, response: Trigger.Response):
+        try:
+            trajectory = self.cycle.go_home()
+        except HomingError as exc:
+            response.success, response.message = False, f"not going home: {exc}"
+            self.get_logger().warning(f"go_home: {response.message}")
+            return response
+        response.success = True
+        response.message = f"going home: {trajectory.duration:.2f} s, {len(trajectory)} cycles"
+        self.get_logger().info(f"go_home: {response.message}")
+        return response
+
     # -- status and logging ---------------------------------------------------------------------
 
     def _publish_result(self, stamp: Any, result: GuardResult) -> None:
@@ -300,13 +316,8 @@ class IkNode(Node):
         self._status_pub.publish(msg)
 
     def _reject(self, reason: str) -> None:
-        """Count every rejection; log each kind at most once a second."""
-        self.rejected += 1
-        kind = " ".join(reason.split(" ", 3)[:3])
-        now = time.monotonic()
-        if now - self._logged.get(kind, -float("inf")) >= REJECT_LOG_PERIOD:
-            self._logged[kind] = now
-            self.get_logger().warning(f"rejected input: {reason} ({self.rejected} so far)")
+        """Count every rejection; log each kind (its first three words) at most once a second."""
+        self.rejections.reject(first_words(reason, 3), f"rejected input: {reason}")
 
 
 def _rejection_status(exc: RejectedInput) -> SafetyStatus:
