@@ -13,6 +13,7 @@ export RMW_IMPLEMENTATION=rmw_fastrtps_cpp
 # Quicker discovery of late-started nodes (see the file); a user's own profile file wins.
 export FASTRTPS_DEFAULT_PROFILES_FILE="${FASTRTPS_DEFAULT_PROFILES_FILE:-$_AH_WS/fastdds_profile.xml}"
 export AIRHOCKEY_ROOT="$_AH_ROOT"
-# training/ holds the offline-training package (airhockey_training) and its scripts.
+# training/ holds the offline-training package (airhockey_training) and its commands; the tools
+# in experiments/tools/ import the package from there.
 export PYTHONPATH="$_AH_ROOT/training${PYTHONPATH:+:$PYTHONPATH}"
 unset _AH_WS _AH_ROOT

@@ -1,13 +1,12 @@
-"""Smoke version of training/dreamer_check.py: a few hundred pendulum steps end to end."""
+"""Smoke version of experiments/tools/dreamer_check.py: a few hundred pendulum steps end to end."""
 
 from __future__ import annotations
 
+import dreamer_check
 import numpy as np
+import pendulum_task
 import pytest
 from dreamer_fixtures import one_torch_thread  # noqa: F401 (autouse fixture)
-
-dreamer_check = pytest.importorskip("dreamer_check", reason="training/ must be on PYTHONPATH")
-pendulum_task = pytest.importorskip("pendulum_task")
 
 
 def test_when_pendulum_hangs_still_at_bottom_expect_known_cost_and_no_motion():

@@ -62,7 +62,7 @@ class PlannerConfig:
     # Hits leave the mallet at angle (1 + b) * t + a * sign(t) for a contact line at angle t
     # to the robot x axis; the contact line is pre-turned to cancel it. (a [rad], b) fitted in
     # the simulation with the challenge's arm tracking, whose lag turns hits 3x more than ideal
-    # tracking does: `python training/baseline_check.py --aim 20` (mean error 0.14 deg).
+    # tracking does: `python experiments/tools/baseline_check.py --aim 20` (mean error 0.14 deg).
     aim_bias: tuple[float, float] = (0.0046, -0.128)
 
 

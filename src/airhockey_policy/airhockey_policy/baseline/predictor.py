@@ -23,7 +23,7 @@ class PuckModel:
     """Free-puck dynamics of the simulation, robot frame.
 
     damping: the MuJoCo slide damping 0.005 on 0.01 kg gives speed ~ exp(-0.5 t).
-    restitution_*: measured in the simulation (see training/baseline_check.py --rim); the
+    restitution_*: measured in the simulation (see experiments/tools/baseline_check.py --rim); the
     normal value scatters from shot to shot (stiff rim contact resolved in ~1 physics step).
     """
 

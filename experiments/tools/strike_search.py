@@ -1,7 +1,7 @@
 """Can any strike through a strategy's pipeline score from a serve? A cross-entropy search.
 
-  python training/strike_search.py --strategy aggressive --opponent baseline --serves 10
-  python training/strike_search.py --rally 1      # from the puck's first return instead
+  python experiments/tools/strike_search.py --strategy aggressive --opponent baseline --serves 10
+  python experiments/tools/strike_search.py --rally 1      # from the puck's first return instead
 
 The question behind it: the learned agents never score against the baseline, and hand-made
 shots (`baseline_check.py --fast-saves`, `--steep-saves`) say straight and single-bank shots

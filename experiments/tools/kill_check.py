@@ -11,7 +11,7 @@ random 0-10 s, and at a random moment of the first 30 s (start-up included). A l
 resumes to completion, and the run directory must hold no temporaries or stray checkpoint
 folders: the trainer removes them at start.
 
-    python training/kill_check.py --run-dir /tmp/kills --kills 25
+    python experiments/tools/kill_check.py --run-dir /tmp/kills --kills 25
 """
 
 from __future__ import annotations
@@ -33,7 +33,7 @@ from airhockey_description.files import is_temporary
 from airhockey_training.checkpoints import CKPT_DIR, POINTER, RunCheckpointError, current
 from airhockey_training.curves import read_csv
 
-TRAIN = Path(__file__).resolve().with_name("train.py")
+TRAIN = Path(__file__).resolve().parents[2] / "training" / "train.py"
 MODES = ("unit", "views", "random")
 # Small and fast: 50-step episodes, a checkpoint every second, an update every 16 env steps (few
 # enough that the owed updates never hold back new episodes in a round's short life).

@@ -5,14 +5,16 @@ velocity scale and observation noise; `workers.BaselineDemonstrator`) is the tea
 cloning term, so its play bounds what a clone can learn. Per strategy, over matches of `--steps`
 control steps against `--opponent`:
 
-  python training/demonstrator_check.py --opponent hold --matches 10 --steps 3000
-  python training/demonstrator_check.py --strategy aggressive --no-noise
-  python training/demonstrator_check.py --top-speed    # how fast each pipeline moves the mallet
-  python training/demonstrator_check.py --ik-mode posture    # the posture IK step's pipeline
-  python training/demonstrator_check.py --strategy aggressive --opponent baseline --push 0.3 \
-      --push-rule bank_image=5 --push-rule behind=0.2   # the double-bank teacher
-  python training/demonstrator_check.py --strategy aggressive --opponent baseline --serves 40
-  python training/demonstrator_check.py --strategy aggressive --serves 10 --clone runs/a/policy
+  python experiments/tools/demonstrator_check.py --opponent hold --matches 10 --steps 3000
+  python experiments/tools/demonstrator_check.py --strategy aggressive --no-noise
+  python experiments/tools/demonstrator_check.py --top-speed  # how fast each pipeline moves
+  python experiments/tools/demonstrator_check.py --ik-mode posture  # the posture IK's pipeline
+  python experiments/tools/demonstrator_check.py --strategy aggressive --opponent baseline \
+      --push 0.3 --push-rule bank_image=5 --push-rule behind=0.2  # the double-bank teacher
+  python experiments/tools/demonstrator_check.py --strategy aggressive --opponent baseline \
+      --serves 40
+  python experiments/tools/demonstrator_check.py --strategy aggressive --serves 10 \
+      --clone runs/a/policy
 
 Reports goals, own fouls and penalty points per match for the learner's arm and the opponent,
 and the shots from rest: episodes whose puck starts on the learner's half, by how they ended

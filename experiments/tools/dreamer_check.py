@@ -1,7 +1,7 @@
 """Proof of learning for the DreamerV3 port: train on the pendulum swing-up (Pendulum-v1
 dynamics, solved at about -200 average return) and write a learning curve (CSV + PNG).
 
-    python training/dreamer_check.py --steps 20000 --out training/results/dreamer_check
+    python experiments/tools/dreamer_check.py --steps 20000 --out training/results/dreamer_check
 
 Not part of `make test` (tests/test_dreamer_check_smoke.py runs a few hundred steps)."""
 

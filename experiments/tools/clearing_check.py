@@ -1,8 +1,8 @@
 """How often an agent clears a puck resting on its own half before its 15-s foul.
 
-  python training/clearing_check.py --agent balanced --trials 40
-  python training/clearing_check.py --agent runs/b/policy --opponent hold --seed 1000
-  python training/clearing_check.py --agent aggressive --serves --trials 100   # goals from serves
+  python experiments/tools/clearing_check.py --agent balanced --trials 40
+  python experiments/tools/clearing_check.py --agent runs/b/policy --opponent hold --seed 1000
+  python experiments/tools/clearing_check.py --agent aggressive --serves --trials 100  # from serves
 
 Each trial is a fresh match with the puck at rest at a uniform spot of the agent's (left) half,
 corners and rims included, against --opponent (default baseline). Prints the outcomes

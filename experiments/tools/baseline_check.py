@@ -1,16 +1,19 @@
-"""Acceptance figures of the scripted baseline (issue 5) until the evaluation command exists.
+"""How well the scripted baseline plays: its matches, physics, predictor, shots and saves.
 
-  python training/baseline_check.py --hold 10 --self 20 --steps 3000   # matches
-  python training/baseline_check.py --rim 40                            # rim restitution
-  python training/baseline_check.py --predictor 30                      # crossing errors
-  python training/baseline_check.py --aim 20                            # shot direction bias
-  python training/baseline_check.py --shots 40                          # goals per shot vs hold
-  python training/baseline_check.py --saves 40                          # shots at its goal
-  python training/baseline_check.py --fast-saves 30                     # faster and bank shots
-  python training/baseline_check.py --steep-saves 20                    # several rim bounces
-  python training/baseline_check.py --bank-goals 10                     # on-target steep shots
-  python training/baseline_check.py --goalkeeping 10 --agent challenge_baseline  # in goal
-  python training/baseline_check.py --strikes --agent challenge_baseline         # from rest
+What `evaluate.py` does not show: per-arm compute time, rim restitution, crossing-prediction
+errors, shot bias and conversion, and saves by kind of shot (the figures of docs/results.md).
+
+  python experiments/tools/baseline_check.py --hold 10 --self 20 --steps 3000  # matches
+  python experiments/tools/baseline_check.py --rim 40          # rim restitution
+  python experiments/tools/baseline_check.py --predictor 30    # crossing errors
+  python experiments/tools/baseline_check.py --aim 20          # shot direction bias
+  python experiments/tools/baseline_check.py --shots 40        # goals per shot vs hold
+  python experiments/tools/baseline_check.py --saves 40        # shots at its goal
+  python experiments/tools/baseline_check.py --fast-saves 30   # faster and bank shots
+  python experiments/tools/baseline_check.py --steep-saves 20  # several rim bounces
+  python experiments/tools/baseline_check.py --bank-goals 10   # on-target steep shots
+  python experiments/tools/baseline_check.py --goalkeeping 10 --agent challenge_baseline  # in goal
+  python experiments/tools/baseline_check.py --strikes --agent challenge_baseline  # from rest
 
 `--agent` names the registry policy that `--goalkeeping` and `--strikes` measure (default
 `baseline`); the other measurements are the scripted baseline's.
