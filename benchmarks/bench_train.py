@@ -29,7 +29,7 @@ sys.path.insert(0, str(REPO / "training"))
 
 def env_scaling(workers: int, steps: int) -> float:
     from airhockey_training.presets import make_preset
-    from airhockey_training.workers import ProcessPool
+    from airhockey_training.worker_pools import ProcessPool
 
     cfg = make_preset("cpu")
     cfg.workers = workers

@@ -66,7 +66,7 @@ def test_when_config_is_saved_expect_identical_after_load(tmp_path):
 def test_when_ray_backend_is_asked_without_ray_expect_clear_message(tmp_path):
     import importlib.util
 
-    from airhockey_training.workers import make_pool
+    from airhockey_training.worker_pools import make_pool
 
     if importlib.util.find_spec("ray") is not None:
         pytest.skip("Ray is installed here")

@@ -59,7 +59,7 @@ def test_when_puck_rests_until_a_foul_expect_terminal_episode_with_the_fouls_rew
 @pytest.mark.slow
 @pytest.mark.parametrize("mode", ["inverse", "target"])
 def test_when_demonstrator_plays_the_learner_arm_expect_puck_returned_and_no_own_foul(mode):
-    from airhockey_training.workers import BaselineDemonstrator
+    from airhockey_training.demonstrator import BaselineDemonstrator
 
     env = TrainingEnv(
         EnvConfig(strategy=Strategy.BALANCED, match_steps=2000),

@@ -42,7 +42,7 @@ def test_when_env_is_configured_for_posture_expect_both_arms_straighten_their_el
 def test_when_train_config_sets_ik_mode_expect_it_validated_and_in_the_worker_env(
     tmp_path,
 ) -> None:
-    from airhockey_training.workers import EnvWorker
+    from airhockey_training.env_worker import EnvWorker
 
     with pytest.raises(ValueError, match="ik_mode must be one of paper, posture"):
         apply_overrides(TrainConfig(), ["ik_mode=fast"]).validate()

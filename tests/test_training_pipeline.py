@@ -86,7 +86,7 @@ def test_when_run_is_resumed_expect_step_counters_and_pool_restored(tmp_path):
 
 
 def test_when_opponent_is_fixed_expect_every_episode_against_it_and_bad_spec_refused(tmp_path):
-    from airhockey_training.workers import EnvWorker
+    from airhockey_training.env_worker import EnvWorker
 
     config = smoke(100, "fixed_opponent=hold")
     config.validate()
@@ -99,7 +99,7 @@ def test_when_opponent_is_fixed_expect_every_episode_against_it_and_bad_spec_ref
 
 def test_when_pool_pins_the_challenge_baseline_expect_it_to_play_entry_0(tmp_path):
     from airhockey_policy.challenge_baseline.agent import ChallengeBaselinePolicy
-    from airhockey_training.workers import EnvWorker
+    from airhockey_training.env_worker import EnvWorker
 
     config = smoke(100, "selfplay.pinned=challenge_baseline")
     config.validate()
@@ -120,7 +120,7 @@ def test_when_demo_action_is_unknown_expect_clear_error():
 
 def test_when_demo_planner_is_set_expect_only_the_demonstrator_replanned(tmp_path):
     from airhockey_policy.baseline.planner import PlannerConfig
-    from airhockey_training.workers import EnvWorker
+    from airhockey_training.env_worker import EnvWorker
 
     worker = EnvWorker(smoke(100, "demo_planner.line_up_tolerance=0.05"), tmp_path, 0)
     assert worker._demonstrator.policy.config.planner.line_up_tolerance == 0.05
@@ -132,7 +132,7 @@ def test_when_demo_planner_is_set_expect_only_the_demonstrator_replanned(tmp_pat
 def test_when_expert_labels_are_on_expect_learner_steps_labelled_by_demonstrator(
     tmp_path, expert_labels
 ):
-    from airhockey_training.workers import EnvWorker
+    from airhockey_training.env_worker import EnvWorker
 
     config = smoke(100, f"expert_labels={str(expert_labels).lower()}")
     worker = EnvWorker(config, tmp_path, 0)

@@ -110,7 +110,7 @@ def test_when_demo_push_is_out_of_range_expect_validation_error(bad):
 
 @pytest.mark.slow
 def test_when_demonstrator_pushes_resting_pucks_expect_them_cleared_without_own_fouls():
-    from airhockey_training.workers import BaselineDemonstrator
+    from airhockey_training.demonstrator import BaselineDemonstrator
 
     config = EnvConfig(strategy=Strategy.BALANCED, match_steps=20_000, starts=CurriculumStarts(1.0))
     env = TrainingEnv(config, lambda: ("hold", HoldPolicy()), seed=3)
@@ -134,7 +134,7 @@ def test_when_demonstrator_pushes_resting_pucks_expect_them_cleared_without_own_
 def test_when_baseline_would_smash_expect_the_demonstrators_label_to_be_the_push_target():
     from airhockey_policy.agent.action import normalise
     from airhockey_policy.baseline.tactics import Tactic
-    from airhockey_training.workers import BaselineDemonstrator
+    from airhockey_training.demonstrator import BaselineDemonstrator
 
     config = EnvConfig(strategy=Strategy.BALANCED, match_steps=5000, starts=CurriculumStarts(1.0))
     env = TrainingEnv(config, lambda: ("hold", HoldPolicy()), seed=5)

@@ -57,7 +57,7 @@ def test_when_backend_is_ray_expect_chunks_from_every_actor_and_actors_killed(
 ):
     fake = FakeRay()
     monkeypatch.setitem(sys.modules, "ray", fake)
-    from airhockey_training.workers import RayPool, make_pool
+    from airhockey_training.worker_pools import RayPool, make_pool
 
     cfg = apply_overrides(make_preset("smoke"), ["backend=ray", "workers=2"])
     pool = make_pool(cfg, tmp_path)

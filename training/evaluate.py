@@ -18,7 +18,7 @@ from pathlib import Path
 from airhockey_description.files import atomic_write_text
 from airhockey_ik.ik import IK_MODES
 from airhockey_training.evaluation import argument_error, evaluate, plot_scores
-from airhockey_training.workers import default_workers
+from airhockey_training.worker_pools import default_workers
 
 
 def _slug(spec: str) -> str:

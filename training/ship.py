@@ -21,7 +21,7 @@ from airhockey_description.files import atomic_write_text
 from airhockey_policy.agent.policy_files import LEARNED
 from airhockey_training.evaluation import argument_error, evaluate
 from airhockey_training.shipping import plan, record_evaluation, results_table, ship
-from airhockey_training.workers import default_workers
+from airhockey_training.worker_pools import default_workers
 
 
 def _default_dest() -> Path:

@@ -26,7 +26,7 @@ import yaml
 from airhockey_training.config import STRATEGIES
 from airhockey_training.task_trials import SCRIPTED, strategy_of, summarise, task_trials
 from airhockey_training.tasks import TASKS, make_task
-from airhockey_training.workers import default_workers
+from airhockey_training.worker_pools import default_workers
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -22,7 +22,7 @@ import time
 
 from airhockey_training.clearing import clearing_trials, summarise
 from airhockey_training.evaluation import argument_error
-from airhockey_training.workers import default_workers
+from airhockey_training.worker_pools import default_workers
 
 
 def main(argv: list[str] | None = None) -> int:

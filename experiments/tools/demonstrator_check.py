@@ -1,7 +1,7 @@
 """How well the demonstrator plays through each strategy's learner pipeline.
 
 The demonstrator (the scripted baseline acting through the learner's EMA filter, workspace, IK
-velocity scale and observation noise; `workers.BaselineDemonstrator`) is the teacher of the
+velocity scale and observation noise; `demonstrator.BaselineDemonstrator`) is the teacher of the
 cloning term, so its play bounds what a clone can learn. Per strategy, over matches of `--steps`
 control steps against `--opponent`:
 
@@ -52,10 +52,10 @@ from airhockey_training.config import (
     TrainConfig,
     apply_overrides,
 )
+from airhockey_training.demonstrator import BaselineDemonstrator
 from airhockey_training.env import EnvConfig, TrainingEnv
 from airhockey_training.evaluation import argument_error
 from airhockey_training.starts import serve_spot
-from airhockey_training.workers import BaselineDemonstrator
 
 PUCK_X = 8  # observation index of the oldest stacked puck x (robot frame, < 0: own half)
 

@@ -37,10 +37,10 @@ from airhockey_description.frames import BASE_OFFSET_X
 from airhockey_description.types import Strategy
 from airhockey_policy.agent.registry import make_policy
 from airhockey_training.config import STRATEGIES, NoiseConfig
+from airhockey_training.demonstrator import BaselineDemonstrator
 from airhockey_training.env import EnvConfig, TrainingEnv
 from airhockey_training.evaluation import argument_error, map_in_processes
 from airhockey_training.starts import serve_spot
-from airhockey_training.workers import BaselineDemonstrator
 
 WAYPOINTS = 4  # targets per plan
 HOLD_STEPS = (1, 25)  # control steps each target is held

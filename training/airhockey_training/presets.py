@@ -5,7 +5,7 @@ from __future__ import annotations
 from collections.abc import Callable
 
 from airhockey_training.config import SelfPlayConfig, TrainConfig
-from airhockey_training.workers import default_workers
+from airhockey_training.worker_pools import default_workers
 
 
 def paper() -> TrainConfig:

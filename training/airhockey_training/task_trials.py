@@ -51,7 +51,7 @@ class Trial:
 
 class ScriptedLearner:
     """A registry policy (hold, baseline) on the learner's arm: its mallet target becomes the
-    action through the env's own filter, like `workers.BaselineDemonstrator` with mode
+    action through the env's own filter, like `demonstrator.BaselineDemonstrator` with mode
     "inverse"."""
 
     def __init__(self, env: Any, policy: Any) -> None:
@@ -92,9 +92,9 @@ def run_trial(spec: TrialSpec) -> Trial:
     from airhockey_policy.agent.registry import make_policy
     from airhockey_policy.dreamer.config import DreamerConfig
 
+    from airhockey_training.demonstrator import BaselineDemonstrator
     from airhockey_training.env import EnvConfig, TrainingEnv
     from airhockey_training.tasks import make_task
-    from airhockey_training.workers import BaselineDemonstrator
 
     torch.set_num_threads(1)
     task = make_task(spec.task, dict(spec.rules), DreamerConfig().discount)

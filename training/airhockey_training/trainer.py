@@ -30,10 +30,11 @@ import numpy as np
 from airhockey_description.files import atomic_copy_tree, atomic_write_text
 
 from airhockey_training.checkpoints import Checkpoint, clean, commit, current, publish
+from airhockey_training.chunks import ACT_DIM, OBS_DIM, Chunk
 from airhockey_training.config import TrainConfig, save_config
 from airhockey_training.curves import EpisodeRecord, plot_curve, read_csv, write_csv
 from airhockey_training.selfplay import OpponentPool
-from airhockey_training.workers import ACT_DIM, OBS_DIM, Chunk, make_pool
+from airhockey_training.worker_pools import make_pool
 
 
 @dataclass
