@@ -2,9 +2,15 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import pytest
-from airhockey_training.config import apply_overrides, load_config, save_config
+from airhockey_sim_bridge.sim.noise import NoiseConfig as SimNoiseConfig
+from airhockey_training.config import NoiseConfig, apply_overrides, load_config, save_config
+from airhockey_training.noise import sim_noise
 from airhockey_training.presets import make_preset
+
+RECORDS = Path(__file__).resolve().parents[1] / "experiments" / "records"
 
 
 def test_when_paper_preset_expect_the_papers_setup():
@@ -58,9 +64,33 @@ def test_when_cpu_preset_is_made_expect_a_line_up_the_clone_can_reach():
 
 
 def test_when_config_is_saved_expect_identical_after_load(tmp_path):
-    cfg = apply_overrides(make_preset("cpu"), ["noise.puck_std=0.003", "strategy=defensive"])
+    overrides = ["noise.sim.puck_position_std=0.003", "noise.sim.latency_steps=[1, 2]"]
+    cfg = apply_overrides(make_preset("cpu"), [*overrides, "strategy=defensive"])
     save_config(cfg, tmp_path / "config.yaml")
     assert load_config(tmp_path / "config.yaml") == cfg
+    assert cfg.noise.sim.latency_steps == (1, 2)
+
+
+def test_when_learner_noise_is_on_or_off_expect_the_papers_sim_noise_or_none():
+    assert sim_noise(NoiseConfig()) == SimNoiseConfig.paper()
+    assert sim_noise(NoiseConfig(enabled=False)) == SimNoiseConfig()
+
+
+@pytest.mark.parametrize(
+    "record", sorted(RECORDS.glob("*/*/config.yaml")), ids=lambda path: path.parent.name
+)
+def test_when_a_record_names_the_sim_noise_flat_expect_it_loaded_into_noise_sim(record):
+    assert load_config(record).noise == NoiseConfig()  # every record trained with the paper's
+
+
+def test_when_flat_sim_noise_fields_are_set_expect_each_in_its_sim_field(tmp_path):
+    record = RECORDS / "campaign" / "hit_aggressive" / "config.yaml"
+    flat = record.read_text().replace("puck_std: 0.002", "puck_std: 0.004")
+    flat = flat.replace("tracking_hazard_rate: 5.0e-06", "tracking_hazard_rate: 1.0e-05")
+    (tmp_path / "config.yaml").write_text(flat.replace("  - 4\n", "  - 5\n", 1))
+    sim = load_config(tmp_path / "config.yaml").noise.sim
+    assert (sim.puck_position_std, sim.tracking_loss_hazard) == (0.004, 1e-5)
+    assert sim.tracking_loss_steps == (2, 5)
 
 
 def test_when_ray_backend_is_asked_without_ray_expect_clear_message(tmp_path):

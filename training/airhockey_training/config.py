@@ -15,6 +15,7 @@ from typing import Any
 
 import yaml
 from airhockey_description.files import atomic_write_text
+from airhockey_sim_bridge.sim.noise import NoiseConfig as SimNoiseConfig
 
 STRATEGIES = ("balanced", "aggressive", "defensive")
 DEMO_ACTIONS = ("target", "inverse")
@@ -24,16 +25,27 @@ PINNABLE = ("baseline", "challenge_baseline")  # scripted registry policies for 
 
 @dataclass
 class NoiseConfig:
-    """Learner-only stochasticity (docs/rules_and_penalties.md); opponents see the clean game."""
+    """Learner-only stochasticity (docs/rules_and_penalties.md); opponents see the clean game.
+
+    `sim` is what the simulation does to the learner's observations (its per-arm NoiseConfig);
+    the two other kinds live on the agent side, after the observation's forward kinematics and
+    on the action, where the simulation does not reach."""
 
     enabled: bool = True
     own_mallet_std: float = 0.0005  # m
-    opponent_mallet_std: float = 0.010  # m
-    puck_std: float = 0.002  # m (x, y)
-    puck_yaw_std: float = 0.002  # rad
     action_std: float = 0.0005  # m, on the de-normalised target
-    tracking_hazard_rate: float = 5e-6  # hazard added per step since the last loss of tracking
-    tracking_hold_steps: tuple[int, int] = (2, 4)  # inclusive range of held readings
+    sim: SimNoiseConfig = field(default_factory=SimNoiseConfig.paper)
+
+
+# config.yaml files of the runs in experiments/records name the simulation's noise fields flat
+# in `noise`, by these names: load_config reads them into `noise.sim`.
+FLAT_SIM_NOISE = {
+    "puck_std": "puck_position_std",
+    "puck_yaw_std": "puck_yaw_std",
+    "opponent_mallet_std": "opponent_mallet_std",
+    "tracking_hazard_rate": "tracking_loss_hazard",
+    "tracking_hold_steps": "tracking_loss_steps",
+}
 
 
 @dataclass
@@ -187,14 +199,20 @@ def _from_dict(cls: type, values: dict[str, Any]) -> Any:
         sub = _dataclass_type(fields[name])
         if sub is not None and isinstance(value, dict):
             value = _from_dict(sub, value)
-        elif isinstance(value, list) and name == "tracking_hold_steps":
+        elif isinstance(value, list) and isinstance(fields[name].default, tuple):
             value = tuple(value)
         kwargs[name] = value
     return cls(**kwargs)
 
 
 def _dataclass_type(f: dataclasses.Field) -> type | None:
-    return {"NoiseConfig": NoiseConfig, "SelfPlayConfig": SelfPlayConfig}.get(str(f.type))
+    """The config section a field holds, by its annotation (a string under __future__)."""
+    sections = {
+        "NoiseConfig": NoiseConfig,
+        "SimNoiseConfig": SimNoiseConfig,
+        "SelfPlayConfig": SelfPlayConfig,
+    }
+    return sections.get(str(f.type))
 
 
 # Dict sections whose keys are checked by validate() (DreamerConfig, PlannerConfig, task fields)
@@ -240,4 +258,10 @@ def save_config(config: TrainConfig, path: Path) -> None:
 
 
 def load_config(path: Path) -> TrainConfig:
-    return TrainConfig.from_dict(yaml.safe_load(Path(path).read_text()))
+    """A run's config.yaml, in either noise layout (flat sim fields or `noise.sim`)."""
+    values = yaml.safe_load(Path(path).read_text())
+    noise = values.get("noise")
+    if isinstance(noise, dict) and FLAT_SIM_NOISE.keys() & noise.keys():
+        flat = {FLAT_SIM_NOISE[k]: noise.pop(k) for k in list(noise) if k in FLAT_SIM_NOISE}
+        noise["sim"] = {**noise.get("sim", {}), **flat}
+    return TrainConfig.from_dict(values)

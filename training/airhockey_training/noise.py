@@ -1,9 +1,9 @@
 """The learner's share of the training noise (docs/rules_and_penalties.md#stochasticity).
 
 The simulation adds the puck/opponent observation noise and the loss of tracking per arm
-(`MatchConfig.noise`); this module maps the training config onto it for the learner's arm only
-and adds the two parts that live on the agent side: noise on the own mallet position (after the
-forward kinematics of the observation) and on the de-normalised action target.
+(`MatchConfig.noise`, from `NoiseConfig.sim` on the learner's arm only); this module adds the two
+parts that live on the agent side: noise on the own mallet position (after the forward
+kinematics of the observation) and on the de-normalised action target.
 """
 
 from __future__ import annotations
@@ -15,16 +15,8 @@ from airhockey_training.config import NoiseConfig
 
 
 def sim_noise(config: NoiseConfig) -> SimNoiseConfig:
-    """The simulation's per-arm noise settings for the learner (opponents get none)."""
-    if not config.enabled:
-        return SimNoiseConfig()
-    return SimNoiseConfig(
-        puck_position_std=config.puck_std,
-        puck_yaw_std=config.puck_yaw_std,
-        opponent_mallet_std=config.opponent_mallet_std,
-        tracking_loss_hazard=config.tracking_hazard_rate,
-        tracking_loss_steps=tuple(config.tracking_hold_steps),
-    )
+    """The simulation's noise on the learner's arm: its own settings, none while noise is off."""
+    return config.sim if config.enabled else SimNoiseConfig()
 
 
 class AgentNoise:
