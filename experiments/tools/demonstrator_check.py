@@ -1,18 +1,20 @@
 """How well the demonstrator plays through each strategy's learner pipeline.
 
 The demonstrator (the scripted baseline acting through the learner's EMA filter, workspace, IK
-velocity scale and observation noise; `workers.BaselineDemonstrator`) is the teacher of the
+velocity scale and observation noise; `demonstrator.BaselineDemonstrator`) is the teacher of the
 cloning term, so its play bounds what a clone can learn. Per strategy, over matches of `--steps`
 control steps against `--opponent`:
 
-  python training/demonstrator_check.py --opponent hold --matches 10 --steps 3000
-  python training/demonstrator_check.py --strategy aggressive --no-noise
-  python training/demonstrator_check.py --top-speed    # how fast each pipeline moves the mallet
-  python training/demonstrator_check.py --ik-mode posture    # the posture IK step's pipeline
-  python training/demonstrator_check.py --strategy aggressive --opponent baseline --push 0.3 \
-      --push-rule bank_image=5 --push-rule behind=0.2   # the double-bank teacher
-  python training/demonstrator_check.py --strategy aggressive --opponent baseline --serves 40
-  python training/demonstrator_check.py --strategy aggressive --serves 10 --clone runs/a/policy
+  python experiments/tools/demonstrator_check.py --opponent hold --matches 10 --steps 3000
+  python experiments/tools/demonstrator_check.py --strategy aggressive --no-noise
+  python experiments/tools/demonstrator_check.py --top-speed  # how fast each pipeline moves
+  python experiments/tools/demonstrator_check.py --ik-mode posture  # the posture IK's pipeline
+  python experiments/tools/demonstrator_check.py --strategy aggressive --opponent baseline \
+      --push 0.3 --push-rule bank_image=5 --push-rule behind=0.2  # the double-bank teacher
+  python experiments/tools/demonstrator_check.py --strategy aggressive --opponent baseline \
+      --serves 40
+  python experiments/tools/demonstrator_check.py --strategy aggressive --serves 10 \
+      --clone runs/a/policy
 
 Reports goals, own fouls and penalty points per match for the learner's arm and the opponent,
 and the shots from rest: episodes whose puck starts on the learner's half, by how they ended
@@ -50,10 +52,10 @@ from airhockey_training.config import (
     TrainConfig,
     apply_overrides,
 )
+from airhockey_training.demonstrator import BaselineDemonstrator
 from airhockey_training.env import EnvConfig, TrainingEnv
 from airhockey_training.evaluation import argument_error
 from airhockey_training.starts import serve_spot
-from airhockey_training.workers import BaselineDemonstrator
 
 PUCK_X = 8  # observation index of the oldest stacked puck x (robot frame, < 0: own half)
 
