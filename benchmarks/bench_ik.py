@@ -31,12 +31,13 @@ from collections import Counter
 
 import mujoco
 import numpy as np
+from airhockey_description.kinematics import ArmKinematics
 from airhockey_description.limits import CARTESIAN, IIWA14, Q0
 from airhockey_description.paths import ARM_MJCF
 from airhockey_description.types import Strategy
+from airhockey_description.workspaces import WORKSPACES
 from airhockey_ik.guard import CommandGuard, GuardConfig
-from airhockey_ik.ik import IK_MODES, WORKSPACES
-from airhockey_ik.kinematics import ArmKinematics
+from airhockey_ik.ik import IK_MODES
 
 STRATEGIES = (Strategy.BALANCED, Strategy.AGGRESSIVE, Strategy.DEFENSIVE)
 

@@ -35,11 +35,11 @@ from collections.abc import Callable
 
 import numpy as np
 from airhockey_description.frames import Side
+from airhockey_description.kinematics import ArmKinematics
 from airhockey_description.limits import IIWA14
 from airhockey_description.types import ArmCommand, Strategy
+from airhockey_description.workspaces import WORKSPACES
 from airhockey_ik.guard import CommandGuard, GuardConfig
-from airhockey_ik.ik import WORKSPACES
-from airhockey_ik.kinematics import ArmKinematics
 from airhockey_sim_bridge.sim.match import MatchConfig, MatchEnv
 from airhockey_sim_bridge.sim.noise import DisturbanceConfig
 from airhockey_sim_bridge.sim.scene import SceneOptions

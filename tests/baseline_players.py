@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 from airhockey_description.frames import Side
+from airhockey_description.kinematics import ArmKinematics
 from airhockey_description.types import Strategy
 from airhockey_ik.guard import CommandGuard, GuardConfig
-from airhockey_ik.kinematics import ArmKinematics
 from airhockey_policy.baseline.agent import BaselinePolicy
 from airhockey_policy.hold import HoldPolicy
 

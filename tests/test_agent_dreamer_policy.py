@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from airhockey_description.limits import Q0
 from airhockey_description.types import ArmObservation, Strategy
-from airhockey_ik.ik import WORKSPACES
+from airhockey_description.workspaces import WORKSPACES
 from airhockey_policy.agent.dreamer_policy import DreamerPolicy
 from airhockey_policy.agent.policy_files import write_policy_dir
 from airhockey_policy.dreamer.agent import DreamerAgent

@@ -144,7 +144,7 @@ def test_when_puck_moves_normally_or_tracking_resumes_expect_no_reset():
 
 
 def test_when_arm_is_at_q0_expect_own_mallet_from_real_forward_kinematics():
-    from airhockey_ik.kinematics import ArmKinematics
+    from airhockey_description.kinematics import ArmKinematics
 
     q0 = Q0.tolist()
     builder = ObservationBuilder(ArmKinematics())

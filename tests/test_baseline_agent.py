@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from airhockey_description.limits import N_JOINTS, Q0
 from airhockey_description.types import ArmObservation
-from airhockey_ik.ik import WORKSPACES
+from airhockey_description.workspaces import WORKSPACES
 from airhockey_policy.baseline.agent import BaselinePolicy
 
 BOX = WORKSPACES[BaselinePolicy.strategy]

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from airhockey_description.kinematics import ArmKinematics
 from airhockey_description.limits import N_JOINTS, Q0
 from airhockey_description.types import Strategy
-from airhockey_ik.kinematics import ArmKinematics
 from airhockey_policy.hold import HoldPolicy
 from arm_observations import still_puck_obs
 

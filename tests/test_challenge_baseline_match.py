@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from airhockey_description.frames import BASE_FRAMES, Side
-from airhockey_ik.kinematics import ArmKinematics
+from airhockey_description.kinematics import ArmKinematics
 from airhockey_policy.agent.registry import make_policy
 from airhockey_policy.challenge_baseline.tactics import Tactic
 from airhockey_sim_bridge.sim.match import MatchConfig, MatchEnv

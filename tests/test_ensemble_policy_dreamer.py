@@ -7,7 +7,7 @@ in the active strategy's workspace, and a conceded goal switches to aggressive.
 import numpy as np
 import pytest
 from airhockey_description.types import Strategy
-from airhockey_ik.ik import WORKSPACES
+from airhockey_description.workspaces import WORKSPACES
 from airhockey_policy.agent.registry import make_policy
 from airhockey_policy.ensemble.policy import EnsemblePolicy
 from ensemble_fakes import make_obs, write_untrained_policies

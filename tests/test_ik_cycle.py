@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from airhockey_description.kinematics import ArmKinematics
 from airhockey_description.limits import JOINT_NAMES, Q0
 from airhockey_description.types import Strategy
 from airhockey_ik.guard import SafetyStatus
@@ -14,7 +15,6 @@ from airhockey_ik.ik_cycle import (
     check_frame,
     match_joints,
 )
-from airhockey_ik.kinematics import ArmKinematics
 
 DT = 0.02
 

@@ -4,8 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from airhockey_description.kinematics import ArmKinematics, pinv_apply
 from airhockey_description.limits import CARTESIAN, IIWA14, Q0
 from airhockey_description.types import ArmCommand, Strategy
+from airhockey_description.workspaces import MALLET_Z, WORKSPACES
 from airhockey_ik.guard import (
     POSITION_BOUND,
     VELOCITY_BOUND,
@@ -14,8 +16,7 @@ from airhockey_ik.guard import (
     SafetyStatus,
     check_command,
 )
-from airhockey_ik.ik import MALLET_Z, WORKSPACES, ik_step, ik_velocity, pinv_apply
-from airhockey_ik.kinematics import ArmKinematics
+from airhockey_ik.ik import ik_step, ik_velocity
 
 DT = 0.02
 STRATEGIES = [Strategy.BALANCED, Strategy.AGGRESSIVE, Strategy.DEFENSIVE]

@@ -10,8 +10,8 @@ import time
 
 import numpy as np
 import pytest
+from airhockey_description.kinematics import ArmKinematics
 from airhockey_description.limits import JOINT_NAMES, Q0
-from airhockey_ik.kinematics import ArmKinematics
 from builtin_interfaces.msg import Time
 from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger

@@ -6,18 +6,12 @@ import dataclasses
 
 import numpy as np
 import pytest
+from airhockey_description.kinematics import ArmKinematics
 from airhockey_description.limits import IIWA14, Q0
 from airhockey_description.types import Strategy
+from airhockey_description.workspaces import MALLET_Z
 from airhockey_ik.guard import POSITION_BOUND, CommandGuard, GuardConfig
-from airhockey_ik.ik import (
-    ELBOW_TABLE,
-    IK_MODES,
-    MALLET_Z,
-    PostureConfig,
-    ik_velocity,
-    posture_velocity,
-)
-from airhockey_ik.kinematics import ArmKinematics
+from airhockey_ik.ik import ELBOW_TABLE, IK_MODES, PostureConfig, ik_velocity, posture_velocity
 
 VMAX = IIWA14.velocity_constraint.tolist()
 NO_PULL = PostureConfig(gain=0.0, limit_gain=0.0)

@@ -5,11 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from airhockey_description.frames import Side
+from airhockey_description.kinematics import ArmKinematics
 from airhockey_description.limits import CARTESIAN, IIWA14
 from airhockey_description.types import Strategy
+from airhockey_description.workspaces import MALLET_Z, WORKSPACES
 from airhockey_ik.guard import CommandGuard, GuardConfig, SafetyStatus
-from airhockey_ik.ik import MALLET_Z, WORKSPACES
-from airhockey_ik.kinematics import ArmKinematics
 from airhockey_sim_bridge.sim.match import MatchConfig, MatchEnv
 
 MAX_CYCLES = 150  # 3 s of simulated time per target (balanced crosses 0.76 m in ~2 s)

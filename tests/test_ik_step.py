@@ -1,22 +1,15 @@
-"""The paper's IK step and the per-strategy workspaces (airhockey_ik.ik, docs/agent.md)."""
+"""The paper's IK step (airhockey_ik.ik) and the per-strategy workspaces it works to
+(airhockey_description.workspaces, docs/agent.md)."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
+from airhockey_description.kinematics import ArmKinematics, pinv_apply
 from airhockey_description.limits import IIWA14, Q0
 from airhockey_description.types import Strategy
-from airhockey_ik.ik import (
-    MALLET_Z,
-    VELOCITY_SCALE,
-    WORKSPACES,
-    denormalise,
-    ik_step,
-    ik_velocity,
-    pinv_apply,
-    singular_value_weights,
-)
-from airhockey_ik.kinematics import ArmKinematics
+from airhockey_description.workspaces import MALLET_Z, VELOCITY_SCALE, WORKSPACES, denormalise
+from airhockey_ik.ik import ik_step, ik_velocity, singular_value_weights
 
 
 @pytest.fixture(scope="module")

@@ -4,8 +4,8 @@ import json
 
 import numpy as np
 import pytest
+from airhockey_description.kinematics import ArmKinematics
 from airhockey_description.limits import JOINT_NAMES, Q0
-from airhockey_ik.kinematics import ArmKinematics
 from builtin_interfaces.msg import Time
 from ensemble_fakes import write_untrained_policies
 from geometry_msgs.msg import PointStamped

@@ -37,9 +37,9 @@ import mujoco
 import numpy as np
 from airhockey_description.frames import BASE_FRAMES, Side
 from airhockey_description.geometry import TABLE
+from airhockey_description.kinematics import ArmKinematics
 from airhockey_description.types import ArmCommand, ArmObservation, Strategy
 from airhockey_ik.guard import CommandGuard, GuardConfig
-from airhockey_ik.kinematics import ArmKinematics
 from airhockey_policy.agent.registry import make_policy
 from airhockey_policy.baseline.agent import BaselinePolicy
 from airhockey_policy.baseline.predictor import PuckTracker

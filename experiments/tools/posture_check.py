@@ -27,9 +27,10 @@ import json
 import sys
 
 import numpy as np
+from airhockey_description.kinematics import ArmKinematics
 from airhockey_description.limits import IIWA14, Q0
-from airhockey_ik.ik import DEFAULT_POSTURE, MALLET_Z
-from airhockey_ik.kinematics import ArmKinematics
+from airhockey_description.workspaces import MALLET_Z
+from airhockey_ik.ik import DEFAULT_POSTURE
 
 FORWARD = np.array([1.0, 0.0, 0.0])
 RADII = np.round(np.arange(0.55, 1.451, 0.05), 3)

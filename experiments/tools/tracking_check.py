@@ -194,9 +194,9 @@ def run(
     velocity_scale: float | None,
 ) -> Trace:
     """The target sequence through the guard, closed loop on this env's observations."""
+    from airhockey_description.kinematics import ArmKinematics
     from airhockey_description.types import Strategy
     from airhockey_ik.guard import CommandGuard, GuardConfig
-    from airhockey_ik.kinematics import ArmKinematics
 
     q, qd, step, close = env
     config = GuardConfig(
@@ -220,7 +220,7 @@ def run(
 
 def figures(trace: Trace) -> dict[str, float]:
     """Sag, joint-2 overshoot and steps over a bound of one run (see the module docstring)."""
-    from airhockey_ik.kinematics import ArmKinematics
+    from airhockey_description.kinematics import ArmKinematics
     from airhockey_sim_bridge.sim.monitor import Violation, violations
 
     kin = ArmKinematics()

@@ -3,7 +3,7 @@
 <package format="3">
   <name>airhockey_description</name>
   <version>0.1.0</version>
-  <description>Single source of truth: table geometry, limits table, frames and the MJCF robot/table description shared by MuJoCo and Pinocchio.</description>
+  <description>Single source of truth: table geometry, limits table, frames, the per-strategy workspaces, the exchange types and the MJCF robot/table description shared by MuJoCo and the Pinocchio kinematics (pinocchio: pip dependency).</description>
   <maintainer email="maintainers@airhockey.dev">airhockey maintainers</maintainer>
   <license>MIT</license>
 

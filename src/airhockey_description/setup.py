@@ -19,8 +19,9 @@ setup(
     maintainer="airhockey maintainers",
     maintainer_email="maintainers@airhockey.dev",
     description=(
-        "Single source of truth: table geometry, limits table, frames and the MJCF robot/"
-        "table description shared by MuJoCo and Pinocchio."
+        "Single source of truth: table geometry, limits table, frames, the per-strategy "
+        "workspaces, the exchange types and the MJCF robot/table description shared by MuJoCo "
+        "and the Pinocchio kinematics."
     ),
     license="MIT",
     entry_points={"console_scripts": []},

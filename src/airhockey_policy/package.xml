@@ -7,7 +7,6 @@
   <maintainer email="maintainers@airhockey.dev">airhockey maintainers</maintainer>
   <license>MIT</license>
   <exec_depend>airhockey_description</exec_depend>
-  <exec_depend>airhockey_ik</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>airhockey_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>

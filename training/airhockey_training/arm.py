@@ -11,9 +11,9 @@ import time
 from typing import Protocol
 
 import numpy as np
+from airhockey_description.kinematics import ArmKinematics
 from airhockey_description.types import ArmCommand, ArmObservation, MalletTargetCommand, Strategy
 from airhockey_ik.guard import CommandGuard, GuardConfig
-from airhockey_ik.kinematics import ArmKinematics
 
 # Computation time is this thread's CPU time: torch runs one thread per process here, so it is
 # the agent's whole cost, and unlike wall time it does not charge the agent for preemption by

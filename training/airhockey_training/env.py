@@ -20,9 +20,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from airhockey_description.frames import BASE_FRAMES, Side
+from airhockey_description.kinematics import ArmKinematics
 from airhockey_description.types import ArmObservation, MalletTargetCommand, Strategy
 from airhockey_ik.guard import CommandGuard, GuardConfig
-from airhockey_ik.kinematics import ArmKinematics
 from airhockey_policy.agent.action import ActionFilter
 from airhockey_policy.agent.observation import ObservationBuilder
 from airhockey_policy.agent.rewards import reward as strategy_reward

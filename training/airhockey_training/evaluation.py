@@ -61,7 +61,7 @@ def guarded_arms(
     core."""
     import torch
     from airhockey_description.frames import Side
-    from airhockey_ik.kinematics import ArmKinematics
+    from airhockey_description.kinematics import ArmKinematics
     from airhockey_policy.agent.registry import make_policy
 
     from airhockey_training.arm import GuardedPolicy

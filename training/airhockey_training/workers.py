@@ -94,8 +94,8 @@ class EnvWorker:
     OPPONENT_CACHE = 6  # frozen opponent models kept loaded
 
     def __init__(self, config: TrainConfig, run_dir: Path, index: int) -> None:
+        from airhockey_description.kinematics import ArmKinematics
         from airhockey_description.types import Strategy
-        from airhockey_ik.kinematics import ArmKinematics
         from airhockey_policy.dreamer.config import preset
 
         from airhockey_training.env import EnvConfig, TrainingEnv

@@ -26,22 +26,18 @@ from operator import le, mul
 from typing import NamedTuple
 
 import numpy as np
+from airhockey_description.kinematics import ArmKinematics, pinv_apply
 from airhockey_description.limits import CARTESIAN, IIWA14, JOINT_NAMES, N_JOINTS
 from airhockey_description.types import ArmCommand, Strategy
-
-from airhockey_ik.ik import (
+from airhockey_description.workspaces import (
     MALLET_Z,
     PAPER_WEIGHTS,
     VELOCITY_SCALE,
     WORKSPACES,
-    PostureConfig,
     Workspace,
-    check_ik_mode,
-    pinv_apply,
-    posture_velocity,
-    task_velocity,
 )
-from airhockey_ik.kinematics import ArmKinematics
+
+from airhockey_ik.ik import PostureConfig, check_ik_mode, posture_velocity, task_velocity
 
 POSITION_BOUND = IIWA14.position_constraint
 VELOCITY_BOUND = IIWA14.velocity_constraint

@@ -13,10 +13,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from airhockey_description.joints import JointMismatch, match_by_name
+from airhockey_description.kinematics import ArmKinematics
 from airhockey_description.types import Strategy
 
 from airhockey_ik.guard import CommandGuard, GuardConfig, GuardResult, SafetyStatus
-from airhockey_ik.kinematics import ArmKinematics
 
 # The guard's box and speed follow the strategy the target was made for; a hold policy's
 # target (its own mallet position) is tracked like a balanced one.

@@ -24,6 +24,7 @@ import time
 from typing import Any
 
 from airhockey_description.limits import CARTESIAN, IIWA14, JOINT_NAMES
+from airhockey_description.workspaces import PAPER_WEIGHTS
 from rcl_interfaces.msg import (
     FloatingPointRange,
     ParameterDescriptor,
@@ -36,7 +37,7 @@ from std_srvs.srv import Trigger
 
 from airhockey_bringup import interfaces
 from airhockey_ik.guard import GuardConfig, GuardResult, SafetyStatus
-from airhockey_ik.ik import PAPER_WEIGHTS, check_ik_mode
+from airhockey_ik.ik import check_ik_mode
 from airhockey_ik.ik_cycle import (
     GUARD_STRATEGY,
     IkCycle,

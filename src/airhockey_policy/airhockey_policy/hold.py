@@ -6,8 +6,8 @@ Used by tests and measurements (e.g. the baseline must score against it without 
 from __future__ import annotations
 
 import numpy as np
+from airhockey_description.kinematics import ArmKinematics
 from airhockey_description.types import ArmObservation, MalletTargetCommand, Strategy
-from airhockey_ik.kinematics import ArmKinematics
 
 
 class HoldPolicy:

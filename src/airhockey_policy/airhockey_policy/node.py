@@ -27,10 +27,10 @@ from dataclasses import dataclass
 from typing import Any, Protocol
 
 import numpy as np
-from airhockey_description.frames import BASE_HEIGHT, BASE_OFFSET_X
-from airhockey_description.geometry import TABLE
+from airhockey_description.frames import BASE_OFFSET_X
 from airhockey_description.limits import N_JOINTS
 from airhockey_description.types import ArmObservation, MalletTargetCommand
+from airhockey_description.workspaces import MALLET_Z
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PointStamped
 from rcl_interfaces.msg import ParameterDescriptor, ParameterType
@@ -56,7 +56,6 @@ from airhockey_policy.worker import LatestOnlyWorker
 
 EXIT_LOAD_FAILED = 2
 REJECT_LOG_PERIOD = 1.0  # s between log lines for one kind of rejected input
-MALLET_Z = TABLE.mallet_height - BASE_HEIGHT  # ee height in a robot frame (0.1645 m)
 
 
 class Policy(Protocol):

@@ -1,7 +1,7 @@
 <!--
   KUKA LBR iiwa14 with the air hockey mallet: the project's own description, written from the
   numbers in docs/table_and_robot.md. This single file is loaded by MuJoCo (attached twice into
-  the table scene, see airhockey_sim_bridge/sim/scene.py) and by Pinocchio (airhockey_ik).
+  the table scene, see airhockey_sim_bridge/sim/scene.py) and by Pinocchio (kinematics.py).
   The base body sits at the origin of the arm's robot frame. Only the mallet geom collides.
   Joint ranges and actuator torque ranges must equal airhockey_description/limits.py (tested).
 -->

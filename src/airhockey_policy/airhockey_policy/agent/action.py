@@ -9,18 +9,14 @@ from __future__ import annotations
 import numpy as np
 from airhockey_description.types import MalletTargetCommand, Strategy
 
+from airhockey_description import workspaces
+
 EMA_KEEP = 0.75  # a = 0.75 a_prev + 0.25 a_new
-
-
-def _ik():
-    from airhockey_ik import ik  # lazy: keeps this module importable while IK loads its model
-
-    return ik
 
 
 def denormalise(action: np.ndarray, strategy: Strategy) -> np.ndarray:
     """Normalised action in [-1, 1]^2 -> robot-frame target xy in the strategy's workspace."""
-    return np.asarray(_ik().denormalise(np.asarray(action, dtype=np.float64), strategy))[:2]
+    return np.asarray(workspaces.denormalise(np.asarray(action, dtype=np.float64), strategy))[:2]
 
 
 def normalise(xy: np.ndarray, strategy: Strategy) -> np.ndarray:

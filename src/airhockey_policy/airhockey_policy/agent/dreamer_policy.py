@@ -54,7 +54,7 @@ class DreamerPolicy:
         if self.strategy not in (Strategy.BALANCED, Strategy.AGGRESSIVE, Strategy.DEFENSIVE):
             raise ValueError(f"a DreamerPolicy plays a learned strategy, not {self.strategy!r}")
         if kinematics is None:
-            from airhockey_ik.kinematics import ArmKinematics
+            from airhockey_description.kinematics import ArmKinematics
 
             kinematics = ArmKinematics()
         self.kinematics = kinematics

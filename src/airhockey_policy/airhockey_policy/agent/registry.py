@@ -62,7 +62,7 @@ def make_policy(
     """Build the policy named by `spec` (see the module docstring); `backend` picks how a
     learned policy runs its step (`torch` or `onnx`, see `dreamer.inference.BACKENDS`)."""
     if kinematics is None:
-        from airhockey_ik.kinematics import ArmKinematics
+        from airhockey_description.kinematics import ArmKinematics
 
         kinematics = ArmKinematics()
     if spec == "baseline":

@@ -11,8 +11,8 @@ from dataclasses import dataclass, field
 from enum import Enum
 
 import numpy as np
+from airhockey_description.kinematics import ArmKinematics
 from airhockey_description.types import ArmObservation, MalletTargetCommand, Strategy
-from airhockey_ik.kinematics import ArmKinematics
 
 from .planner import Path, Planner, PlannerConfig, ShotPlan
 from .predictor import CONTROL_DT, PuckModel, PuckPredictor, PuckState, PuckTracker, TrackerConfig

@@ -15,7 +15,7 @@ import numpy as np
 from airhockey_description.frames import BASE_OFFSET_X
 from airhockey_description.geometry import TABLE
 from airhockey_description.types import Strategy
-from airhockey_ik.ik import WORKSPACES
+from airhockey_description.workspaces import WORKSPACES
 
 from .predictor import PuckModel, PuckPredictor, PuckState
 

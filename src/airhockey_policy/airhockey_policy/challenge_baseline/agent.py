@@ -15,9 +15,9 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+from airhockey_description.kinematics import ArmKinematics
 from airhockey_description.types import ArmObservation, MalletTargetCommand, Strategy
-from airhockey_ik.ik import PAPER_WEIGHTS
-from airhockey_ik.kinematics import ArmKinematics
+from airhockey_description.workspaces import PAPER_WEIGHTS
 
 from airhockey_policy.agent.observation import detect_puck_reset
 

@@ -22,9 +22,8 @@ from dataclasses import dataclass
 import numpy as np
 from airhockey_description.frames import BASE_OFFSET_X
 from airhockey_description.geometry import TABLE
+from airhockey_description.kinematics import ArmKinematics, pinv_apply
 from airhockey_description.limits import IIWA14
-from airhockey_ik.ik import pinv_apply
-from airhockey_ik.kinematics import ArmKinematics
 
 from .bezier import BezierPath, Boundary
 from .tactics import Tactic, TacticConfig, TacticState

@@ -1,4 +1,4 @@
-"""Pinocchio kinematics (airhockey_ik.kinematics) against MuJoCo's on the same MJCF file."""
+"""Pinocchio kinematics (airhockey_description.kinematics) against MuJoCo's on one MJCF file."""
 
 from __future__ import annotations
 
@@ -6,9 +6,9 @@ import mujoco
 import numpy as np
 import pytest
 from airhockey_description.frames import BASE_FRAMES, Side
+from airhockey_description.kinematics import ArmKinematics
 from airhockey_description.limits import IIWA14, Q0
 from airhockey_description.paths import ARM_MJCF
-from airhockey_ik.kinematics import ArmKinematics
 
 
 @pytest.fixture(scope="module")

@@ -3,7 +3,9 @@
 Everything here is in the arm's robot frame (base at the origin); use
 `airhockey_description.frames.BASE_FRAMES[side]` or `ArmKinematics.ee_world` for the world frame.
 The two passive mallet joints are reduced away (locked flat): the end-effector point is the
-universal-joint point, so its position does not depend on them.
+universal-joint point, so its position does not depend on them. `pinv_apply` and `pinv_matrix`
+are the pseudo-inverse of the 3 x 7 position Jacobian, shared by the IK and the planners that
+replay Cartesian paths in joint space.
 """
 
 from __future__ import annotations
@@ -14,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
+
 from airhockey_description.frames import BASE_FRAMES, Side
 from airhockey_description.limits import JOINT_NAMES, N_JOINTS
 from airhockey_description.paths import ARM_MJCF
@@ -21,6 +24,7 @@ from airhockey_description.paths import ARM_MJCF
 EE_FRAME = "ee"
 ELBOW_JOINT = "joint4"  # link4's origin is the joint4 placement (joints sit at their body origin)
 WRIST_JOINT = "joint7"
+_SINGULAR_DET = 1e-12  # det(J J^T) below this: near a singularity, use a truncated pseudo-inverse
 
 
 @dataclass(frozen=True)
@@ -115,3 +119,43 @@ class ArmKinematics:
             float(placements[self._elbow].translation[2]),
             float(placements[self._wrist].translation[2]),
         )
+
+
+def pinv_apply(jacobian: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """J+ v for a full-row-rank 3 x 7 J via the 3 x 3 normal equations (far cheaper than SVD)."""
+    a = np.dot(jacobian, jacobian.T).tolist()  # np.dot: the same BLAS call as @, less overhead
+    (a00, a01, a02), (_, a11, a12), (_, _, a22) = a
+    c00 = a11 * a22 - a12 * a12
+    c01 = a02 * a12 - a01 * a22
+    c02 = a01 * a12 - a02 * a11
+    det = a00 * c00 + a01 * c01 + a02 * c02
+    if not abs(det) > _SINGULAR_DET:
+        return np.linalg.pinv(jacobian, rcond=1e-6) @ v
+    c11 = a00 * a22 - a02 * a02
+    c12 = a01 * a02 - a00 * a12
+    c22 = a00 * a11 - a01 * a01
+    x0, x1, x2 = v.tolist()
+    y = np.array(
+        [
+            c00 * x0 + c01 * x1 + c02 * x2,
+            c01 * x0 + c11 * x1 + c12 * x2,
+            c02 * x0 + c12 * x1 + c22 * x2,
+        ]
+    )
+    return np.dot(y / det, jacobian)
+
+
+def pinv_matrix(jacobian: np.ndarray) -> np.ndarray:
+    """(7, 3) J+ = J^T (J J^T)^-1 of a full-row-rank J (truncated pseudo-inverse near singular)."""
+    (a00, a01, a02), (_, a11, a12), (_, _, a22) = np.dot(jacobian, jacobian.T).tolist()
+    c00 = a11 * a22 - a12 * a12
+    c01 = a02 * a12 - a01 * a22
+    c02 = a01 * a12 - a02 * a11
+    det = a00 * c00 + a01 * c01 + a02 * c02
+    if not abs(det) > _SINGULAR_DET:
+        return np.linalg.pinv(jacobian, rcond=1e-6)
+    c11 = a00 * a22 - a02 * a02
+    c12 = a01 * a02 - a00 * a12
+    c22 = a00 * a11 - a01 * a01
+    inv = np.array([[c00, c01, c02], [c01, c11, c12], [c02, c12, c22]])
+    return np.dot(jacobian.T, inv / det)  # cofactors: no LAPACK call (see pinv_apply)
