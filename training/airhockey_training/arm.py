@@ -8,23 +8,16 @@ does in deployment.
 from __future__ import annotations
 
 import time
-from typing import Protocol
 
 import numpy as np
 from airhockey_description.kinematics import ArmKinematics
-from airhockey_description.types import ArmCommand, ArmObservation, MalletTargetCommand, Strategy
+from airhockey_description.types import ArmCommand, ArmObservation, MalletPolicy, Strategy
 from airhockey_ik.guard import CommandGuard, GuardConfig
 
 # Computation time is this thread's CPU time: torch runs one thread per process here, so it is
 # the agent's whole cost, and unlike wall time it does not charge the agent for preemption by
 # other processes on a shared machine (matches stay reproducible under load).
 _clock = time.thread_time
-
-
-class MalletPolicy(Protocol):
-    def reset(self, obs: ArmObservation) -> None: ...
-
-    def act(self, obs: ArmObservation) -> MalletTargetCommand: ...
 
 
 def _ik_strategy(strategy: Strategy) -> Strategy:

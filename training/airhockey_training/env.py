@@ -21,7 +21,12 @@ from dataclasses import dataclass, field
 import numpy as np
 from airhockey_description.frames import BASE_FRAMES, Side
 from airhockey_description.kinematics import ArmKinematics
-from airhockey_description.types import ArmObservation, MalletTargetCommand, Strategy
+from airhockey_description.types import (
+    ArmObservation,
+    MalletPolicy,
+    MalletTargetCommand,
+    Strategy,
+)
 from airhockey_ik.guard import CommandGuard, GuardConfig
 from airhockey_policy.agent.action import ActionFilter
 from airhockey_policy.agent.observation import ObservationBuilder
@@ -29,7 +34,7 @@ from airhockey_policy.agent.rewards import reward as strategy_reward
 from airhockey_sim_bridge.sim.match import MatchConfig, MatchEnv
 from airhockey_sim_bridge.sim.noise import NoiseConfig as SimNoiseConfig
 
-from airhockey_training.arm import GuardedPolicy, MalletPolicy
+from airhockey_training.arm import GuardedPolicy
 from airhockey_training.config import NoiseConfig
 from airhockey_training.noise import AgentNoise, sim_noise
 from airhockey_training.shaping import Shaping

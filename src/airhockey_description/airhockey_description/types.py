@@ -1,4 +1,5 @@
-"""Plain data types exchanged between the simulation, the policies and the IK.
+"""Plain data types exchanged between the simulation, the policies and the IK, and the protocol
+every policy follows.
 
 They mirror the ROS messages (airhockey_msgs) so that training, evaluation and the deployed nodes
 run the same code: nodes only convert messages to and from these types.
@@ -8,6 +9,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from enum import IntEnum
+from typing import Protocol
 
 import numpy as np
 
@@ -54,3 +56,12 @@ class MalletTargetCommand:
 
     position: np.ndarray  # (2,) x, y [m]; z is held at the mallet height by the IK
     strategy: Strategy
+
+
+class MalletPolicy(Protocol):
+    """What drives one arm: `reset` at the start of a match or episode, then `act` once per 20 ms
+    cycle. The policy node, evaluation and training call every policy through it alike."""
+
+    def reset(self, obs: ArmObservation) -> None: ...
+
+    def act(self, obs: ArmObservation) -> MalletTargetCommand: ...

@@ -24,12 +24,12 @@ import math
 import sys
 import time
 from dataclasses import dataclass
-from typing import Any, Protocol
+from typing import Any
 
 import numpy as np
 from airhockey_description.frames import BASE_OFFSET_X
 from airhockey_description.limits import N_JOINTS
-from airhockey_description.types import ArmObservation, MalletTargetCommand
+from airhockey_description.types import ArmObservation, MalletPolicy, MalletTargetCommand
 from airhockey_description.workspaces import MALLET_Z
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PointStamped
@@ -58,12 +58,6 @@ EXIT_LOAD_FAILED = 2
 REJECT_LOG_PERIOD = 1.0  # s between log lines for one kind of rejected input
 
 
-class Policy(Protocol):
-    def reset(self, obs: ArmObservation) -> None: ...
-
-    def act(self, obs: ArmObservation) -> MalletTargetCommand: ...
-
-
 class PolicyLoadError(RuntimeError):
     """The node cannot start: bad configuration or a policy that does not load."""
 
@@ -78,7 +72,7 @@ class Step:
 
 def load_policy(
     spec: str, match_steps: int, seed: int, backend: str = "torch", threads: int = 1
-) -> Policy:
+) -> MalletPolicy:
     """Resolve the `policy` parameter through the shared registry (same as evaluation)."""
     from airhockey_policy.agent.registry import make_policy
     from airhockey_policy.dreamer.inference import BACKENDS
@@ -102,7 +96,7 @@ def limit_torch_threads(threads: int) -> None:
         torch.set_num_threads(threads)
 
 
-def warm_up(policy: Policy, spec: str) -> None:
+def warm_up(policy: MalletPolicy, spec: str) -> None:
     """One step on a synthetic observation before any subscription exists.
 
     It catches what only shows when a policy runs (e.g. a checkpoint for another observation

@@ -13,20 +13,14 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
-from typing import Any, Protocol
+from typing import Any
 
-from airhockey_description.types import ArmObservation, MalletTargetCommand
+from airhockey_description.types import MalletPolicy
 
 from airhockey_policy.agent.policy_files import LEARNED, META_FILE, WEIGHTS_FILE
 
 CHECKPOINTS_DIR = Path(__file__).resolve().parent.parent / "checkpoints"
 NAMED = ("baseline", "challenge_baseline", "hold", "ensemble", *LEARNED)
-
-
-class MalletPolicy(Protocol):
-    def reset(self, obs: ArmObservation) -> None: ...
-
-    def act(self, obs: ArmObservation) -> MalletTargetCommand: ...
 
 
 def checkpoints_root(root: Path | str | None = None) -> Path:

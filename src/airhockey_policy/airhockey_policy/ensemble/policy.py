@@ -20,7 +20,12 @@ from dataclasses import dataclass, field
 from typing import Protocol
 
 import numpy as np
-from airhockey_description.types import ArmObservation, MalletTargetCommand, Strategy
+from airhockey_description.types import (
+    ArmObservation,
+    MalletPolicy,
+    MalletTargetCommand,
+    Strategy,
+)
 
 from airhockey_policy.agent.observation import detect_puck_reset
 from airhockey_policy.ensemble.estimator import EstimatorConfig, ScoreEstimate, ScoreEstimator
@@ -34,12 +39,8 @@ from airhockey_policy.ensemble.rules import (
 STRATEGIES = (Strategy.BALANCED, Strategy.AGGRESSIVE, Strategy.DEFENSIVE)
 
 
-class StrategyMember(Protocol):
+class StrategyMember(MalletPolicy, Protocol):
     """What the ensemble needs from each strategy model (DreamerPolicy implements it)."""
-
-    def reset(self, obs: ArmObservation) -> None: ...
-
-    def act(self, obs: ArmObservation) -> MalletTargetCommand: ...
 
     def continue_smoothing_from(self, target_xy: np.ndarray) -> None:
         """Seed the EMA with a target (robot-frame xy) commanded by another strategy."""
