@@ -6,20 +6,21 @@ import numpy as np
 import pytest
 from airhockey_description.frames import BASE_FRAMES, Side
 from airhockey_description.kinematics import ArmKinematics
+from airhockey_ik.arm import GuardedArm
 from airhockey_policy.agent.registry import make_policy
 from airhockey_policy.challenge_baseline.tactics import Tactic
 from airhockey_sim_bridge.sim.match import MatchConfig, MatchEnv
-from airhockey_training.arm import GuardedPolicy
+from airhockey_training.evaluation import Player
 
 pytestmark = pytest.mark.slow
 
 
-def _arms(obs, left: str, right: str) -> dict[Side, GuardedPolicy]:
+def _arms(obs, left: str, right: str) -> dict[Side, Player]:
     arms = {}
     for side, spec in ((Side.LEFT, left), (Side.RIGHT, right)):
         kin = ArmKinematics()
-        arms[side] = GuardedPolicy(make_policy(spec, kinematics=kin), kin)
-        arms[side].reset(obs[side])
+        arms[side] = Player(make_policy(spec, kinematics=kin), GuardedArm(kin))
+        arms[side].arm.start(arms[side].policy, obs[side])
     return arms
 
 
@@ -31,11 +32,11 @@ def test_when_it_plays_itself_expect_a_match_without_faults_and_with_its_tactics
     crossings, x = 0, None
     while True:
         commands = {}
-        for side, arm in arms.items():
-            commands[side], seconds = arm.command(obs[side])
+        for side, player in arms.items():
+            commands[side], seconds = player.command(obs[side])
             assert seconds < 0.02  # the tournament's compute budget per step
-            assert not arm.guard.latched
-            seen.add(arm.policy.tactic)
+            assert not player.arm.latched
+            seen.add(player.policy.tactic)
         result = env.step(commands)
         obs = result.observations
         px = result.puck_world.position[0]
@@ -56,7 +57,7 @@ def test_when_a_puck_rests_in_its_hitting_area_expect_a_strike_towards_the_oppon
     obs = env.reset(puck_position=frame.to_world(np.array([1.0, 0.1, 0.0]))[:2])
     arms = _arms(obs, "challenge_baseline", "hold")
     for _ in range(150):
-        result = env.step({side: arm.command(obs[side])[0] for side, arm in arms.items()})
+        result = env.step({side: p.command(obs[side])[0] for side, p in arms.items()})
         obs = result.observations
         velocity = frame.vec_to_robot(np.array([*result.puck_world.velocity[:2], 0.0]))
         if velocity[0] > 0.7:

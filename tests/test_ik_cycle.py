@@ -99,10 +99,10 @@ def test_when_target_strategy_changes_expect_guard_box_follows(kin) -> None:
     cycle.on_joint_state(Q0, np.zeros(7), now=0.0)
     cycle.on_target([0.0, 0.0], Strategy.DEFENSIVE, now=0.0)
     cycle.on_joint_state(Q0, np.zeros(7), now=0.0)
-    assert cycle.guard.config.strategy == Strategy.DEFENSIVE
+    assert cycle.arm.guard.config.strategy == Strategy.DEFENSIVE
     cycle.on_target([0.0, 0.0], Strategy.HOLD, now=0.0)
     cycle.on_joint_state(Q0, np.zeros(7), now=0.0)
-    assert cycle.guard.config.strategy == Strategy.BALANCED
+    assert cycle.arm.guard.config.strategy == Strategy.BALANCED
 
 
 def test_when_fault_is_latched_expect_reset_fault_reports_and_clears_it(kin) -> None:
@@ -113,7 +113,7 @@ def test_when_fault_is_latched_expect_reset_fault_reports_and_clears_it(kin) -> 
     cycle.on_target([0.8, 0.0], Strategy.BALANCED, now=0.0)
     assert cycle.on_joint_state(lifted, np.zeros(7), now=0.0).latched
     assert cycle.reset_fault() is True
-    assert not cycle.guard.latched
+    assert not cycle.arm.latched
 
 
 def test_when_timeout_is_out_of_range_expect_value_error() -> None:

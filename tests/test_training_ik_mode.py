@@ -32,7 +32,7 @@ def test_when_env_is_configured_for_posture_expect_both_arms_straighten_their_el
         env = TrainingEnv(
             EnvConfig(match_steps=400, ik_mode=mode), lambda: ("hold", HoldPolicy()), seed=5
         )
-        assert env._guard.config.ik_mode == env._opp.guard.config.ik_mode == mode
+        assert env._arm.guard.config.ik_mode == env._opp_arm.guard.config.ik_mode == mode
         elbows[mode] = _elbows_after(env, 150)
     for side in Side:  # the learner moved to the workspace centre, the opponent held
         assert elbows["posture"][side] > elbows["paper"][side] + 0.5
@@ -51,7 +51,7 @@ def test_when_train_config_sets_ik_mode_expect_it_validated_and_in_the_worker_en
     config.validate()
     worker = EnvWorker(config, tmp_path, 0)
     assert worker.env.config.ik_mode == "posture"
-    assert worker.env._guard.config.ik_mode == "posture"
+    assert worker.env._arm.guard.config.ik_mode == "posture"
 
 
 def test_when_evaluation_runs_in_posture_mode_expect_both_guards_and_the_summary_to_say_so(
@@ -64,7 +64,7 @@ def test_when_evaluation_runs_in_posture_mode_expect_both_guards_and_the_summary
 
     def spy(obs, left, right, ik_mode="paper", **options):
         arms = real(obs, left, right, ik_mode, **options)
-        modes.extend(arm.guard.config.ik_mode for arm in arms.values())
+        modes.extend(player.arm.guard.config.ik_mode for player in arms.values())
         return arms
 
     monkeypatch.setattr(evaluation, "guarded_arms", spy)

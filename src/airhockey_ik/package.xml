@@ -3,7 +3,7 @@
 <package format="3">
   <name>airhockey_ik</name>
   <version>0.1.0</version>
-  <description>Inverse-Jacobian IK, command guard and the IK node.</description>
+  <description>Inverse-Jacobian IK, command guard, the guarded arm (one arm's command path) and the IK node.</description>
   <maintainer email="maintainers@airhockey.dev">airhockey maintainers</maintainer>
   <license>MIT</license>
   <exec_depend>airhockey_description</exec_depend>

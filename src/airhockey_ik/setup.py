@@ -18,7 +18,7 @@ setup(
     zip_safe=False,
     maintainer="airhockey maintainers",
     maintainer_email="maintainers@airhockey.dev",
-    description="Inverse-Jacobian IK, command guard and the IK node.",
+    description="Inverse-Jacobian IK, command guard, the guarded arm and the IK node.",
     license="MIT",
     entry_points={"console_scripts": ["ik_node = airhockey_ik.node:main"]},
 )

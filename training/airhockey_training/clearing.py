@@ -54,7 +54,7 @@ def run_trial(spec: TrialSpec) -> dict:
     )
     outcome, steps = "other", spec.limit_steps
     for step in range(1, spec.limit_steps + 1):
-        result = env.step({side: arm.command(obs[side])[0] for side, arm in arms.items()})
+        result = env.step({side: player.command(obs[side])[0] for side, player in arms.items()})
         obs, events = result.observations, result.events
         if events.goal_by is not None:
             outcome = "scored" if events.goal_by is Side.LEFT else "conceded"

@@ -1,12 +1,12 @@
 """The learner-vs-opponent training environment on the tournament simulation (MatchEnv).
 
 The learner plays one arm (drawn per match), the opponent the other; both go through their own
-CommandGuard, exactly as in deployment. One episode is one puck: it ends at the next puck reset
-(goal, foul, stuck, out of bounds), at the end of the match, or after `max_episode_steps`
-(a truncation). Noise and loss of tracking apply to the learner only
-(docs/rules_and_penalties.md); the opponent is drawn from the pool at every episode start
-(docs/training_recipe.md). With a task (`EnvConfig.task`, tasks.py) every episode is a fresh
-match instead, started, ended, judged and rewarded by the task.
+guarded arm (`airhockey_ik.arm.GuardedArm`), the IK node's command path in deployment. One
+episode is one puck: it ends at the next puck reset (goal, foul, stuck, out of bounds), at the
+end of the match, or after `max_episode_steps` (a truncation). Noise and loss of tracking apply
+to the learner only (docs/rules_and_penalties.md); the opponent is drawn from the pool at every
+episode start (docs/training_recipe.md). With a task (`EnvConfig.task`, tasks.py) every episode
+is a fresh match instead, started, ended, judged and rewarded by the task.
 
 The network's raw action is what the replay stores; the EMA and de-normalisation are part of
 the environment dynamics, as in deployment (`airhockey_policy.agent.action`).
@@ -27,14 +27,13 @@ from airhockey_description.types import (
     MalletTargetCommand,
     Strategy,
 )
-from airhockey_ik.guard import CommandGuard, GuardConfig
+from airhockey_ik.arm import GuardedArm, guard_configs
 from airhockey_policy.agent.action import ActionFilter
 from airhockey_policy.agent.observation import ObservationBuilder
 from airhockey_policy.agent.rewards import reward as strategy_reward
 from airhockey_sim_bridge.sim.match import MatchConfig, MatchEnv
 from airhockey_sim_bridge.sim.noise import NoiseConfig as SimNoiseConfig
 
-from airhockey_training.arm import GuardedPolicy
 from airhockey_training.config import NoiseConfig
 from airhockey_training.noise import AgentNoise, sim_noise
 from airhockey_training.shaping import Shaping
@@ -96,9 +95,10 @@ class TrainingEnv:
         self.builder = ObservationBuilder(self.kin)
         self.filter = ActionFilter(self.strategy)
         self.noise = AgentNoise(config.noise, np.random.default_rng([seed, 1]))
-        guard = GuardConfig(strategy=self.strategy, ik_mode=config.ik_mode)
-        self._guard = CommandGuard(self.kin, guard)
-        self._opp = GuardedPolicy(_Idle(), self._opp_kin, config.ik_mode)
+        self._arm = GuardedArm(self.kin, guard_configs(ik_mode=config.ik_mode))
+        self._arm.use(self.strategy)
+        self._opp_arm = GuardedArm(self._opp_kin, guard_configs(ik_mode=config.ik_mode))
+        self._opponent: MalletPolicy = _Idle()
         self.side = Side.LEFT
         self._obs: dict[Side, ArmObservation] | None = None
         self._learner_obs: ArmObservation | None = None
@@ -138,16 +138,18 @@ class TrainingEnv:
             self._tournament_start(puck_spot)
             keep_fault_timer = self._truncated and not self._match_over
         assert self._obs is not None
-        self.opponent_name, opponent = self._draw()
-        self._opp.begin_episode(self._obs[self.side.other], opponent)
+        self.opponent_name, self._opponent = self._draw()
+        self._opponent.reset(self._obs[self.side.other])  # its arm keeps its last command
+        if self._opp_arm.latched:
+            self._opp_arm.clear_fault()
         self._has_opponent = True
         learner = self._learner_obs
         assert learner is not None
         self.builder.reset(learner, keep_fault_timer=keep_fault_timer)
         q = np.asarray(learner.joint_positions, dtype=float)
         self.filter.reset(self.kin.fk(q)[:2] if np.all(np.isfinite(q)) else None)
-        if self._guard.latched:
-            self._guard.clear_fault()
+        if self._arm.latched:
+            self._arm.clear_fault()
         self._ep_reward = 0.0
         self._ep_length = 0
         self._last_obs = self.builder.build(learner, self.noise.own_mallet_offset())
@@ -186,7 +188,8 @@ class TrainingEnv:
         opponent holding still: a task's episode can start with the arm away from home."""
         for _ in range(steps):
             arm = self._obs[self.side]
-            cmd = self._guard.step(target, arm.joint_positions, arm.joint_velocities).command
+            goal = MalletTargetCommand(target, self.strategy)
+            cmd = self._arm.step(goal, arm.joint_positions, arm.joint_velocities).command
             self._obs = self._match.step({self.side: cmd}).observations
 
     def _to_world(self, robot_xy: np.ndarray) -> np.ndarray:
@@ -202,8 +205,8 @@ class TrainingEnv:
         self._set_learner_noise()
         self._obs = self._match.reset(seed=int(self._rng.integers(2**31)))
         self._learner_obs = self._obs[self.side]
-        self._guard.reset(np.asarray(self._learner_obs.joint_positions, dtype=float))
-        self._opp.guard.reset(np.asarray(self._obs[self.side.other].joint_positions, dtype=float))
+        self._arm.reset(self._learner_obs.joint_positions)
+        self._opp_arm.reset(self._obs[self.side.other].joint_positions)
         self._match_over = False
 
     def step(self, action: np.ndarray) -> StepOutput:
@@ -211,11 +214,11 @@ class TrainingEnv:
             raise RuntimeError("TrainingEnv.reset() must be called before step()")
         side, other = self.side, self.side.other
         true_learner = self._obs[side]
-        target = self.noise.action(self.filter(action).position)
-        learner_cmd = self._guard.step(
+        target = MalletTargetCommand(self.noise.action(self.filter(action).position), self.strategy)
+        learner_cmd = self._arm.step(
             target, true_learner.joint_positions, true_learner.joint_velocities
         ).command
-        opp_cmd, _ = self._opp.command(self._obs[other])
+        opp_cmd = self._opp_arm.follow(self._opponent, self._obs[other]).command
         result = self._match.step({side: learner_cmd, other: opp_cmd})
         self._obs = result.observations
         self._learner_obs = self._obs[side]

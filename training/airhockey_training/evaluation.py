@@ -1,6 +1,7 @@
 """Head-to-head evaluation: N tournament matches between two agents, in parallel processes.
 
-Each arm runs its policy behind its own CommandGuard; the time the policy and the guard take is
+Each arm runs its policy through its own guarded arm (`airhockey_ik.arm.GuardedArm`, the IK
+node's command path); the time the policy and the guard take is
 measured per step and handed to the simulation as the computation time (late answers are
 held and penalised, as in the tournament). The per-match report is the simulation's
 (`MatchEnv.report()`) plus the measured inference times.
@@ -9,18 +10,41 @@ held and penalised, as in the tournament). The per-match report is the simulatio
 from __future__ import annotations
 
 import multiprocessing as mp
+import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, TypeVar
+from typing import TYPE_CHECKING, Any, TypeVar
 
 import numpy as np
 
 from airhockey_training.curves import save_png
 
+if TYPE_CHECKING:  # the IK (pinocchio) loads only in the processes that play
+    from airhockey_description.types import ArmCommand, ArmObservation, MalletPolicy
+    from airhockey_ik.arm import GuardedArm
+
 SIDES = ("left", "right")
 T = TypeVar("T")
 R = TypeVar("R")
+# Computation time is this thread's CPU time: torch runs one thread per process here, so it is
+# the agent's whole cost, and unlike wall time it does not charge the agent for preemption by
+# other processes on a shared machine (matches stay reproducible under load).
+_clock = time.thread_time
+
+
+@dataclass
+class Player:
+    """One arm in a match: its policy driving its guarded arm."""
+
+    policy: MalletPolicy
+    arm: GuardedArm
+
+    def command(self, obs: ArmObservation) -> tuple[ArmCommand, float]:
+        """The guarded command and the seconds the policy + guard took."""
+        start = _clock()
+        command = self.arm.follow(self.policy, obs).command
+        return command, _clock() - start
 
 
 @dataclass(frozen=True)
@@ -55,25 +79,26 @@ def argument_error(agents: tuple[str, ...], **counts: int) -> str | None:
 def guarded_arms(
     obs: dict, left: str, right: str, ik_mode: str = "paper", **policy_options: Any
 ) -> dict:
-    """Both arms' policies (registry specs) behind their own guards (IK step `ik_mode`), reset
-    on the match's first observations; `policy_options` go to `make_policy` (seed,
-    match_steps, ...). Sets torch to one thread: each match process is one agent pair on one
-    core."""
+    """Both arms' players: registry policies through their own guarded arms (IK step
+    `ik_mode`), started on the match's first observations; `policy_options` go to
+    `make_policy` (seed, match_steps, ...). Sets torch to one thread: each match process is one
+    agent pair on one core."""
     import torch
     from airhockey_description.frames import Side
     from airhockey_description.kinematics import ArmKinematics
+    from airhockey_ik.arm import GuardedArm, guard_configs
     from airhockey_policy.agent.registry import make_policy
 
-    from airhockey_training.arm import GuardedPolicy
-
     torch.set_num_threads(1)
-    arms = {}
+    players = {}
     for side, name in ((Side.LEFT, left), (Side.RIGHT, right)):
         kin = ArmKinematics()
-        policy = make_policy(name, kinematics=kin, **policy_options)
-        arms[side] = GuardedPolicy(policy, kin, ik_mode)
-        arms[side].reset(obs[side])
-    return arms
+        players[side] = Player(
+            make_policy(name, kinematics=kin, **policy_options),
+            GuardedArm(kin, guard_configs(ik_mode=ik_mode)),
+        )
+        players[side].arm.start(players[side].policy, obs[side])
+    return players
 
 
 def map_in_processes(fn: Callable[[T], R], specs: list[T], workers: int) -> list[R]:
@@ -104,8 +129,8 @@ def play_match(spec: MatchSpec) -> dict:
     times: dict[Side, list[float]] = {side: [] for side in Side}
     while True:
         commands, compute = {}, {}
-        for side, arm in arms.items():
-            commands[side], compute[side] = arm.command(obs[side])
+        for side, player in arms.items():
+            commands[side], compute[side] = player.command(obs[side])
             times[side].append(compute[side])
         result = env.step(commands, compute_time=compute if spec.enforce_compute_time else None)
         obs = result.observations

@@ -1,5 +1,6 @@
 """What the IK node does per message, without ROS: joint matching, the stale-target watchdog
-and the guard. The node only converts messages and supplies steady-clock times.
+and the guarded arm (`arm.GuardedArm`, the command path evaluation and training run too). The
+node only converts messages and supplies steady-clock times.
 
 Work is driven by joint states: each valid one gives exactly one command (a guarded step towards
 a fresh target, or a decelerated hold when the target is missing or older than the timeout).
@@ -14,19 +15,10 @@ from dataclasses import dataclass, field
 import numpy as np
 from airhockey_description.joints import JointMismatch, match_by_name
 from airhockey_description.kinematics import ArmKinematics
-from airhockey_description.types import Strategy
+from airhockey_description.types import MalletTargetCommand, Strategy
 
-from airhockey_ik.guard import CommandGuard, GuardConfig, GuardResult, SafetyStatus
-
-# The guard's box and speed follow the strategy the target was made for; a hold policy's
-# target (its own mallet position) is tracked like a balanced one.
-GUARD_STRATEGY = {
-    Strategy.BALANCED: Strategy.BALANCED,
-    Strategy.AGGRESSIVE: Strategy.AGGRESSIVE,
-    Strategy.DEFENSIVE: Strategy.DEFENSIVE,
-    Strategy.BASELINE: Strategy.BASELINE,
-    Strategy.HOLD: Strategy.BALANCED,
-}
+from airhockey_ik.arm import GuardedArm, guard_configs
+from airhockey_ik.guard import GuardConfig, GuardResult, SafetyStatus
 
 
 class RejectedInput(ValueError):
@@ -56,9 +48,7 @@ def check_frame(frame_id: str, expected: str) -> None:
 @dataclass
 class IkCycleConfig:
     target_timeout: float = 0.1  # s of steady time after which a target is stale
-    guard: dict[Strategy, GuardConfig] = field(
-        default_factory=lambda: {s: GuardConfig(strategy=s) for s in set(GUARD_STRATEGY.values())}
-    )
+    guard: dict[Strategy, GuardConfig] = field(default_factory=guard_configs)
 
     def __post_init__(self) -> None:
         if not 0.0 < self.target_timeout <= 1.0:
@@ -67,8 +57,7 @@ class IkCycleConfig:
 
 @dataclass
 class _Target:
-    xy: np.ndarray
-    strategy: Strategy
+    command: MalletTargetCommand
     received: float  # steady time [s]
 
 
@@ -77,7 +66,7 @@ class IkCycle:
 
     def __init__(self, kin: ArmKinematics | None = None, config: IkCycleConfig | None = None):
         self.config = config or IkCycleConfig()
-        self.guard = CommandGuard(kin or ArmKinematics(), self.config.guard[Strategy.BALANCED])
+        self.arm = GuardedArm(kin, self.config.guard)
         self._target: _Target | None = None
         self._started = False
 
@@ -96,27 +85,25 @@ class IkCycle:
             kind = Strategy(int(strategy))
         except ValueError as exc:
             raise RejectedInput(f"unknown strategy {strategy}") from exc
-        self._target = _Target(np.asarray(xy, dtype=float), kind, now)
+        self._target = _Target(MalletTargetCommand(np.asarray(xy, dtype=float), kind), now)
 
     def on_joint_state(self, q: np.ndarray, qd: np.ndarray, now: float) -> GuardResult:
         """One command for one (already matched and validated) joint state."""
+        arm = self.arm
         if not self._started:
-            self.guard.reset(q)
+            arm.reset(q)
             self._started = True
         target = self._target
         if target is None:
-            return self.guard.decelerate(SafetyStatus.STALE_TARGET, "no target yet: holding")
+            return arm.decelerate(SafetyStatus.STALE_TARGET, "no target yet: holding")
         age = now - target.received
         if not age <= self.config.target_timeout:
             msg = f"target {age:.3f} s old (> {self.config.target_timeout} s): decelerating"
-            return self.guard.decelerate(SafetyStatus.STALE_TARGET, msg)
-        config = self.config.guard[GUARD_STRATEGY[target.strategy]]
-        if self.guard.config is not config:
-            self.guard.config = config
-        return self.guard.step(target.xy, q, qd)
+            return arm.decelerate(SafetyStatus.STALE_TARGET, msg)
+        return arm.step(target.command, q, qd)
 
     def reset_fault(self) -> bool:
         """Clear a latched fault; True if one was latched."""
-        latched = self.guard.latched
-        self.guard.clear_fault()
+        latched = self.arm.latched
+        self.arm.clear_fault()
         return latched

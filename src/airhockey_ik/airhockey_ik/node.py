@@ -36,10 +36,10 @@ from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
 
 from airhockey_bringup import interfaces
-from airhockey_ik.guard import GuardConfig, GuardResult, SafetyStatus
+from airhockey_ik.arm import guard_configs
+from airhockey_ik.guard import GuardResult, SafetyStatus
 from airhockey_ik.ik import check_ik_mode
 from airhockey_ik.ik_cycle import (
-    GUARD_STRATEGY,
     IkCycle,
     IkCycleConfig,
     RejectedInput,
@@ -115,12 +115,7 @@ class IkNode(Node):
             check_ik_mode(ik_mode)
         except ValueError as exc:
             raise ConfigError(str(exc)) from None
-        guards = {
-            s: GuardConfig(
-                strategy=s, weights=w, soft_limit_gain=gain, box_margin=margin, ik_mode=ik_mode
-            )
-            for s in set(GUARD_STRATEGY.values())
-        }
+        guards = guard_configs(weights=w, soft_limit_gain=gain, box_margin=margin, ik_mode=ik_mode)
         try:
             self.cycle = IkCycle(config=IkCycleConfig(target_timeout=timeout, guard=guards))
         except ValueError as exc:
@@ -190,7 +185,7 @@ class IkNode(Node):
             self._reject(str(exc))
             self._publish_status(
                 msg.header.stamp, _rejection_status(exc), f"target rejected: {exc}",
-                self.cycle.guard.latched, reason_is_news=True,
+                self.cycle.arm.latched, reason_is_news=True,
             )  # fmt: skip
             return  # the rejection is this target's status
         released = None if self._gate is None else self._gate.target(_ns(msg.header.stamp))
@@ -202,7 +197,7 @@ class IkNode(Node):
             text = "no joint state yet" if self._joint_state_time < 0 else f"{age:.2f} s old"
             self._publish_status(
                 msg.header.stamp, SafetyStatus.NO_JOINT_STATE,
-                f"joint state {text}: no command sent", self.cycle.guard.latched,
+                f"joint state {text}: no command sent", self.cycle.arm.latched,
             )  # fmt: skip
 
     def _on_joint_state(self, msg: JointState) -> None:
@@ -210,7 +205,7 @@ class IkNode(Node):
             q, qd = match_joints(msg.name, msg.position, msg.velocity)
         except RejectedInput as exc:
             self._reject(str(exc))
-            latched = self.cycle.guard.latched
+            latched = self.cycle.arm.latched
             self._publish_status(
                 msg.header.stamp, _rejection_status(exc), str(exc), latched, reason_is_news=True
             )
