@@ -1,28 +1,27 @@
-"""Scripted players behind their own command guards, for the baseline's match-level tests."""
+"""Scripted players through their own guarded arms, for the baseline's match-level tests."""
 
 from __future__ import annotations
 
 import numpy as np
 from airhockey_description.frames import Side
 from airhockey_description.kinematics import ArmKinematics
-from airhockey_description.types import Strategy
-from airhockey_ik.guard import CommandGuard, GuardConfig
+from airhockey_description.types import MalletPolicy
+from airhockey_ik.arm import GuardedArm
 from airhockey_policy.baseline.agent import BaselinePolicy
 from airhockey_policy.hold import HoldPolicy
 
-Players = dict[Side, tuple[object, CommandGuard]]
+Players = dict[Side, tuple[MalletPolicy, GuardedArm]]
 
 
 def make_players(kinds: dict[Side, str], obs) -> Players:
-    """`kinds[side]` is "baseline" or "hold"; each player is reset on the match's first obs."""
+    """`kinds[side]` is "baseline" or "hold"; each player is started on the match's first obs."""
     players: Players = {}
     for side, kind in kinds.items():
         kin = ArmKinematics()
         policy = BaselinePolicy(kin) if kind == "baseline" else HoldPolicy(kin)
-        guard = CommandGuard(kin, GuardConfig(strategy=Strategy.BASELINE))
-        guard.reset(obs[side].joint_positions)
-        policy.reset(obs[side])
-        players[side] = (policy, guard)
+        arm = GuardedArm(kin)
+        arm.start(policy, obs[side])
+        players[side] = (policy, arm)
     return players
 
 
@@ -30,11 +29,11 @@ def commands(players: Players, obs) -> dict:
     """Every player's guarded joint command for this step; a non-finite target or a latched
     guard fails the test at once."""
     out = {}
-    for side, (policy, guard) in players.items():
+    for side, (policy, arm) in players.items():
         o = obs[side]
-        target = policy.act(o).position
-        assert np.all(np.isfinite(target))
-        step = guard.step(target, o.joint_positions, o.joint_velocities)
+        target = policy.act(o)
+        assert np.all(np.isfinite(target.position))
+        step = arm.step(target, o.joint_positions, o.joint_velocities)
         assert not step.latched, step.message
         out[side] = step.command
     return out
