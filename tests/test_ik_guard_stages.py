@@ -4,8 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from airhockey_description.kinematics import ArmKinematics
 from airhockey_description.limits import CARTESIAN, IIWA14, Q0
 from airhockey_description.types import ArmCommand
+from airhockey_description.workspaces import MALLET_Z
 from airhockey_ik.guard import (
     POSITION_BOUND,
     VELOCITY_BOUND,
@@ -20,8 +22,6 @@ from airhockey_ik.guard import (
     step_limit,
     straighten,
 )
-from airhockey_ik.ik import MALLET_Z
-from airhockey_ik.kinematics import ArmKinematics
 
 DT = 0.02
 GAIN = 20.0

@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from airhockey_description.kinematics import ArmKinematics
 from airhockey_description.limits import IIWA14, Q0
 from airhockey_description.types import Strategy
 from airhockey_ik.guard import GuardConfig, SafetyStatus, check_command, speed_bound
 from airhockey_ik.homing import HOME_JERK_TIME, HomingError, plan_home
 from airhockey_ik.ik_cycle import IkCycle
-from airhockey_ik.kinematics import ArmKinematics
 
 DT = 0.02
 VMAX = speed_bound(GuardConfig(strategy=Strategy.BALANCED))

@@ -29,11 +29,11 @@ from dataclasses import dataclass
 
 import numpy as np
 import ruckig
+from airhockey_description.kinematics import ArmKinematics
 from airhockey_description.limits import N_JOINTS, Q0
 from airhockey_description.types import ArmCommand
 
 from airhockey_ik.guard import POSITION_BOUND, Violation, check_command
-from airhockey_ik.kinematics import ArmKinematics
 
 HOME_JERK_TIME = 0.1  # s from zero to full acceleration (see the module docstring)
 

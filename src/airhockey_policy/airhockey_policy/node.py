@@ -22,14 +22,14 @@ from __future__ import annotations
 
 import sys
 from dataclasses import dataclass
-from typing import Any, Protocol
+from typing import Any
 
 import numpy as np
-from airhockey_description.frames import BASE_HEIGHT, BASE_OFFSET_X
-from airhockey_description.geometry import TABLE
+from airhockey_description.frames import BASE_OFFSET_X
 from airhockey_description.limits import N_JOINTS
 from airhockey_description.rejections import RejectionLog, first_words
-from airhockey_description.types import ArmObservation, MalletTargetCommand
+from airhockey_description.types import ArmObservation, MalletPolicy, MalletTargetCommand
+from airhockey_description.workspaces import MALLET_Z
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PointStamped
 from rcl_interfaces.msg import ParameterDescriptor, ParameterType
@@ -54,13 +54,6 @@ from airhockey_policy.node_io import (
 from airhockey_policy.worker import LatestOnlyWorker
 
 EXIT_LOAD_FAILED = 2
-MALLET_Z = TABLE.mallet_height - BASE_HEIGHT  # ee height in a robot frame (0.1645 m)
-
-
-class Policy(Protocol):
-    def reset(self, obs: ArmObservation) -> None: ...
-
-    def act(self, obs: ArmObservation) -> MalletTargetCommand: ...
 
 
 class PolicyLoadError(RuntimeError):
@@ -77,7 +70,7 @@ class Step:
 
 def load_policy(
     spec: str, match_steps: int, seed: int, backend: str = "torch", threads: int = 1
-) -> Policy:
+) -> MalletPolicy:
     """Resolve the `policy` parameter through the shared registry (same as evaluation)."""
     from airhockey_policy.agent.registry import make_policy
     from airhockey_policy.dreamer.inference import BACKENDS
@@ -101,7 +94,7 @@ def limit_torch_threads(threads: int) -> None:
         torch.set_num_threads(threads)
 
 
-def warm_up(policy: Policy, spec: str) -> None:
+def warm_up(policy: MalletPolicy, spec: str) -> None:
     """One step on a synthetic observation before any subscription exists.
 
     It catches what only shows when a policy runs (e.g. a checkpoint for another observation
