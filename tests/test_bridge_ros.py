@@ -218,7 +218,15 @@ def test_when_no_command_arrived_expect_arms_held_until_one_does(ros_processes, 
     game = ros_probe.subscribe(GAME_STATE, GameState, LATCHED_QOS)
     left = ros_probe.subscribe(joint_states(Side.LEFT), JointState, DEEP_QOS)
     right = ros_probe.subscribe(joint_states(Side.RIGHT), JointState, DEEP_QOS)
-    ros_probe.spin_until(lambda: game.last is not None and game.last.step >= 40, 30, "40 steps")
+    ros_probe.spin_until(
+        lambda: (
+            game.last is not None
+            and game.last.step >= 40
+            and min(len(left.messages), len(right.messages)) >= 10
+        ),
+        30,
+        "40 steps and 10 joint states of each arm",
+    )
     for msg in [*left.messages, *right.messages]:
         # Held at home: under the challenge's tracking the PD alone carries the mallet's weight,
         # so a held arm settles ~1.75 mrad from home within 5 steps and stays there.
