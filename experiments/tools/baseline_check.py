@@ -43,6 +43,7 @@ from airhockey_description.geometry import TABLE
 from airhockey_description.kinematics import ArmKinematics
 from airhockey_description.types import ArmCommand, ArmObservation, Strategy
 from airhockey_ik.guard import CommandGuard, GuardConfig
+from airhockey_ik.ik import IK_MODES
 from airhockey_policy.agent.registry import make_policy
 from airhockey_policy.baseline.agent import BaselinePolicy
 from airhockey_policy.baseline.predictor import PuckTracker
@@ -63,12 +64,17 @@ class ArmPlayer:
     kind: str
 
 
+# The IK step of every player's guard (`--ik-mode`): one setting for the whole run.
+IK_MODE = {"mode": "paper"}
+
+
 def _player(kind: str) -> ArmPlayer:
     """A registry policy (`baseline`, `hold`, `challenge_baseline`, ...) behind the guard of the
     scripted players (the widest box)."""
     kin = ArmKinematics()
     policy = make_policy(kind, kinematics=kin)
-    return ArmPlayer(policy, CommandGuard(kin, GuardConfig(strategy=Strategy.BASELINE)), kind)
+    config = GuardConfig(strategy=Strategy.BASELINE, ik_mode=IK_MODE["mode"])
+    return ArmPlayer(policy, CommandGuard(kin, config), kind)
 
 
 def _reset(players: dict[Side, ArmPlayer], obs: dict[Side, ArmObservation]) -> None:
@@ -655,7 +661,9 @@ def main() -> None:
     ap.add_argument("--goalkeeping", type=int, default=0, help="shots per band at --agent's goal")
     ap.add_argument("--strikes", action="store_true", help="--agent's strikes from rest")
     ap.add_argument("--agent", default="baseline", help="registry policy of the two above")
+    ap.add_argument("--ik-mode", choices=IK_MODES, default="paper", help="every player's IK step")
     args = ap.parse_args()
+    IK_MODE["mode"] = args.ik_mode
     out: dict = {}
     # (flag, output key, measurement): each flag's value is the measurement's count.
     measurements = (
