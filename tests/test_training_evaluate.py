@@ -71,3 +71,29 @@ def test_when_sample_is_asked_expect_policies_built_sampling_and_summary_saying_
     summary, reports = evaluate("baseline", "hold", 1, 5, seed=2, workers=1, sample=sample)
     assert built == [("baseline", not sample), ("hold", not sample)]
     assert summary["sampled"] is sample and reports[0]["seed"] == 2
+
+
+def _policy_dir(root: Path, name: str, ik_mode: str | None) -> Path:
+    """A policy directory's files as the trainer writes them (weights not read here)."""
+    from airhockey_policy.agent.policy_files import FORMAT
+
+    d = root / name
+    d.mkdir()
+    meta = {"format": FORMAT, "strategy": "aggressive"}
+    if ik_mode is not None:
+        meta["ik_mode"] = ik_mode
+    (d / "agent.json").write_text(json.dumps(meta))
+    (d / "agent.pt").write_bytes(b"")
+    return d
+
+
+def test_when_policies_record_their_ik_mode_expect_evaluation_to_use_it(tmp_path):
+    from airhockey_training.evaluation import recorded_ik_mode
+
+    posture = str(_policy_dir(tmp_path, "p", "posture"))
+    older = str(_policy_dir(tmp_path, "old", None))  # written before agent.json named it
+    assert recorded_ik_mode((posture, "baseline")) == "posture"
+    assert recorded_ik_mode(("baseline", "hold")) == "paper"
+    assert recorded_ik_mode((older, "hold")) == "paper"
+    with pytest.raises(ValueError, match="different IK modes"):
+        recorded_ik_mode((posture, older))

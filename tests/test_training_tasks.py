@@ -13,7 +13,7 @@ from airhockey_policy.hold import HoldPolicy
 from airhockey_training.config import apply_overrides
 from airhockey_training.env import EnvConfig, TrainingEnv
 from airhockey_training.presets import make_preset
-from airhockey_training.task_trials import ScriptedLearner, TrialSpec, run_trial
+from airhockey_training.task_trials import ScriptedLearner, TrialSpec, ik_mode_of, run_trial
 from airhockey_training.tasks import (
     GOAL_LINE_X,
     Defend,
@@ -181,6 +181,10 @@ def test_task_change_on_resume_keeps_learner(tmp_path, capsys):
     tasks = [r.task for r in read_csv(run / "episodes.csv")]
     assert tasks[0] == "hit" and tasks[-1] == "defend"
     assert json.loads((run / "progress.json").read_text())["task_changes"] == [change]
+    # the exported policy names the IK step it learned with; task_check.py evaluates it so
+    assert json.loads((run / "policy" / "agent.json").read_text())["ik_mode"] == "paper"
+    assert ik_mode_of(str(run / "policy"), "posture") == "paper"
+    assert ik_mode_of("hold", "posture") == "posture"
     capsys.readouterr()
 
 

@@ -4,7 +4,8 @@ AGENT: baseline | challenge_baseline | hold | ensemble | ensemble:<root> | balan
 defensive | a policy directory (agent.json + agent.pt), e.g. <run>/policy. Writes a JSON results
 file (the per-match reports and the summary) and a PNG of the score per match; the last stdout
 line is the summary as one JSON object. `--ik-mode posture` puts both arms' guards on the posture
-IK step (height first, null-space posture control; default: the paper's step).
+IK step (height first, null-space posture control; default: the step the policy directories
+learned with, else the paper's).
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ from pathlib import Path
 
 from airhockey_description.files import atomic_write_text
 from airhockey_ik.ik import IK_MODES
-from airhockey_training.evaluation import argument_error, evaluate, plot_scores
+from airhockey_training.evaluation import argument_error, evaluate, plot_scores, recorded_ik_mode
 from airhockey_training.worker_pools import default_workers
 
 
@@ -50,9 +51,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--ik-mode",
         choices=IK_MODES,
-        default="paper",
         help="both arms' IK step: paper (the paper's) or posture (height first, null-space "
-        "posture control for a faster forward mallet)",
+        "posture control for a faster forward mallet); default: the one the policy "
+        "directories learned with (their agent.json), else paper",
     )
     parser.add_argument(
         "--output", type=Path, help="results JSON (default runs/eval/<left>_vs_<right>.json)"
@@ -60,6 +61,10 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     counts = {"matches": args.matches, "steps": args.steps, "workers": args.workers}
     error = argument_error((args.left, args.right), **counts)
+    try:
+        ik_mode = args.ik_mode or recorded_ik_mode((args.left, args.right))
+    except ValueError as exc:
+        error = error or str(exc)
     if error is not None:
         print(f"evaluate.py: {error}", file=sys.stderr)
         return 2
@@ -75,7 +80,7 @@ def main(argv: list[str] | None = None) -> int:
         args.workers,
         enforce_compute_time=not args.no_compute_limit,
         sample=args.sample,
-        ik_mode=args.ik_mode,
+        ik_mode=ik_mode,
     )
     summary["wall_s"] = round(time.perf_counter() - start, 2)
     summary["results"] = str(output)

@@ -23,8 +23,15 @@ import sys
 import time
 
 import yaml
+from airhockey_ik.ik import IK_MODES
 from airhockey_training.config import STRATEGIES
-from airhockey_training.task_trials import SCRIPTED, strategy_of, summarise, task_trials
+from airhockey_training.task_trials import (
+    SCRIPTED,
+    ik_mode_of,
+    strategy_of,
+    summarise,
+    task_trials,
+)
 from airhockey_training.tasks import TASKS, make_task
 from airhockey_training.worker_pools import default_workers
 
@@ -50,6 +57,12 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument("--sample", action="store_true", help="a policy samples its actions")
     parser.add_argument("--no-noise", action="store_true", help="without the learner's noise")
+    parser.add_argument(
+        "--ik-mode",
+        choices=IK_MODES,
+        help="the learner's IK step (default: the one a policy learned with, recorded in its "
+        "agent.json; paper for scripted agents and older policies)",
+    )
     args = parser.parse_args(argv)
     try:
         if args.episodes < 1 or args.workers < 1:
@@ -62,6 +75,7 @@ def main(argv: list[str] | None = None) -> int:
             rules[key.strip()] = yaml.safe_load(raw)
         make_task(args.task, rules)
         strategy = strategy_of(args.agent, args.strategy)
+        ik_mode = args.ik_mode or ik_mode_of(args.agent, "paper")
     except (ValueError, FileNotFoundError) as exc:
         print(f"task_check.py: {exc}", file=sys.stderr)
         return 2
@@ -76,6 +90,7 @@ def main(argv: list[str] | None = None) -> int:
         rules,
         args.sample,
         not args.no_noise,
+        ik_mode,
     )
     summary = summarise(trials)
     o = summary["outcomes"]
@@ -88,7 +103,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     result = {"task": args.task, "agent": args.agent, "strategy": strategy.name.lower()}
     result |= {"seed": args.seed, "rules": rules, "sampled": args.sample}
-    result |= {"noise": not args.no_noise, "scripted": args.agent in SCRIPTED}
+    result |= {"noise": not args.no_noise, "scripted": args.agent in SCRIPTED, "ik_mode": ik_mode}
     result |= {"wall_s": round(time.perf_counter() - start, 1)}
     print(json.dumps(result | summary | {"trials": [dataclasses.asdict(t) for t in trials]}))
     return 0

@@ -36,6 +36,7 @@ class TrialSpec:
     rules: tuple[tuple[str, Any], ...] = ()  # task rule overrides as (field, value) pairs
     sample: bool = False  # a policy samples its actions instead of taking the mode
     noise: bool = True  # the learner's observation and action noise
+    ik_mode: str = "paper"  # the IK step of the learner's pipeline
 
 
 @dataclass(frozen=True)
@@ -86,6 +87,15 @@ def strategy_of(agent: str, default: str) -> Strategy:
     return read_policy_dir(Path(agent)).strategy
 
 
+def ik_mode_of(agent: str, default: str) -> str:
+    """The IK step a policy learned with (its agent.json's `ik_mode`), else `default`."""
+    if agent in SCRIPTED:
+        return default
+    from airhockey_policy.agent.policy_files import read_policy_dir
+
+    return str(read_policy_dir(Path(agent)).meta.get("ik_mode", default))
+
+
 def run_trial(spec: TrialSpec) -> Trial:
     """One task episode of `spec.agent`; how it ended."""
     import torch
@@ -104,6 +114,7 @@ def run_trial(spec: TrialSpec) -> Trial:
         strategy=strategy_of(spec.agent, spec.strategy),
         noise=dataclasses.replace(NoiseConfig(), enabled=spec.noise),
         task=task,
+        ik_mode=spec.ik_mode,
     )
     rival = make_policy("hold")
     env = TrainingEnv(config, lambda: ("hold", rival), seed=spec.seed)
@@ -148,11 +159,13 @@ def task_trials(
     rules: dict[str, Any] | None = None,
     sample: bool = False,
     noise: bool = True,
+    ik_mode: str = "paper",
 ) -> list[Trial]:
     """`episodes` trials on seeds seed .. seed + episodes - 1."""
     items = tuple(sorted((rules or {}).items()))
     specs = [
-        TrialSpec(task, agent, seed + i, strategy, items, sample, noise) for i in range(episodes)
+        TrialSpec(task, agent, seed + i, strategy, items, sample, noise, ik_mode)
+        for i in range(episodes)
     ]
     return map_in_processes(run_trial, specs, workers)
 

@@ -236,6 +236,7 @@ class Trainer:
             "updates": self.progress.updates,
             "episodes": self.progress.episodes,
             "run": str(self.paths.root),
+            "ik_mode": self.config.ik_mode,  # the IK step it learned with: deploy it with that
         }
         write_policy_dir(
             self.paths.policy,
