@@ -21,6 +21,7 @@ reward_shaping: 0.0
 curriculum_starts: 0.0
 fixed_opponent: hold
 match_steps: 45000
+ik_mode: posture
 max_episode_steps: 3000
 dreamer_size: size1m
 dreamer:
@@ -38,16 +39,21 @@ dreamer:
 noise:
   enabled: true
   own_mallet_std: 0.0005
-  opponent_mallet_std: 0.01
-  puck_std: 0.002
-  puck_yaw_std: 0.002
   action_std: 0.0005
-  tracking_hazard_rate: 5.0e-06
-  tracking_hold_steps:
-  - 2
-  - 4
+  sim:
+    puck_position_std: 0.002
+    puck_yaw_std: 0.002
+    opponent_mallet_std: 0.01
+    tracking_loss_hazard: 5.0e-06
+    tracking_loss_steps:
+    - 2
+    - 4
+    latency_steps:
+    - 0
+    - 0
 selfplay:
   enabled: false
+  pinned: baseline
   capacity: 25
   snapshot_every_episodes: 200
   prefill: []
