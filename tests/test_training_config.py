@@ -79,15 +79,28 @@ def test_when_learner_noise_is_on_or_off_expect_the_papers_sim_noise_or_none():
 @pytest.mark.parametrize(
     "record", sorted(RECORDS.glob("*/*/config.yaml")), ids=lambda path: path.parent.name
 )
-def test_when_a_record_names_the_sim_noise_flat_expect_it_loaded_into_noise_sim(record):
+def test_when_a_record_is_loaded_flat_or_nested_expect_the_papers_noise(record):
     assert load_config(record).noise == NoiseConfig()  # every record trained with the paper's
 
 
+# The noise block of a config.yaml as trainers wrote it before `noise.sim` (flat field names).
+FLAT_NOISE = """strategy: aggressive
+noise:
+  enabled: true
+  own_mallet_std: 0.0005
+  opponent_mallet_std: 0.01
+  puck_std: 0.004
+  puck_yaw_std: 0.002
+  action_std: 0.0005
+  tracking_hazard_rate: 1.0e-05
+  tracking_hold_steps:
+  - 2
+  - 5
+"""
+
+
 def test_when_flat_sim_noise_fields_are_set_expect_each_in_its_sim_field(tmp_path):
-    record = RECORDS / "campaign" / "hit_aggressive" / "config.yaml"
-    flat = record.read_text().replace("puck_std: 0.002", "puck_std: 0.004")
-    flat = flat.replace("tracking_hazard_rate: 5.0e-06", "tracking_hazard_rate: 1.0e-05")
-    (tmp_path / "config.yaml").write_text(flat.replace("  - 4\n", "  - 5\n", 1))
+    (tmp_path / "config.yaml").write_text(FLAT_NOISE)
     sim = load_config(tmp_path / "config.yaml").noise.sim
     assert (sim.puck_position_std, sim.tracking_loss_hazard) == (0.004, 1e-5)
     assert sim.tracking_loss_steps == (2, 5)
