@@ -38,6 +38,8 @@ from airhockey_bringup.domains import claim_domain
 from airhockey_bringup.launcher import Launcher, LaunchOptions, default_log_root
 from airhockey_bringup.profiles import Profile, ProfileError, default_config_dir, load_profile
 from airhockey_bringup.resolve import ResolveError
+from airhockey_ik.ik import IK_MODES
+from airhockey_policy.agent.policy_files import recorded_ik_mode
 
 CONTROL_DT = 0.02  # s per control step (docs/control.md#timing)
 READY_TIMEOUT = 120.0  # s for all nodes to come up (a DreamerV3 policy loads torch first)
@@ -83,6 +85,7 @@ class MatchOptions:
     rtf: float = 1.0
     record: Path | None = None
     report_path: Path | None = None
+    ik_mode: str | None = None  # None: the mode the policies learned with (as evaluate.py)
 
 
 def bridge_params(opts: MatchOptions) -> dict[str, Any]:
@@ -115,7 +118,7 @@ def match_profile(opts: MatchOptions, config_dir: Path) -> Profile:
         if node.name == "sim_bridge":
             extra, changes["on_exit"] = bridge_params(opts), "shutdown"
         elif node.name == "ik_node":
-            extra = {"lockstep": not opts.realtime}
+            extra = {"lockstep": not opts.realtime, "ik_mode": opts.ik_mode or "paper"}
         elif node.name == "policy_node":
             extra = {
                 "policy": policies[node.namespace],
@@ -437,6 +440,12 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="PATH.gif",
         help="render the match afterwards to a .gif (or .mp4 with ffmpeg)",
     )
+    parser.add_argument(
+        "--ik-mode",
+        choices=IK_MODES,
+        help="both IK nodes' IK step (default: the one the policy directories learned with, "
+        "recorded in their agent.json, else paper; as evaluate.py)",
+    )
     parser.add_argument("--log-dir", type=Path, help="parent of the run folder (default runs/)")
     return parser
 
@@ -462,6 +471,7 @@ def parse(argv: list[str] | None) -> tuple[argparse.Namespace, MatchOptions]:
         realtime=args.realtime,
         rtf=args.rtf,
         record=args.record,
+        ik_mode=args.ik_mode,
     )
     return args, opts
 
@@ -487,6 +497,12 @@ def main(argv: list[str] | None = None) -> int:
         except (ValueError, FileNotFoundError) as exc:
             print(f"airhockey_match: error: --{side} {spec}: {exc}", file=sys.stderr)
             return EXIT_BAD_INPUT
+    try:
+        ik_mode = opts.ik_mode or recorded_ik_mode((opts.left, opts.opponent))
+    except ValueError as exc:
+        print(f"airhockey_match: error: {exc} with --ik-mode", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    opts = dataclasses.replace(opts, ik_mode=ik_mode)
 
     if "ROS_DOMAIN_ID" not in os.environ:  # a free domain of our own: parallel runs stay apart
         lease = claim_domain()  # held until this process exits

@@ -67,9 +67,17 @@ def test_when_profile_is_built_expect_lockstep_bridge_ik_and_policies_per_arm() 
     assert bridge.params["mode"] == "lockstep" and bridge.params["match_steps"] == 400
     assert bridge.params["seed"] == 7 and bridge.params["start_paused"] is True
     assert nodes["left/ik_node"].params["lockstep"] is True
+    assert nodes["left/ik_node"].params["ik_mode"] == "paper"
     assert nodes["left/policy_node"].params["policy"] == "hold"
     assert nodes["right/policy_node"].params["policy"] == "baseline"
     assert nodes["right/policy_node"].params["match_steps"] == 400
+
+
+def test_when_ik_mode_is_chosen_expect_both_ik_nodes_on_it() -> None:
+    opts = match.MatchOptions(ik_mode="posture")
+    nodes = {n.label: n for n in match.match_profile(opts, match.default_config_dir()).nodes}
+    assert nodes["left/ik_node"].params["ik_mode"] == nodes["right/ik_node"].params["ik_mode"]
+    assert nodes["right/ik_node"].params["ik_mode"] == "posture"
 
 
 def test_when_realtime_expect_paced_bridge_and_ik_without_lockstep_wait() -> None:

@@ -88,7 +88,7 @@ def _policy_dir(root: Path, name: str, ik_mode: str | None) -> Path:
 
 
 def test_when_policies_record_their_ik_mode_expect_evaluation_to_use_it(tmp_path):
-    from airhockey_training.evaluation import recorded_ik_mode
+    from airhockey_policy.agent.policy_files import recorded_ik_mode
 
     posture = str(_policy_dir(tmp_path, "p", "posture"))
     older = str(_policy_dir(tmp_path, "old", None))  # written before agent.json named it

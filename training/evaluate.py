@@ -18,7 +18,8 @@ from pathlib import Path
 
 from airhockey_description.files import atomic_write_text
 from airhockey_ik.ik import IK_MODES
-from airhockey_training.evaluation import argument_error, evaluate, plot_scores, recorded_ik_mode
+from airhockey_policy.agent.policy_files import recorded_ik_mode
+from airhockey_training.evaluation import argument_error, evaluate, plot_scores
 from airhockey_training.worker_pools import default_workers
 
 
@@ -64,7 +65,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         ik_mode = args.ik_mode or recorded_ik_mode((args.left, args.right))
     except ValueError as exc:
-        error = error or str(exc)
+        error = error or f"{exc} with --ik-mode"
     if error is not None:
         print(f"evaluate.py: {error}", file=sys.stderr)
         return 2

@@ -76,25 +76,6 @@ def argument_error(agents: tuple[str, ...], **counts: int) -> str | None:
     return None
 
 
-def recorded_ik_mode(agents: tuple[str, ...], default: str = "paper") -> str:
-    """The IK step the policy directories among `agents` learned with (agent.json `ik_mode`),
-    else `default`; a ValueError if two of them learned with different ones (one arm pipeline
-    setting serves both arms)."""
-    from airhockey_policy.agent.policy_files import read_policy_dir
-
-    modes = {
-        str(read_policy_dir(Path(a)).meta.get("ik_mode", default))
-        for a in agents
-        if Path(a).is_dir()
-    }
-    if len(modes) > 1:
-        raise ValueError(
-            f"the policies learned with different IK modes {sorted(modes)}: "
-            "choose one with --ik-mode"
-        )
-    return modes.pop() if modes else default
-
-
 def guarded_arms(
     obs: dict, left: str, right: str, ik_mode: str = "paper", **policy_options: Any
 ) -> dict:

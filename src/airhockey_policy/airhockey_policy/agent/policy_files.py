@@ -79,3 +79,19 @@ def write_policy_dir(
         data = {"format": FORMAT, "strategy": strategy, **(meta or {})}
         (tmp / META_FILE).write_text(json.dumps(data, indent=1))
     return directory
+
+
+def recorded_ik_mode(specs: tuple[str, ...], default: str = "paper") -> str:
+    """The IK step the policy directories among `specs` learned with (agent.json `ik_mode`),
+    else `default` (registry names and older policies); a ValueError if two of them learned
+    with different ones: one arm-pipeline setting serves both arms of a match."""
+    modes = {
+        str(read_policy_dir(Path(spec)).meta.get("ik_mode", default))
+        for spec in specs
+        if Path(spec).is_dir()
+    }
+    if len(modes) > 1:
+        raise ValueError(
+            f"the policies learned with different IK modes {sorted(modes)}: choose one"
+        )
+    return modes.pop() if modes else default
