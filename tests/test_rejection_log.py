@@ -33,10 +33,10 @@ def test_when_one_kind_floods_expect_one_line_a_period_with_every_rejection_coun
 
 def test_when_a_new_kind_arrives_within_the_period_expect_it_logged_at_once() -> None:
     log, lines, clock = _log()
-    log.reject(("left", 2), "first")
+    assert log.reject(("left", 2), "first")
     clock.now = 0.1
-    log.reject(("left", 3), "second")
-    log.reject(("left", 2), "first again")
+    assert log.reject(("left", 3), "second")
+    assert not log.reject(("left", 2), "first again")  # logged: False, as it was not
     assert lines == ["first (1 so far)", "second (2 so far)"]
     assert log.count == 3
 

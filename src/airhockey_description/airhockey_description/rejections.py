@@ -30,14 +30,16 @@ class RejectionLog:
         self._clock = clock
         self._logged: dict[Hashable, float] = {}  # kind -> clock time last logged
 
-    def reject(self, kind: Hashable, text: str) -> None:
+    def reject(self, kind: Hashable, text: str) -> bool:
         """Count one rejection; log `text (N so far)` unless its kind was logged within the
-        period."""
+        period. True when it was logged (a caller may report it elsewhere at the same rate)."""
         self.count += 1
         now = self._clock()
-        if now - self._logged.get(kind, -math.inf) >= self._period:
-            self._logged[kind] = now
-            self._warn(f"{text} ({self.count} so far)")
+        if now - self._logged.get(kind, -math.inf) < self._period:
+            return False
+        self._logged[kind] = now
+        self._warn(f"{text} ({self.count} so far)")
+        return True
 
 
 def first_words(text: str, n: int) -> str:

@@ -237,8 +237,7 @@ class CommandGuard:
         """Swappable between cycles (e.g. when the strategy changes); keeps the last command."""
         self._config = config
         vmax = speed_bound(config)
-        self._inv_vmax = 1.0 / vmax
-        self._inv_vmax_list = self._inv_vmax.tolist()
+        self._inv_vmax_list = (1.0 / vmax).tolist()
         self._vmax_list = vmax.tolist()
         self._posture = config.posture if config.ik_mode == "posture" else None
         self._dv = (config.acceleration * config.dt).tolist()

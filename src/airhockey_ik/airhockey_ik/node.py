@@ -133,7 +133,7 @@ class IkNode(Node):
             f"{CARTESIAN.ee_x_min}, |y| < {CARTESIAN.ee_y_abs_max}, {CARTESIAN.ee_z_min} < z < "
             f"{CARTESIAN.ee_z_max}, elbow/wrist z > {CARTESIAN.link_z_min} m"
         )
-        self._last_status: tuple[int, bool, str | bool] | None = None
+        self._last_status: tuple[int, bool, bool] | None = None
         self._status_time = -float("inf")
         self._joint_state_time = -float("inf")  # steady time of the last valid joint state
         self.rejections = RejectionLog(self.get_logger().warning)
@@ -186,11 +186,7 @@ class IkNode(Node):
             check_frame(msg.header.frame_id, self.frame)
             self.cycle.on_target((msg.position.x, msg.position.y), msg.strategy, now)
         except RejectedInput as exc:
-            self._reject(str(exc))
-            self._publish_status(
-                msg.header.stamp, _rejection_status(exc), f"target rejected: {exc}",
-                self.cycle.arm.latched, reason_is_news=True,
-            )  # fmt: skip
+            self._reject(exc, msg.header.stamp, "target rejected: ")
             return  # the rejection is this target's status
         released = None if self._gate is None else self._gate.target(_ns(msg.header.stamp))
         if released is not None:
@@ -208,11 +204,7 @@ class IkNode(Node):
         try:
             q, qd = match_joints(msg.name, msg.position, msg.velocity)
         except RejectedInput as exc:
-            self._reject(str(exc))
-            latched = self.cycle.arm.latched
-            self._publish_status(
-                msg.header.stamp, _rejection_status(exc), str(exc), latched, reason_is_news=True
-            )
+            self._reject(exc, msg.header.stamp)
             return  # no command: the bridge keeps holding the last one
         self._joint_state_time = time.monotonic()
         if self._gate is not None:
@@ -286,20 +278,21 @@ class IkNode(Node):
         joint: str = "",
         value: float = 0.0,
         bound: float = 0.0,
-        reason_is_news: bool = False,
+        logged: bool = False,
     ) -> None:
         """Publish when the status changes, and at least once a second while it does not.
 
-        An OK status with a message (a target clamped to the workspace) counts as a change too,
-        and so does a new reason where `reason_is_news` (rejected input: a flood of one bad
-        message publishes once a second, a different fault at once).
+        An OK status with a message (a target clamped to the workspace) counts as a change too.
+        `logged`: a rejection the caller has just logged (at most once a second per kind):
+        published as it is, without a second log line.
         """
-        key = (int(status), bool(latched), message if reason_is_news else bool(message))
+        key = (int(status), bool(latched), bool(message))
         now = time.monotonic()
-        if key == self._last_status and now - self._status_time < STATUS_REPEAT:
-            return
-        if key != self._last_status and status != SafetyStatus.OK:
-            self.get_logger().warning(f"safety status {status.name}: {message}")
+        if not logged:
+            if key == self._last_status and now - self._status_time < STATUS_REPEAT:
+                return
+            if key != self._last_status and status != SafetyStatus.OK:
+                self.get_logger().warning(f"safety status {status.name}: {message}")
         self._last_status, self._status_time = key, now
         msg = SafetyStatusMsg()
         msg.header.stamp = stamp
@@ -311,9 +304,15 @@ class IkNode(Node):
         msg.message = message
         self._status_pub.publish(msg)
 
-    def _reject(self, reason: str) -> None:
-        """Count every rejection; log each kind (its first three words) at most once a second."""
-        self.rejections.reject(first_words(reason, 3), f"rejected input: {reason}")
+    def _reject(self, exc: RejectedInput, stamp: Any, prefix: str = "") -> None:
+        """Count every rejection; log each kind (its reason's first three words) at most once a
+        second and publish the reason on safety_status with it: a flood of bad messages costs
+        one line and one status a second per kind, and a new kind shows at once."""
+        reason = str(exc)
+        if self.rejections.reject(first_words(reason, 3), f"rejected input: {reason}"):
+            self._publish_status(
+                stamp, _rejection_status(exc), prefix + reason, self.cycle.arm.latched, logged=True
+            )
 
 
 def _rejection_status(exc: RejectedInput) -> SafetyStatus:
