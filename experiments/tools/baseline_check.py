@@ -351,23 +351,30 @@ def measure_saves(n: int, seed: int) -> dict:
     return out
 
 
+def _start_and_aim(rng: np.random.Generator, bank: bool) -> tuple[np.ndarray, np.ndarray]:
+    """A shot's start on the far half (x 0.1-0.6 m, |y| <= 0.35 m, world frame) and its aim
+    point within 90 mm of the left goal's centre, or (a bank) that point mirrored in the side
+    rim nearer the start: where the shot sets of `--fast-saves` and `--goalkeeping` aim."""
+    half_width = TABLE.half_width - TABLE.puck_radius  # puck centre at a side rim
+    start = np.array([rng.uniform(0.1, 0.6), rng.uniform(-0.35, 0.35)])
+    aim_y = rng.choice([-1.0, 1.0]) * rng.uniform(0.0, 0.09)
+    if bank:
+        aim_y = 2.0 * math.copysign(half_width, start[1]) - aim_y
+    return start, np.array([-TABLE_GOAL_X, aim_y])
+
+
 def measure_fast_saves(n: int, seed: int) -> dict:
     """Harder shots than `--saves`: from the far half at 1-1.5, 2-3 and 3-4 m/s, direct or off
     one side rim, aimed anywhere within 90 mm of the goal centre; goals conceded per band (n
     shots each) by a holding mallet (the control: what gets past a static goalkeeper) and by
     the baseline. Tells whether speed or a bank beats its goalkeeping."""
-    half_width = TABLE.half_width - TABLE.puck_radius  # puck centre at a side rim
     out: dict = {"shots_per_band": n}
     for bank in (False, True):
         for low, high in ((1.0, 1.5), (2.0, 3.0), (3.0, 4.0)):
             rng = np.random.default_rng(seed)
             shots = []
             for _ in range(n):
-                start = np.array([rng.uniform(0.1, 0.6), rng.uniform(-0.35, 0.35)])
-                aim_y = rng.choice([-1.0, 1.0]) * rng.uniform(0.0, 0.09)
-                if bank:  # aim at the goal mirrored in the nearer side rim
-                    aim_y = 2.0 * math.copysign(half_width, start[1]) - aim_y
-                aim = np.array([-TABLE_GOAL_X, aim_y])
+                start, aim = _start_and_aim(rng, bank)
                 shots.append(
                     (start, rng.uniform(low, high) * (aim - start) / np.hypot(*(aim - start)))
                 )
@@ -453,19 +460,14 @@ def goalkeeping_shots(n: int, seed: int) -> dict[str, list[tuple[np.ndarray, np.
     """`n` shots per band at the left goal from the far half (x 0.1-0.6 m, |y| <= 0.35 m,
     world frame), aimed within 90 mm of the goal centre, direct or off the nearer side rim, at
     each of GOALKEEPING_SPEEDS; the same spots and aims in every band."""
-    half_width = TABLE.half_width - TABLE.puck_radius  # puck centre at a side rim
     bands = {}
     for bank in (False, True):
         for speed in GOALKEEPING_SPEEDS:
             rng = np.random.default_rng(seed)
             shots = []
             for _ in range(n):
-                start = np.array([rng.uniform(0.1, 0.6), rng.uniform(-0.35, 0.35)])
-                aim_y = rng.choice([-1.0, 1.0]) * rng.uniform(0.0, 0.09)
-                if bank:  # aim at the goal mirrored in the nearer side rim
-                    aim_y = 2.0 * math.copysign(half_width, start[1]) - aim_y
-                direction = np.array([-TABLE_GOAL_X, aim_y]) - start
-                shots.append((start, speed * direction / np.hypot(*direction)))
+                start, aim = _start_and_aim(rng, bank)
+                shots.append((start, speed * (aim - start) / np.hypot(*(aim - start))))
             bands[f"{'bank' if bank else 'direct'} {speed} m/s"] = shots
     return bands
 
