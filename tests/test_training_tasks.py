@@ -9,11 +9,12 @@ import numpy as np
 import pytest
 from airhockey_description.frames import BASE_OFFSET_X
 from airhockey_policy.agent.observation import X_HALF_RANGE, Y_HALF_RANGE
+from airhockey_policy.agent.policy_files import recorded_ik_mode
 from airhockey_policy.hold import HoldPolicy
 from airhockey_training.config import apply_overrides
 from airhockey_training.env import EnvConfig, TrainingEnv
 from airhockey_training.presets import make_preset
-from airhockey_training.task_trials import ScriptedLearner, TrialSpec, ik_mode_of, run_trial
+from airhockey_training.task_trials import ScriptedLearner, TrialSpec, run_trial
 from airhockey_training.tasks import (
     GOAL_LINE_X,
     Defend,
@@ -183,8 +184,8 @@ def test_task_change_on_resume_keeps_learner(tmp_path, capsys):
     assert json.loads((run / "progress.json").read_text())["task_changes"] == [change]
     # the exported policy names the IK step it learned with; task_check.py evaluates it so
     assert json.loads((run / "policy" / "agent.json").read_text())["ik_mode"] == "paper"
-    assert ik_mode_of(str(run / "policy"), "posture") == "paper"
-    assert ik_mode_of("hold", "posture") == "posture"
+    assert recorded_ik_mode((str(run / "policy"),), "posture") == "paper"
+    assert recorded_ik_mode(("hold",), "posture") == "posture"
     capsys.readouterr()
 
 

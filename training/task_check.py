@@ -24,10 +24,10 @@ import time
 
 import yaml
 from airhockey_ik.ik import IK_MODES
+from airhockey_policy.agent.policy_files import recorded_ik_mode
 from airhockey_training.config import STRATEGIES
 from airhockey_training.task_trials import (
     SCRIPTED,
-    ik_mode_of,
     strategy_of,
     summarise,
     task_trials,
@@ -75,7 +75,7 @@ def main(argv: list[str] | None = None) -> int:
             rules[key.strip()] = yaml.safe_load(raw)
         make_task(args.task, rules)
         strategy = strategy_of(args.agent, args.strategy)
-        ik_mode = args.ik_mode or ik_mode_of(args.agent, "paper")
+        ik_mode = args.ik_mode or recorded_ik_mode((args.agent,))
     except (ValueError, FileNotFoundError) as exc:
         print(f"task_check.py: {exc}", file=sys.stderr)
         return 2

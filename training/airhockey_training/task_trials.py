@@ -87,15 +87,6 @@ def strategy_of(agent: str, default: str) -> Strategy:
     return read_policy_dir(Path(agent)).strategy
 
 
-def ik_mode_of(agent: str, default: str) -> str:
-    """The IK step a policy learned with (its agent.json's `ik_mode`), else `default`."""
-    if agent in SCRIPTED:
-        return default
-    from airhockey_policy.agent.policy_files import read_policy_dir
-
-    return str(read_policy_dir(Path(agent)).meta.get("ik_mode", default))
-
-
 def run_trial(spec: TrialSpec) -> Trial:
     """One task episode of `spec.agent`; how it ended."""
     import torch
