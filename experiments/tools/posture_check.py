@@ -30,6 +30,7 @@ import numpy as np
 from airhockey_description.kinematics import ArmKinematics
 from airhockey_description.limits import IIWA14, Q0
 from airhockey_description.workspaces import MALLET_Z
+from airhockey_ik.guard import GuardConfig
 from airhockey_ik.ik import DEFAULT_POSTURE
 
 FORWARD = np.array([1.0, 0.0, 0.0])
@@ -73,12 +74,14 @@ def best_elbow(
     return best
 
 
-def jumps(steps: int, hold: int, seed: int, ik_mode: str) -> dict:
-    """Violations and height error [mm] of `steps` random target jumps (aggressive pipeline)."""
+def jumps(steps: int, hold: int, seed: int, ik_mode: str, velocity_cap: float) -> dict:
+    """Violations and height error [mm] of `steps` random target jumps (aggressive pipeline),
+    the learner's guard capping joint speeds at `velocity_cap` of the limits."""
     import dataclasses
 
     from airhockey_description.limits import CARTESIAN
     from airhockey_description.types import Strategy
+    from airhockey_ik.arm import GuardedArm, guard_configs
     from airhockey_policy.hold import HoldPolicy
     from airhockey_training.config import NoiseConfig
     from airhockey_training.env import EnvConfig, TrainingEnv
@@ -90,6 +93,8 @@ def jumps(steps: int, hold: int, seed: int, ik_mode: str) -> dict:
         ik_mode=ik_mode,
     )
     env = TrainingEnv(config, lambda: ("hold", HoldPolicy()), seed=seed)
+    env._arm = GuardedArm(env.kin, guard_configs(ik_mode=ik_mode, velocity_cap=velocity_cap))
+    env._arm.use(env.strategy)
     rng = np.random.default_rng(seed)
     env.reset()
     errors, outside, action = [], 0, np.zeros(2, dtype=np.float32)
@@ -118,18 +123,29 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--jumps", type=int, default=0, metavar="N", help="see above")
     parser.add_argument("--hold", type=int, default=15, help="steps each jump's target is held")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument(
+        "--velocity-cap",
+        type=float,
+        default=GuardConfig.velocity_cap,
+        help="with --jumps: the guard's joint speed cap, a fraction of the limits "
+        "(default %(default)s)",
+    )
     args = parser.parse_args(argv)
     if args.jumps:
-        if args.jumps < 1 or args.hold < 1:
-            print("posture_check.py: --jumps and --hold must be >= 1", file=sys.stderr)
+        if args.jumps < 1 or args.hold < 1 or not 0.0 < args.velocity_cap <= 0.95:
+            print(
+                "posture_check.py: --jumps and --hold must be >= 1, --velocity-cap in (0, 0.95]",
+                file=sys.stderr,
+            )
             return 2
         from airhockey_ik.ik import IK_MODES
 
         rows = {}
         for mode in IK_MODES:
-            rows[mode] = jumps(args.jumps, args.hold, args.seed, mode)
+            rows[mode] = jumps(args.jumps, args.hold, args.seed, mode, args.velocity_cap)
             print(f"{mode:8s} {args.jumps} steps of target jumps: {rows[mode]}", flush=True)
-        print(json.dumps({"jumps": rows, "steps": args.jumps, "hold": args.hold}))
+        summary = {"steps": args.jumps, "hold": args.hold, "velocity_cap": args.velocity_cap}
+        print(json.dumps({"jumps": rows, **summary}))
         return 0
     if not (0.0 < args.limit_fraction <= 0.95 and args.min_height > 0.0):
         print(

@@ -86,8 +86,8 @@ class GuardConfig:
     # The fastest joint velocity commanded, as a fraction of the limit, whatever the scale: the
     # challenge's arm tracking damps a lagging filtered velocity and so overshoots a commanded
     # speed by up to ~10 %, and the constraint trips at 95 %. Random aggressive target jumps
-    # (experiments/tools/posture_check.py --jumps 3000) broke it in 481 (paper IK) / 515
-    # (posture) of 3000 steps with the cap at 0.95, 107 / 92 at 0.9, 4 / 0 at 0.85.
+    # (experiments/tools/posture_check.py --jumps 3000 --velocity-cap C) broke it in 481 (paper
+    # IK) / 515 (posture) of 3000 steps with the cap at 0.95, 107 / 88 at 0.9, 4 / 0 at 0.85.
     velocity_cap: float = 0.85
     workspace: Workspace | None = None  # None: WORKSPACES[strategy]
     weights: tuple[float, float, float] | None = PAPER_WEIGHTS  # None: singular-value weights
