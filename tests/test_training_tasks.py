@@ -84,12 +84,35 @@ def test_hit_shaping_pays_for_reaching_the_puck_and_for_hitting_it_forwards():
     task = Hit(discount=1.0)
     far = obs_with((1.2, 0.1), (0.65, 0.0))
     near = obs_with((1.2, 0.1), (1.12, 0.08))
-    assert task.reward(far, near, False) == pytest.approx(np.hypot(0.55, 0.1) - 0.0825, abs=0.01)
+    gained = task.approach * (np.hypot(0.55, 0.1) - 0.0825)
+    assert task.reward(far, near, False) == pytest.approx(gained, abs=0.01)
     struck = obs_with((1.25, 0.1), (1.15, 0.08), vx=2.0)  # moving: no distance term any more
     assert task.reward(near, struck, False) > 0.3
     parked = task.reward(near, near, False)
     assert parked == 0.0  # staying at the puck earns nothing
     assert task.reward(struck, struck, True) == pytest.approx(-task.potential(struck))
+
+
+def test_hit_shaping_pays_a_strike_at_the_goal_more_than_one_as_fast_into_a_corner():
+    task = Hit(discount=1.0)
+    puck = (1.25, 0.2)
+    near = obs_with(puck, (1.17, 0.2))
+    run = BASE_OFFSET_X + X_HALF_RANGE - puck[0]  # to the opponent's goal line
+
+    def struck(vy: float) -> np.ndarray:
+        """The puck just left the mallet at vx = 2 m/s and `vy`."""
+        obs = obs_with(puck, (1.17, 0.2), vx=2.0)
+        ys = [puck[1] - vy * 0.02 * (9 - k) for k in range(10)]
+        obs[9:28:2] = np.asarray(ys) / Y_HALF_RANGE
+        return obs
+
+    at_goal = struck(-2.0 * puck[1] / run)
+    at_corner = struck(2.0 * 0.25 / run)
+    assert task.reward(near, at_goal, False) > task.reward(near, at_corner, False) + 0.5
+    forward_only = Hit(discount=1.0, aim_width=0.0)  # vx alone: the same for both
+    assert forward_only.reward(near, at_goal, False) == pytest.approx(
+        forward_only.reward(near, at_corner, False), abs=1e-9
+    )
 
 
 def test_defend_shots_start_on_the_far_half_and_head_for_the_goal_mouth():

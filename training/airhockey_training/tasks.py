@@ -24,9 +24,18 @@ world model sees, so the learned reward is a function of its inputs:
           learner's half)  +  progress * puck x (normalised: -1 own end, +1 the opponent's)
           +  speed * clip(puck vx / speed_cap, -1, 1) (vx towards the opponent, from the stack)
 
+With `aim_width` > 0 (hit), a puck moving forwards earns the speed term only as far as its
+straight line heads for the opponent's goal: in full where the line meets the goal line at the
+goal's centre, falling linearly to nothing at `aim_width` m off it (a puck moving backwards is
+charged in full). A strike is then paid at contact for its aim: a forward-only term pays a shot
+into the far corner (~20 degrees off) as much as one into the goal, and only the rare goal told
+them apart.
+
 The approach term pays for what must come first, touching the resting puck, and lifts to 0 the
-moment the puck moves: a hit is rewarded at once, parking at the puck is not. Success and
-termination are judged on the true puck state, as the referee judges goals and fouls.
+moment the puck moves: a hit is rewarded at once, parking at the puck is not. It also charges
+the wind-up a strike needs (backing off the puck), so hit keeps it at half the weight of the
+speed term. Success and termination are judged on the true puck state, as the referee judges
+goals and fouls.
 """
 
 from __future__ import annotations
@@ -95,13 +104,14 @@ class Task:
     speed: float = 0.0  # phi per unit of clip(puck vx / speed_cap, -1, 1)
     speed_cap: float = 3.0  # m/s
     slow_puck: float = 0.3  # m/s: a slower puck counts as resting (approach) or stopped
+    aim_width: float = 0.0  # m; > 0: the speed term pays forward pucks by their aim (above)
     discount: float = DreamerConfig().discount  # the learner's (workers pass the run's own)
     name: ClassVar[str] = ""
 
     def __post_init__(self) -> None:
         if self.max_steps < 1:
             raise ValueError(f"{self.name}: max_steps must be >= 1, got {self.max_steps}")
-        for key in ("approach", "progress", "speed"):
+        for key in ("approach", "progress", "speed", "aim_width"):
             value = getattr(self, key)
             if not (math.isfinite(value) and value >= 0.0):
                 raise ValueError(f"{self.name}: {key} must be finite and >= 0, got {value}")
@@ -129,7 +139,12 @@ class Task:
         moved = (track[-1] - track[-1 - VELOCITY_FRAMES]) * (X_HALF_RANGE, Y_HALF_RANGE)
         velocity = moved / (VELOCITY_FRAMES * CONTROL_DT)
         phi = self.progress * float(puck[0])
-        phi += self.speed * float(np.clip(velocity[0] / self.speed_cap, -1.0, 1.0))
+        aim = 1.0
+        if self.aim_width > 0.0 and velocity[0] > 0.0:
+            run = (1.0 - float(puck[0])) * X_HALF_RANGE  # m to the opponent's goal line
+            miss = float(puck[1]) * Y_HALF_RANGE + float(velocity[1] / velocity[0]) * run
+            aim = max(0.0, 1.0 - abs(miss) / self.aim_width)
+        phi += self.speed * aim * float(np.clip(velocity[0] / self.speed_cap, -1.0, 1.0))
         if self.approach > 0.0 and puck[0] < 0.0 and np.hypot(*velocity) < self.slow_puck:
             gap = (obs[MALLET_X : MALLET_X + 2] - puck) * (X_HALF_RANGE, Y_HALF_RANGE)
             phi -= self.approach * float(np.hypot(*gap))
@@ -158,9 +173,10 @@ class Hit(Task):
     """Score from a puck at rest in the rules' start area of the learner's half."""
 
     max_steps: int = 500  # 10 s: under the 15-s foul, so an episode never ends in one
-    approach: float = 1.0
+    approach: float = 0.5
     progress: float = 0.5
-    speed: float = 0.5
+    speed: float = 1.0
+    aim_width: float = 0.25  # twice the goal mouth's half width: 0.5 paid at its posts
     name: ClassVar[str] = "hit"
 
     def start(self, rng: np.random.Generator) -> PuckStart:
