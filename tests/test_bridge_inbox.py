@@ -119,6 +119,22 @@ def test_when_realtime_arm_stops_answering_expect_each_step_late_and_charged_its
     assert inbox.take(now=0.14).response[R] == pytest.approx(0.105)
 
 
+def test_when_realtime_command_has_a_stamp_never_published_expect_it_used_but_answering_nothing():
+    inbox = CommandInbox(False, (L,), timeout=0.5)
+    inbox.published(0, now=0.0)
+    inbox.put(L, cmd(1.0), 0, now=0.004)
+    inbox.take(now=0.02)
+    inbox.published(20, now=0.02)
+    assert not inbox.knows(999)
+    inbox.put(L, cmd(3.0), 999, now=0.025)  # a made-up stamp (or a zero one, 16 steps on)
+    taken = inbox.take(now=0.04)
+    assert taken.commands[L].position[0] == 3.0  # the newest command moves the arm
+    assert taken.late == () and taken.response[L] is None  # its timing is unknown
+    assert inbox.counters[L].unmatched == 1 and inbox.counters[L].missing == 0
+    taken = inbox.take(now=0.06)  # nothing since: the observation of 0.02 s is still owed
+    assert taken.late == (L,) and taken.response[L] == pytest.approx(0.04)
+
+
 def test_when_realtime_arm_never_commanded_expect_missing_but_not_late():
     inbox = CommandInbox(False, (L, R), timeout=0.5)
     for k in range(3):

@@ -7,7 +7,11 @@ stops when commands stop. A rejected command counts as an answer that holds.
 - realtime: a step uses the newest command that arrived since the previous step. An arm that
   has commanded before but sent nothing since the previous step is late: it is charged the time
   the observation it owes has waited so far (a stopped IK node collects computation-time
-  penalties, as an agent that overruns its step does in the challenge).
+  penalties, as an agent that overruns its step does in the challenge). A command must carry
+  the stamp of an observation the bridge published (one of the last 16): one that does not (a
+  zero or made-up stamp, say) still moves the arm, but its response time is unknown and it
+  answers nothing: it is counted as unmatched, and the observation owed stays owed, so the
+  arm's next stamped answer, or its next step without a command, is charged the whole wait.
 - lockstep: a step uses only a command stamped with the stamp of the observation it answers;
   older ones are stale and ignored. The step is due once every controlled arm has answered, or
   `timeout` wall seconds after the observation was published (the missing arms count as late and
@@ -52,6 +56,7 @@ class _Slot:
     stamp_ns: int = -1
     response: float | None = None  # wall seconds, if its stamp was one we published
     fresh: bool = False  # not used by a step yet
+    matched: bool = True  # its stamp is one the bridge published (realtime checks it)
     ever: bool = False  # this arm has sent a command (valid or not) since start
 
 
@@ -60,6 +65,7 @@ class ArmCounters:
     stale: int = 0  # lockstep: stamped for an observation that was already answered
     late: int = 0  # lockstep: no answer within the timeout; realtime: none since the last step
     missing: int = 0  # realtime: no new command for a step (incl. before the first command)
+    unmatched: int = 0  # realtime: stamped with no observation the bridge published
     response: ResponseStats = field(default_factory=ResponseStats)
 
     def summary(self) -> dict:
@@ -67,6 +73,7 @@ class ArmCounters:
             "stale_commands": self.stale,
             "late_commands": self.late,
             "missing_commands": self.missing,
+            "unmatched_commands": self.unmatched,
             "response_time": self.response.summary(),
         }
 
@@ -117,9 +124,17 @@ class CommandInbox:
             return False
         sent = self._published.get(stamp_ns)
         slot.command, slot.stamp_ns, slot.fresh = command, stamp_ns, True
+        slot.matched = sent is not None
         slot.response = None if sent is None else max(now - sent, 0.0)
-        self._owed_since[side] = None
+        if slot.matched:
+            self._owed_since[side] = None
+        else:
+            self.counters[side].unmatched += 1
         return True
+
+    def knows(self, stamp_ns: int) -> bool:
+        """Is this the stamp of one of the last observations published?"""
+        return stamp_ns in self._published
 
     def started(self) -> bool:
         """Every controlled arm has sent at least one command."""
@@ -146,7 +161,7 @@ class CommandInbox:
         for side, slot in self._slots.items():
             counters = self.counters[side]
             commands[side], response[side] = None, None
-            if self._answered(side):
+            if self._answered(side):  # unmatched (realtime): it moves the arm, answers nothing
                 commands[side], response[side] = slot.command, slot.response
                 if slot.response is not None:
                     counters.response.add(slot.response)

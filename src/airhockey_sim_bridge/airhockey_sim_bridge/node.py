@@ -94,6 +94,7 @@ class SimBridgeNode(Node):
         self.paused = cfg.start_paused
         self.done = False  # exit_on_match_end fired
         self.rejections = {side: RejectionLog(self.get_logger().warning) for side in Side}
+        self._unmatched = {side: RejectionLog(self.get_logger().warning) for side in Side}
         self._faulted = dict.fromkeys(Side, False)  # last status sent was a rejection
         self._reported = False
         self._record_offset_ns = 0  # keeps recording log times increasing across resets
@@ -190,6 +191,13 @@ class SimBridgeNode(Node):
         if self._faulted[side]:
             self._faulted[side] = False
             self._emit(self._status_pubs[side], conv.status_msg(None, msg.header.stamp), ns)
+        if not self.config.lockstep and not self.inbox.knows(ns):
+            self._unmatched[side].reject(
+                "stamp",
+                f"{side.value} command stamped {ns / 1e9:.3f} s answers no observation the "
+                "bridge published (stamp it with the joint state it answers): it moves the "
+                "arm, its response time is unknown",
+            )
         self.inbox.put(side, checked, ns, now)
 
     def _reject(self, side: Side, rejection: Rejection, msg: JointCommand) -> None:
