@@ -41,9 +41,11 @@ class TacticConfig:
     leave_reviews: int = 4
     hit_range: tuple[float, float] = (0.8, 1.3)  # m, x
     # m, x; the defend line is its near end. The challenge's is (0.8, 1.0); here the line runs
-    # through the home point: with the challenge's, this rebuild conceded 20 of the 60
-    # goalkeeping shots (`baseline_check.py --goalkeeping 10`; the challenge's agent 7), its
-    # block point too far out to reach in time, and 12 with this one.
+    # through the home point. The 60 goalkeeping shots (`baseline_check.py --goalkeeping 10`;
+    # the challenge's agent: 7 conceded, 7 returned) with this range / the challenge's: `paper`
+    # IK mode 16 / 19 conceded, 20 / 14 returned over the centre line; `posture` mode 14 / 13
+    # conceded, 17 / 24 returned. Self-play (`evaluate.py`, 10 matches, `posture`): 1.6 / 2.6
+    # goals per match, 6 / 8 of 10 decided (the challenge's agent: 1.83, 5 of 6).
     defend_range: tuple[float, float] = (0.65, 0.85)
     defend_width: float = 0.45  # m, |y|
     # |y| of a puck a smash can reach: the table less a puck and two mallet radii.
