@@ -3,6 +3,9 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
+from airhockey_description.kinematics import ArmKinematics
+from airhockey_policy.challenge_baseline.planner import PlannerConfig, TacticPlanner
 from airhockey_policy.challenge_baseline.tactics import Tactic, TacticConfig, TacticMachine
 from airhockey_policy.challenge_baseline.tracker import PuckTracker
 
@@ -60,3 +63,24 @@ def test_when_a_piece_is_still_running_expect_the_tactic_kept_past_its_reviews()
         machine.update(piece_done=False)
     assert machine.state.tactic is Tactic.SMASH
     assert machine.state.leave > CONFIG.leave_reviews
+
+
+def test_when_a_slow_puck_lies_short_of_the_hitting_area_expect_prepare_to_push_it_homewards():
+    """[C]'s PREPARE rule for a slow puck nearer than x = 0.8: the mallet comes round to its far
+    side and pushes it at 0.2 m/s towards the own end (a fifth of that outwards). In front of
+    the own goal this pushes the puck in: a weakness of [C]'s agent, kept here on purpose."""
+    machine = TacticMachine(PuckTracker(), CONFIG)
+    puck = (0.68, 0.12)
+    for _ in range(CONFIG.confirm_steps + 1):
+        _still_puck(machine, puck)
+        machine.update(piece_done=True)
+    assert machine.state.tactic is Tactic.PREPARE
+    planner = TacticPlanner(ArmKinematics(), CONFIG)
+    home = np.array(PlannerConfig().home)
+    assert planner.wants_plan(machine.state, home, True, machine.can_smash)
+    joints = np.array([0.0, -0.1961, 0.0, -1.8436, 0.0, 0.9704, 0.0])  # mallet at home
+    assert planner.plan(machine.state, home, np.zeros(2), joints) is not None
+    goal, velocity = planner.path.sample(np.array([planner.path.duration]))
+    assert goal[0][0] > puck[0]  # behind the puck as seen from the own goal
+    assert velocity[0][0] < 0.0 < velocity[0][1]  # towards the own end, outwards
+    assert np.hypot(*velocity[0]) == pytest.approx(PlannerConfig().push_speed, rel=0.05)
