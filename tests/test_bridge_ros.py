@@ -7,6 +7,7 @@ from __future__ import annotations
 import importlib.util
 import json
 import math
+import time
 from pathlib import Path
 
 import numpy as np
@@ -210,6 +211,49 @@ def test_when_an_arm_hangs_in_realtime_expect_its_steps_late_and_computation_tim
     # a computation time over 0.2 s costs its episode 2 points
     assert left["penalised_episodes"]["computation_time"] >= 1
     assert left["penalty_points"] >= 2.0
+
+
+def test_when_the_bridge_itself_stalls_in_realtime_expect_no_penalty_for_an_arm_that_answered(
+    ros_processes, ros_probe
+):
+    """The bridge runs in this process, driven like its main loop, and stalls 0.15 s right
+    after publishing every 20th observation; the commander answers each within milliseconds.
+    Dated by their arrival in the process, not by when the stalled loop got to them, those
+    answers are on time: no computation-time violation is charged to the arm."""
+    from airhockey_sim_bridge.node import SimBridgeNode
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.parameter import Parameter
+
+    params = {"mode": "realtime", "real_time_factor": 0.5, "controlled_arms": ["left"]}
+    params |= {"seed": 4, "match_steps": 500}
+    overrides = [Parameter(k, value=v) for k, v in params.items()]
+    bridge = SimBridgeNode(context=ros_probe.context, parameter_overrides=overrides)
+    executor = SingleThreadedExecutor(context=ros_probe.context)
+    executor.add_node(bridge)
+    start_commanders(ros_processes, {"left": "script"})
+    stalls, seen = 0, 0
+    try:
+        bridge.start()
+        deadline = time.monotonic() + 60.0
+        while not bridge.env.match_over and time.monotonic() < deadline:
+            wait = bridge.advance()
+            if bridge.env.step_count != seen:
+                seen = bridge.env.step_count
+                answering = bridge.inbox.counters[Side.LEFT].response.count > 0
+                if answering and seen % 20 == 0:
+                    time.sleep(0.15)  # the bridge stalls, its observation already out
+                    stalls += 1
+            executor.spin_once(timeout_sec=min(max(wait, 0.0), 0.1))
+        report = bridge.report()
+    finally:
+        executor.remove_node(bridge)
+        bridge.close()
+        bridge.destroy_node()
+    assert bridge.env.match_over and stalls >= 10
+    arms = report["bridge"]["arms"]["left"]
+    assert arms["response_time"]["count"] >= 250 and arms["unmatched_commands"] == 0
+    # charged, each stall would be a 0.15-s computation time: 10 violations or more
+    assert report["arms"]["left"]["violations"]["computation_time"] <= 2
 
 
 def test_when_no_command_arrived_expect_arms_held_until_one_does(ros_processes, ros_probe):

@@ -41,6 +41,7 @@ from . import conversions as conv
 from .command_check import Rejection
 from .config import PARAMETERS, BridgeConfig, ConfigError, Parameter, bridge_config
 from .inbox import CommandInbox
+from .mailbox import CommandMailbox
 from .pacing import RealTimePacer
 from .recording import McapRecorder
 from .sim.match import MatchEnv
@@ -120,9 +121,17 @@ class SimBridgeNode(Node):
             self._status_pubs[side] = self._publisher(
                 interfaces.bridge_status(side), SafetyStatus, latched
             )
-            self.create_subscription(
-                JointCommand, interfaces.joint_command(side), partial(self._on_command, side), state
-            )
+            if cfg.lockstep:  # a command may make the step due: its callback wakes the loop
+                self.create_subscription(
+                    JointCommand,
+                    interfaces.joint_command(side),
+                    partial(self._on_command, side),
+                    state,
+                )
+        # realtime: commands are dated by their arrival, drained before each step (mailbox.py)
+        self._mailbox = None
+        if not cfg.lockstep:
+            self._mailbox = CommandMailbox(f"{self.get_name()}_commands", state, self.context)
         self.create_service(ResetMatch, interfaces.SIM_RESET, self._on_reset)
         self.create_service(SetBool, interfaces.SIM_PAUSE, self._on_pause)
         self.create_service(StepSim, interfaces.SIM_STEP, self._on_step)
@@ -180,8 +189,14 @@ class SimBridgeNode(Node):
 
     # -- commands ------------------------------------------------------------------------------
 
-    def _on_command(self, side: Side, msg: JointCommand) -> None:
-        now = time.monotonic()
+    def _collect(self) -> None:
+        """Realtime: hand the commands received since the last call to the inbox."""
+        if self._mailbox is not None:
+            for side, msg, arrived in self._mailbox.drain():
+                self._on_command(side, msg, arrived)
+
+    def _on_command(self, side: Side, msg: JointCommand, arrived: float | None = None) -> None:
+        now = time.monotonic() if arrived is None else arrived
         checked = conv.command_from_msg(msg)
         ns = conv.from_time(msg.header.stamp)
         if isinstance(checked, Rejection):
@@ -213,6 +228,7 @@ class SimBridgeNode(Node):
     # -- stepping ------------------------------------------------------------------------------
 
     def _step(self) -> None:
+        self._collect()
         taken = self.inbox.take(time.monotonic())
         for side in taken.late:
             if self.config.lockstep:
@@ -256,6 +272,7 @@ class SimBridgeNode(Node):
                     self._publish(*self._last, record=False)
                 return IDLE_WAIT
             return self.inbox.seconds_to_deadline(now)
+        self._collect()
         remaining = self.pacer.remaining(now)
         if remaining > 0:
             return remaining
@@ -304,6 +321,8 @@ class SimBridgeNode(Node):
 
     def close(self) -> None:
         """End of the process: the report of an unfinished match, then finish the recording."""
+        if self._mailbox is not None:
+            self._mailbox.close()
         if not self._reported:
             self._write_report(self.report())
         if self.recorder is not None:
@@ -322,6 +341,7 @@ class SimBridgeNode(Node):
         self._record_offset_ns += self._last_ns + _STEP_NS
         observations = self.env.reset(**kwargs)
         self.env.last_reset_reason = ResetReason.REQUESTED
+        self._collect()  # commands of the old match: dropped with the rest
         self.inbox.forget()
         self._reported = False
         self._match_started, self._physics_s = None, 0.0
