@@ -115,6 +115,28 @@ def test_hit_shaping_pays_a_strike_at_the_goal_more_than_one_as_fast_into_a_corn
     )
 
 
+def test_when_hit_curriculum_puts_the_mallet_behind_the_puck_expect_it_on_the_goal_line():
+    task = Hit(behind_share=1.0)
+    env = hold_env(task, seed=7)
+    env.reset()
+    puck = env.learner_view.puck_position[:2]
+    mallet = env.mallet_position()
+    goal = np.array([BASE_OFFSET_X + X_HALF_RANGE + 0.03165, 0.0])
+    away = (puck - goal) / np.hypot(*(puck - goal))
+    offset = mallet - puck
+    assert 0.09 < offset @ away < 0.32  # behind the puck, seen from the opponent's goal
+    assert abs(np.cross(away, offset)) < 0.03  # on the line through the goal centre
+    assert np.hypot(*env.learner_view.puck_velocity[:2]) == 0.0  # the serve still at rest
+
+
+def test_when_hit_curriculum_is_off_expect_the_serves_of_the_seeds_unchanged():
+    task, plain, drawn = Hit(), np.random.default_rng(11), np.random.default_rng(11)
+    for _ in range(5):
+        serve = task.start(drawn)
+        assert task.mallet_start(drawn, serve) is None  # no draw: the next serve is the same
+        np.testing.assert_array_equal(serve.position, task.start(plain).position)
+
+
 def test_defend_shots_start_on_the_far_half_and_head_for_the_goal_mouth():
     task = Defend()
     rng = np.random.default_rng(0)

@@ -172,9 +172,9 @@ class TrainingEnv:
         the task puts it (`puck_spot`: there at rest instead)."""
         self._new_match()
         start = task.start(self._task_rng)
-        mallet = task.mallet_start(self._task_rng)
         if puck_spot is not None:
             start = start._replace(position=np.asarray(puck_spot), velocity=np.zeros(2))
+        mallet = task.mallet_start(self._task_rng, start)
         spot = self._to_world(start.position)
         if mallet is not None:  # the puck waits at rest while the learner's arm moves there
             self._place(spot)

@@ -123,9 +123,11 @@ class Task:
     def start(self, rng: np.random.Generator) -> PuckStart:
         raise NotImplementedError
 
-    def mallet_start(self, rng: np.random.Generator) -> np.ndarray | None:
-        """Where (robot xy) the learner's mallet is moved before the episode starts; None:
-        it starts at home."""
+    preroll_steps: int = 40  # control steps the mallet gets to reach a mallet_start spot
+
+    def mallet_start(self, rng: np.random.Generator, puck: PuckStart) -> np.ndarray | None:
+        """Where (robot xy) the learner's mallet is moved before the episode starts, the puck
+        waiting at rest at `puck`'s position meanwhile; None: it starts at home."""
         return None
 
     def judge(self, state: EpisodeState, events: StepEvents, puck: PuckWorldState) -> Verdict:
@@ -177,10 +179,32 @@ class Hit(Task):
     progress: float = 0.5
     speed: float = 1.0
     aim_width: float = 0.25  # twice the goal mouth's half width: 0.5 paid at its posts
+    # A training curriculum, off by default (the rules' serve has the mallet at home): this
+    # share of the episodes first moves the mallet behind the puck, `behind` m from its centre
+    # on the line from the opponent's goal centre through the puck, where pushing towards the
+    # goal is a strike. A learner that has only learnt to reach the puck from home meets
+    # strikes there by its own exploration.
+    behind_share: float = 0.0
+    behind: tuple[float, float] = (0.12, 0.3)
     name: ClassVar[str] = "hit"
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        lo, hi = self.behind
+        if not 0.0 <= self.behind_share <= 1.0:
+            raise ValueError(f"hit: behind_share must be in [0, 1], got {self.behind_share}")
+        if not TABLE.mallet_radius + TABLE.puck_radius < lo <= hi:
+            raise ValueError(f"hit: behind must be contact distance < low <= high, got {lo, hi}")
 
     def start(self, rng: np.random.Generator) -> PuckStart:
         return PuckStart(serve_spot(rng), np.zeros(2))
+
+    def mallet_start(self, rng: np.random.Generator, puck: PuckStart) -> np.ndarray | None:
+        if self.behind_share == 0.0 or rng.random() >= self.behind_share:
+            return None  # no draw at all when off: the serves stay those of the seeds
+        goal = np.array([BASE_OFFSET_X + TABLE.half_length, 0.0])
+        away = puck.position - goal
+        return puck.position + rng.uniform(*self.behind) * away / np.hypot(*away)
 
 
 @dataclass(frozen=True)
@@ -239,7 +263,7 @@ class Defend(Task):
         speed = rng.uniform(*self.shot_speed)
         return PuckStart(start, speed * direction / np.hypot(*direction))
 
-    def mallet_start(self, rng: np.random.Generator) -> np.ndarray | None:
+    def mallet_start(self, rng: np.random.Generator, puck: PuckStart) -> np.ndarray | None:
         if self.preroll_steps == 0:
             return None
         return np.array([rng.uniform(*self.mallet_x), rng.uniform(-self.mallet_y, self.mallet_y)])
