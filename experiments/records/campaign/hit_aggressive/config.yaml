@@ -1,10 +1,11 @@
 task: hit
-task_rules: {}
+task_rules:
+  max_steps: 250
 strategy: aggressive
 preset: cpu
 seed: 0
 device: cpu
-total_steps: 6000000
+total_steps: 8000000
 workers: 1
 backend: mp
 torch_threads: 1
