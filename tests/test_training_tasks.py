@@ -245,6 +245,21 @@ def test_task_check_prints_success_rate_and_json_for_a_scripted_agent(capsys):
     assert [t["seed"] for t in result["trials"]] == [5000, 5001]
 
 
+def test_when_task_check_gets_a_damaged_policy_expect_one_line_and_exit_2(tmp_path, capsys):
+    from airhockey_policy.agent.registry import CHECKPOINTS_DIR
+    from task_check import main
+
+    shipped = CHECKPOINTS_DIR / "aggressive"
+    policy = tmp_path / "policy"
+    policy.mkdir()
+    (policy / "agent.json").write_text((shipped / "agent.json").read_text())
+    (policy / "agent.pt").write_bytes(b"not a checkpoint" * 100)
+    args = ["--task", "hit", "--agent", str(policy), "--episodes", "1", "--workers", "1"]
+    assert main(args) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "agent.pt" in err[0] and "damaged" in err[0]
+
+
 def test_when_the_baseline_plays_hit_serves_expect_goals():
     trials = [run_trial(TrialSpec("hit", "baseline", seed)) for seed in range(5000, 5006)]
     assert any(t.success and t.goals == 1 for t in trials)

@@ -80,18 +80,22 @@ def main(argv: list[str] | None = None) -> int:
         print(f"task_check.py: {exc}", file=sys.stderr)
         return 2
     start = time.perf_counter()
-    trials = task_trials(
-        args.task,
-        args.agent,
-        args.episodes,
-        args.seed,
-        args.workers,
-        args.strategy,
-        rules,
-        args.sample,
-        not args.no_noise,
-        ik_mode,
-    )
+    try:
+        trials = task_trials(
+            args.task,
+            args.agent,
+            args.episodes,
+            args.seed,
+            args.workers,
+            args.strategy,
+            rules,
+            args.sample,
+            not args.no_noise,
+            ik_mode,
+        )
+    except ValueError as exc:  # e.g. an unreadable agent.pt (CheckpointError)
+        print(f"task_check.py: {exc}", file=sys.stderr)
+        return 2
     summary = summarise(trials)
     o = summary["outcomes"]
     print(
