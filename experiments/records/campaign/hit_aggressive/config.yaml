@@ -1,6 +1,7 @@
 task: hit
 task_rules:
   max_steps: 250
+  behind_share: 0.5
 strategy: aggressive
 preset: cpu
 seed: 0
