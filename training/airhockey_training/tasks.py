@@ -105,12 +105,15 @@ class Task:
     speed_cap: float = 3.0  # m/s
     slow_puck: float = 0.3  # m/s: a slower puck counts as resting (approach) or stopped
     aim_width: float = 0.0  # m; > 0: the speed term pays forward pucks by their aim (above)
+    preroll_steps: int = 40  # control steps the mallet gets to reach a mallet_start spot
     discount: float = DreamerConfig().discount  # the learner's (workers pass the run's own)
     name: ClassVar[str] = ""
 
     def __post_init__(self) -> None:
         if self.max_steps < 1:
             raise ValueError(f"{self.name}: max_steps must be >= 1, got {self.max_steps}")
+        if self.preroll_steps < 0:
+            raise ValueError(f"{self.name}: preroll_steps must be >= 0, got {self.preroll_steps}")
         for key in ("approach", "progress", "speed", "aim_width"):
             value = getattr(self, key)
             if not (math.isfinite(value) and value >= 0.0):
@@ -122,8 +125,6 @@ class Task:
 
     def start(self, rng: np.random.Generator) -> PuckStart:
         raise NotImplementedError
-
-    preroll_steps: int = 40  # control steps the mallet gets to reach a mallet_start spot
 
     def mallet_start(self, rng: np.random.Generator, puck: PuckStart) -> np.ndarray | None:
         """Where (robot xy) the learner's mallet is moved before the episode starts, the puck
@@ -229,7 +230,6 @@ class Defend(Task):
     # 0.25-m goal mouth and block most shots without moving.
     mallet_x: tuple[float, float] = (0.62, 0.95)
     mallet_y: float = 0.3
-    preroll_steps: int = 40
     name: ClassVar[str] = "defend"
 
     def __post_init__(self) -> None:
@@ -243,8 +243,8 @@ class Defend(Task):
             raise ValueError(f"defend: start_x {self.start_x} is off the opponent's half")
         if not (0.0 <= self.start_y < RIM_Y and 0.0 <= self.aim_y <= TABLE.goal_half_width):
             raise ValueError("defend: start_y must be on the table and aim_y in the goal mouth")
-        if self.settle_steps < 1 or self.preroll_steps < 0:
-            raise ValueError("defend: settle_steps must be >= 1 and preroll_steps >= 0")
+        if self.settle_steps < 1:
+            raise ValueError(f"defend: settle_steps must be >= 1, got {self.settle_steps}")
         if not (GOAL_LINE_X < self.mallet_x[0] <= self.mallet_x[1] < BASE_OFFSET_X):
             raise ValueError(f"defend: mallet_x {self.mallet_x} is off the learner's half")
 

@@ -272,7 +272,6 @@ class SimBridgeNode(Node):
                     self._publish(*self._last, record=False)
                 return IDLE_WAIT
             return self.inbox.seconds_to_deadline(now)
-        self._collect()
         remaining = self.pacer.remaining(now)
         if remaining > 0:
             return remaining
