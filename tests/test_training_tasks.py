@@ -11,6 +11,7 @@ from airhockey_description.frames import BASE_OFFSET_X
 from airhockey_policy.agent.observation import X_HALF_RANGE, Y_HALF_RANGE
 from airhockey_policy.agent.policy_files import recorded_ik_mode
 from airhockey_policy.hold import HoldPolicy
+from airhockey_training.aim import MISS, shot_margin
 from airhockey_training.config import apply_overrides
 from airhockey_training.env import EnvConfig, TrainingEnv
 from airhockey_training.presets import make_preset
@@ -67,8 +68,14 @@ def test_when_hit_serve_is_left_alone_expect_truncation_at_500_steps_without_suc
     assert out.episode_length == 500 and out.episode_reward == 0.0
 
 
-def obs_with(puck: tuple[float, float], mallet: tuple[float, float], vx: float = 0.0):
-    """A 40-value observation: the puck (robot xy, moving at vx m/s) and the own mallet."""
+def obs_with(
+    puck: tuple[float, float],
+    mallet: tuple[float, float],
+    vx: float = 0.0,
+    opponent: tuple[float, float] = (BASE_OFFSET_X, 0.0),
+):
+    """A 40-value observation: the puck (robot xy, moving at vx m/s), the own mallet and the
+    opponent's mallet."""
 
     def norm(x: float, y: float) -> list[float]:
         return [(x - BASE_OFFSET_X) / X_HALF_RANGE, y / Y_HALF_RANGE]
@@ -77,6 +84,7 @@ def obs_with(puck: tuple[float, float], mallet: tuple[float, float], vx: float =
     track = [norm(puck[0] - vx * 0.02 * (9 - k), puck[1]) for k in range(10)]
     obs[8:28] = np.ravel(track)
     obs[32:36] = norm(*mallet) * 2
+    obs[36:40] = norm(*opponent) * 2
     return obs
 
 
@@ -113,6 +121,60 @@ def test_hit_shaping_pays_a_strike_at_the_goal_more_than_one_as_fast_into_a_corn
     assert forward_only.reward(near, at_goal, False) == pytest.approx(
         forward_only.reward(near, at_corner, False), abs=1e-9
     )
+
+
+HOLD_MALLET = np.array([2.383, -0.012])  # where hold's mallet rests, the learner's robot frame
+
+
+@dataclass(frozen=True)
+class Shot(Hit):
+    """A hit episode whose puck starts at `origin` moving at `speed` m/s, `angle` deg off x."""
+
+    origin: tuple[float, float] = (1.05, 0.0)
+    speed: float = 2.5
+    angle: float = 0.0
+
+    def start(self, rng: np.random.Generator) -> PuckStart:
+        a = np.deg2rad(self.angle)
+        return PuckStart(np.array(self.origin), self.speed * np.array([np.cos(a), np.sin(a)]))
+
+
+def shot_velocity(angle: float, speed: float = 2.5) -> np.ndarray:
+    return speed * np.array([np.cos(np.deg2rad(angle)), np.sin(np.deg2rad(angle))])
+
+
+def test_when_a_shot_heads_for_holds_mallet_expect_a_negative_margin_and_beside_it_positive():
+    origin = np.array([1.05, 0.0])
+    assert shot_margin(origin, shot_velocity(0.0), HOLD_MALLET) < -0.05  # into the mallet
+    assert shot_margin(origin, shot_velocity(4.0), HOLD_MALLET) > 0.0  # past it, in the mouth
+    assert shot_margin(origin, shot_velocity(20.0), HOLD_MALLET) < -0.1  # wide of the goal
+    assert shot_margin(origin, shot_velocity(34.0), HOLD_MALLET) > 0.0  # off the left rim, in
+    assert shot_margin(origin, shot_velocity(120.0), HOLD_MALLET) == MISS  # backwards
+
+
+def test_when_the_margin_says_goal_expect_the_simulated_shot_to_score_against_hold():
+    env = hold_env(Shot())
+    env.reset()
+    assert np.allclose(env.learner_view.opponent_mallet[:2], HOLD_MALLET, atol=0.03)
+    outcomes = {a: play(hold_env(Shot(angle=a)), 150).success for a in (0.0, 4.0, 20.0)}
+    assert outcomes == {0.0: False, 4.0: True, 20.0: False}  # banks scatter: not pinned here
+
+
+def test_hit_shaping_pays_a_strike_past_holds_mallet_more_than_one_into_it():
+    task = Hit(discount=1.0)
+    puck, mallet = (1.25, 0.0), (1.17, 0.0)
+    near = obs_with(puck, mallet, opponent=tuple(HOLD_MALLET))
+
+    def struck(angle: float) -> np.ndarray:
+        """The puck just left the mallet at 2 m/s, `angle` deg off the table's axis."""
+        obs = obs_with(puck, mallet, vx=2.0, opponent=tuple(HOLD_MALLET))
+        vy = 2.0 * np.tan(np.deg2rad(angle))
+        obs[9:28:2] = np.asarray([puck[1] - vy * 0.02 * (9 - k) for k in range(10)]) / Y_HALF_RANGE
+        return obs
+
+    past, into = task.reward(near, struck(4.5), False), task.reward(near, struck(0.0), False)
+    assert past > into + 0.3
+    assert task.reward(near, struck(-25.0), False) < past - 0.3  # wide of the mouth
 
 
 def test_when_hit_curriculum_puts_the_mallet_behind_the_puck_expect_it_on_the_goal_line():

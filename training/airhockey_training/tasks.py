@@ -25,11 +25,11 @@ world model sees, so the learned reward is a function of its inputs:
           +  speed * clip(puck vx / speed_cap, -1, 1) (vx towards the opponent, from the stack)
 
 With `aim_width` > 0 (hit), a puck moving forwards earns the speed term only as far as its
-straight line heads for the opponent's goal: in full where the line meets the goal line at the
-goal's centre, falling linearly to nothing at `aim_width` m off it (a puck moving backwards is
-charged in full). A strike is then paid at contact for its aim: a forward-only term pays a shot
-into the far corner (~20 degrees off) as much as one into the goal, and only the rare goal told
-them apart.
+path scores: in full where the puck model's path (aim.py: straight or off up to two side rims)
+enters the goal mouth past the opponent's mallet, falling linearly to nothing `aim_width` m
+short of that (a puck moving backwards is charged in full). A strike is then paid at contact
+for its aim: a forward-only term pays a shot into the far corner as much as one into the goal,
+and one paid for heading at the goal's centre pays most for the shot `hold`'s mallet blocks.
 
 The approach term pays for what must come first, touching the resting puck, and lifts to 0 the
 moment the puck moves: a hit is rewarded at once, parking at the puck is not. It also charges
@@ -52,6 +52,7 @@ from airhockey_policy.agent.observation import SLICES, X_HALF_RANGE, Y_HALF_RANG
 from airhockey_policy.dreamer.config import DreamerConfig
 from airhockey_sim_bridge.sim.match import PuckWorldState, StepEvents
 
+from airhockey_training.aim import shot_margin
 from airhockey_training.starts import serve_spot
 
 TOURNAMENT = "tournament"
@@ -59,6 +60,7 @@ CONTROL_DT = 0.02  # s per control step
 VELOCITY_FRAMES = 4  # puck velocity from the stack: newest minus 4 frames before (noise / 4)
 PUCK_STACK = SLICES["puck_xy"]
 MALLET_X = SLICES["own_mallet_xy"].stop - 2  # the newest own mallet x (oldest first)
+OPPONENT_XY = slice(SLICES["opponent_mallet_xy"].stop - 2, SLICES["opponent_mallet_xy"].stop)
 GOAL_LINE_X = BASE_OFFSET_X - TABLE.half_length  # the learner's goal line, robot frame
 RIM_Y = TABLE.half_width - TABLE.puck_radius  # the puck centre's y at a side-rim bounce
 
@@ -144,9 +146,8 @@ class Task:
         phi = self.progress * float(puck[0])
         aim = 1.0
         if self.aim_width > 0.0 and velocity[0] > 0.0:
-            run = (1.0 - float(puck[0])) * X_HALF_RANGE  # m to the opponent's goal line
-            miss = float(puck[1]) * Y_HALF_RANGE + float(velocity[1] / velocity[0]) * run
-            aim = max(0.0, 1.0 - abs(miss) / self.aim_width)
+            margin = shot_margin(_robot_xy(puck), velocity, _robot_xy(obs[OPPONENT_XY]))
+            aim = min(1.0, max(0.0, 1.0 + margin / self.aim_width))
         phi += self.speed * aim * float(np.clip(velocity[0] / self.speed_cap, -1.0, 1.0))
         if self.approach > 0.0 and puck[0] < 0.0 and np.hypot(*velocity) < self.slow_puck:
             gap = (obs[MALLET_X : MALLET_X + 2] - puck) * (X_HALF_RANGE, Y_HALF_RANGE)
@@ -157,6 +158,13 @@ class Task:
         """The shaping term of the step obs -> next_obs (the interface of shaping.Shaping)."""
         after = 0.0 if terminal else self.potential(next_obs)
         return self.discount * after - self.potential(obs)
+
+
+def _robot_xy(normalised: np.ndarray) -> np.ndarray:
+    """An observed position (normalised, x = 0 at the centre line) in the robot frame (m)."""
+    return np.array(
+        [BASE_OFFSET_X + float(normalised[0]) * X_HALF_RANGE, float(normalised[1]) * Y_HALF_RANGE]
+    )
 
 
 def reset_verdict(side: Side, events: StepEvents) -> Verdict:
@@ -179,7 +187,7 @@ class Hit(Task):
     approach: float = 0.5
     progress: float = 0.5
     speed: float = 1.0
-    aim_width: float = 0.25  # twice the goal mouth's half width: 0.5 paid at its posts
+    aim_width: float = 0.1  # m of shot margin (aim.py) over which the pay falls to 0
     # A training curriculum, off by default (the rules' serve has the mallet at home): this
     # share of the episodes first moves the mallet behind the puck, `behind` m from its centre
     # on the line from the opponent's goal centre through the puck, where pushing towards the
