@@ -142,3 +142,37 @@ def test_when_realtime_arm_never_commanded_expect_missing_but_not_late():
         taken = inbox.take(now=0.02 * (k + 1))
         assert taken.late == () and taken.response == {L: None, R: None}
     assert inbox.counters[L].missing == 3 and inbox.counters[L].late == 0
+
+
+def test_when_realtime_command_was_sent_in_time_but_received_late_expect_its_sending_charged():
+    """The bridge's process stalled, its receive thread too: the command written 7 ms after the
+    observation reached it 345 ms after. Its response time runs to the writing."""
+    inbox = CommandInbox(False, (L,), timeout=0.5)
+    inbox.published(0, now=0.0)
+    inbox.put(L, cmd(1.0), 0, now=0.345, sent=0.007)
+    assert inbox.take(now=0.36).response[L] == pytest.approx(0.007)
+
+
+def test_when_realtime_sent_time_is_implausible_expect_the_arrival_charged():
+    """A sent time after the arrival, or further back than MAX_TRANSIT (1 s), is another
+    clock's: the arrival counts."""
+    inbox = CommandInbox(False, (L,), timeout=0.5)
+    for k, sent in enumerate((0.05, -10.0)):  # ahead of the arrival; 10 s before the observation
+        inbox.published(20 * k, now=float(k))
+        inbox.put(L, cmd(1.0), 20 * k, now=k + 0.03, sent=k + sent)
+        assert inbox.take(now=k + 0.04).response[L] == pytest.approx(0.03)
+
+
+def test_when_realtime_step_runs_late_expect_a_late_arm_charged_only_until_it_was_due():
+    """The bridge stalled past the step's due time with the arm's answer not yet in: the arm
+    owes its wait until the step was due, the stall beyond it is the bridge's."""
+    inbox = CommandInbox(False, (L,), timeout=0.5)
+    inbox.published(0, now=0.0)
+    inbox.put(L, cmd(1.0), 0, now=0.004)
+    inbox.take(now=0.02, due=0.02)
+    inbox.published(20, now=0.0215)
+    taken = inbox.take(now=0.368, due=0.04)
+    assert taken.late == (L,) and taken.response[L] == pytest.approx(0.0185)
+    inbox.published(40, now=0.37)  # the answer comes: charged from its observation
+    inbox.put(L, cmd(2.0), 20, now=0.371, sent=0.03)
+    assert inbox.take(now=0.38, due=0.38).response[L] == pytest.approx(0.0085)

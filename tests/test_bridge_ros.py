@@ -256,6 +256,46 @@ def test_when_the_bridge_itself_stalls_in_realtime_expect_no_penalty_for_an_arm_
     assert report["arms"]["left"]["violations"]["computation_time"] <= 2
 
 
+def test_when_the_bridge_process_is_stopped_in_realtime_expect_no_penalty_for_an_arm_that_answered(
+    ros_processes, ros_probe
+):
+    """The bridge process is stopped (SIGSTOP, every thread of it, its middleware's receive
+    threads too) for 0.15 s right after it published every 20th observation; the commander
+    answers each within `SLOW_S` (5 ms), while the bridge is stopped. That answer then reaches
+    the bridge 0.15 s late, before or after its overdue step: charged from its reception, or
+    the late step charged up to when it ran, each stall would be a violation (0.075 sim s at
+    rtf 0.5). Dated by its sending, and the late step charged only up to when it was due, the
+    arm that answered is charged nothing."""
+    import os
+    import signal
+
+    params = {"mode": "realtime", "real_time_factor": 0.5, "controlled_arms": ["left"]}
+    bridge = start_bridge(ros_processes, seed=4, match_steps=240, **params)
+    reports = ros_probe.subscribe(MATCH_REPORT, MatchReport, LATCHED_QOS)
+    stalls: list[int] = []
+
+    def stall_after(msg: GameState) -> None:
+        if msg.step > 0 and msg.step % 20 == 0 and not msg.match_over:
+            os.kill(bridge.pid, signal.SIGSTOP)
+            time.sleep(0.15)
+            os.kill(bridge.pid, signal.SIGCONT)
+            stalls.append(int(msg.step))
+
+    games = ros_probe.node.create_subscription(GameState, GAME_STATE, stall_after, DEEP_QOS)
+    start_commanders(ros_processes, {"left": "slow"})
+    try:
+        report = json.loads(reports.wait(1, timeout=60)[0].report_json)
+    finally:
+        ros_probe.node.destroy_subscription(games)
+        os.kill(bridge.pid, signal.SIGCONT)
+    assert ros_processes.stop(bridge) == 0
+    assert len(stalls) >= 10
+    arms = report["bridge"]["arms"]["left"]
+    assert arms["response_time"]["count"] >= 200 and arms["unmatched_commands"] == 0
+    # charged, each stall would be a 0.075-s computation time: 10 violations or more
+    assert report["arms"]["left"]["violations"]["computation_time"] <= 2
+
+
 def test_when_no_command_arrived_expect_arms_held_until_one_does(ros_processes, ros_probe):
     start_bridge(ros_processes, mode="realtime", real_time_factor=4.0, seed=2)
     home = MatchEnv(MatchConfig(steps=10), seed=2).initial_q

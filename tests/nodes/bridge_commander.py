@@ -8,7 +8,8 @@ Usage: ``bridge_commander.py ARM MODE`` with MODE one of
   API can apply exactly the same commands;
 - ``malformed``: like ``script`` but the steps in `MALFORMED` get the broken command listed there;
 - ``stall``: like ``script`` but stops for `STALL_S` wall seconds before answering step
-  `STALL_STEP` (an IK node that hangs for a while).
+  `STALL_STEP` (an IK node that hangs for a while);
+- ``slow``: like ``script`` but every answer takes `SLOW_S` wall seconds (an IK node's work).
 """
 
 from __future__ import annotations
@@ -38,6 +39,7 @@ MALFORMED = {
     11: "velocity",
 }
 STALL_STEP, STALL_S = 40, 1.0
+SLOW_S = 0.005
 
 
 def scripted_command(step: int) -> tuple[list[float], list[float]]:
@@ -83,6 +85,8 @@ def main() -> int:
                 names, q, qd = malformed_command(MALFORMED[step], q, qd)
             if mode == "stall" and step == STALL_STEP:
                 time.sleep(STALL_S)
+            if mode == "slow":
+                time.sleep(SLOW_S)
         pub.publish(JointCommand(header=msg.header, name=names, position=q, velocity=qd))
 
     node.create_subscription(JointState, joint_states(arm), answer, STATE_QOS)

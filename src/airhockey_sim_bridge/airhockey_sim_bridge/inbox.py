@@ -6,12 +6,16 @@ stops when commands stop. A rejected command counts as an answer that holds.
 
 - realtime: a step uses the newest command that arrived since the previous step. An arm that
   has commanded before but sent nothing since the previous step is late: it is charged the time
-  the observation it owes has waited so far (a stopped IK node collects computation-time
-  penalties, as an agent that overruns its step does in the challenge). A command must carry
-  the stamp of an observation the bridge published (one of the last 16): one that does not (a
-  zero or made-up stamp, say) still moves the arm, but its response time is unknown and it
-  answers nothing: it is counted as unmatched, and the observation owed stays owed, so the
-  arm's next stamped answer, or its next step without a command, is charged the whole wait.
+  the observation it owes has waited by the time the step was due (a stopped IK node collects
+  computation-time penalties, as an agent that overruns its step does in the challenge; a
+  bridge that runs the step later than due keeps its own delay). A command's response time
+  runs from its observation's publication to its sending, as its writer's middleware dated it,
+  where that time is plausible (not after its arrival, at most MAX_TRANSIT before), otherwise
+  to its arrival: time on the way and in a stalled bridge process is not the arm's. A command
+  must carry the stamp of an observation the bridge published (one of the last 16): one that
+  does not (a zero or made-up stamp, say) still moves the arm, but its response time is unknown
+  and it answers nothing: it is counted as unmatched, and the observation owed stays owed, so
+  the arm's next stamped answer, or its next step without a command, is charged the whole wait.
 - lockstep: a step uses only a command stamped with the stamp of the observation it answers;
   older ones are stale and ignored. The step is due once every controlled arm has answered, or
   `timeout` wall seconds after the observation was published (the missing arms count as late and
@@ -30,6 +34,10 @@ from airhockey_description.frames import Side
 from airhockey_description.types import ArmCommand
 
 _KEEP_STAMPS = 16  # publish times remembered, to measure response times of slightly old stamps
+# s: a sent time further before its arrival than this is taken for another clock's (the stack
+# runs on one host: one clock; a stalled bridge received commands up to 0.34 s after their
+# sending in the flood measurements of docs/results.md)
+MAX_TRANSIT = 1.0
 
 
 @dataclass
@@ -114,18 +122,26 @@ class CommandInbox:
         while len(self._published) > _KEEP_STAMPS:
             self._published.popitem(last=False)
 
-    def put(self, side: Side, command: ArmCommand | None, stamp_ns: int, now: float) -> bool:
-        """Store a command (None if rejected) that arrived at wall time `now`; False if lockstep
-        ignores it as stale."""
+    def put(
+        self,
+        side: Side,
+        command: ArmCommand | None,
+        stamp_ns: int,
+        now: float,
+        sent: float | None = None,
+    ) -> bool:
+        """Store a command (None if rejected) that arrived at wall time `now`, sent at `sent`
+        if known (same clock); False if lockstep ignores it as stale."""
         slot = self._slots[side]
         slot.ever = True
         if self.lockstep and stamp_ns != self._stamp_ns:
             self.counters[side].stale += 1
             return False
-        sent = self._published.get(stamp_ns)
+        published = self._published.get(stamp_ns)
         slot.command, slot.stamp_ns, slot.fresh = command, stamp_ns, True
-        slot.matched = sent is not None
-        slot.response = None if sent is None else max(now - sent, 0.0)
+        slot.matched = published is not None
+        answered = now if sent is None or not now - MAX_TRANSIT <= sent <= now else sent
+        slot.response = None if published is None else max(answered - published, 0.0)
         if slot.matched:
             self._owed_since[side] = None
         else:
@@ -153,8 +169,10 @@ class CommandInbox:
     def seconds_to_deadline(self, now: float) -> float:
         return self._deadline - now
 
-    def take(self, now: float = math.nan) -> Taken:
-        """The commands for the step about to run at wall time `now`; each is used once."""
+    def take(self, now: float = math.nan, due: float | None = None) -> Taken:
+        """The commands for the step about to run at wall time `now`, due at `due` (realtime
+        pacing; None: now); each is used once."""
+        until = now if due is None else min(now, due)
         commands: dict[Side, ArmCommand | None] = {}
         response: dict[Side, float | None] = {}
         late = []
@@ -175,8 +193,8 @@ class CommandInbox:
                 if slot.ever and side in self.controlled and owed is not None:
                     counters.late += 1
                     late.append(side)
-                    if math.isfinite(now):
-                        response[side] = max(now - owed, 0.0)
+                    if math.isfinite(until):
+                        response[side] = max(until - owed, 0.0)
             slot.fresh = False
         return Taken(commands, response, tuple(late))
 

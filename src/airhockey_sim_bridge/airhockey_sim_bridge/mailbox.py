@@ -1,12 +1,15 @@
-"""Realtime mode's command intake: each command with the time it reached this process.
+"""Realtime mode's command intake: each command with the times it was sent and received.
 
 A subscription callback runs when the bridge's executor gets to it, so a bridge that stalls
 (a busy core, a flood on another topic) would date every command that waited behind the stall
 as late, and charge its own stall to the arms. The mailbox's subscriptions belong to a node
 that no executor spins: the bridge drains them right before each step, and every message
-comes with the middleware's reception time (`received_timestamp` of the message info, taken
-by the DDS receive thread, on the system clock), converted here to the monotonic clock the
-bridge's inbox and pacer use.
+comes with the middleware's times from its message info, on the system clock, converted here
+to the monotonic clock the bridge's inbox and pacer use: `source_timestamp`, taken by the
+writer when it sent the command, and `received_timestamp`, taken by this process's DDS receive
+thread. The reception alone is not enough: when the whole bridge process stalls (its threads
+starved of a core), the receive thread stalls with it, and a command sent in time is received
+late; the inbox charges the sending (inbox.py).
 """
 
 from __future__ import annotations
@@ -41,9 +44,10 @@ class CommandMailbox:
             for side in Side
         }
 
-    def drain(self) -> list[tuple[Side, JointCommand, float]]:
-        """Every command received since the last drain as (arm, message, arrival), oldest
-        first; arrival in time.monotonic() seconds (now, where the middleware gave no time)."""
+    def drain(self) -> list[tuple[Side, JointCommand, float, float | None]]:
+        """Every command received since the last drain as (arm, message, arrival, sent),
+        oldest first; in time.monotonic() seconds (arrival: now, where the middleware gave no
+        time; sent: None)."""
         now_ns = time.monotonic_ns()
         offset = time.time_ns() - now_ns  # system clock minus monotonic clock
         out = []
@@ -52,8 +56,10 @@ class CommandMailbox:
                 while (taken := sub.handle.take_message(sub.msg_type, sub.raw)) is not None:
                     msg, info = taken
                     received = int(info.get("received_timestamp") or 0)
+                    source = int(info.get("source_timestamp") or 0)
                     arrival = received - offset if received > 0 else now_ns
-                    out.append((side, msg, min(arrival, now_ns) / 1e9))
+                    sent = (source - offset) / 1e9 if source > 0 else None
+                    out.append((side, msg, min(arrival, now_ns) / 1e9, sent))
         out.sort(key=lambda item: item[2])
         return out
 

@@ -192,16 +192,22 @@ class SimBridgeNode(Node):
     def _collect(self) -> None:
         """Realtime: hand the commands received since the last call to the inbox."""
         if self._mailbox is not None:
-            for side, msg, arrived in self._mailbox.drain():
-                self._on_command(side, msg, arrived)
+            for side, msg, arrived, sent in self._mailbox.drain():
+                self._on_command(side, msg, arrived, sent)
 
-    def _on_command(self, side: Side, msg: JointCommand, arrived: float | None = None) -> None:
+    def _on_command(
+        self,
+        side: Side,
+        msg: JointCommand,
+        arrived: float | None = None,
+        sent: float | None = None,
+    ) -> None:
         now = time.monotonic() if arrived is None else arrived
         checked = conv.command_from_msg(msg)
         ns = conv.from_time(msg.header.stamp)
         if isinstance(checked, Rejection):
             self._reject(side, checked, msg)
-            self.inbox.put(side, None, ns, now)
+            self.inbox.put(side, None, ns, now, sent)
             return
         if self._faulted[side]:
             self._faulted[side] = False
@@ -213,7 +219,7 @@ class SimBridgeNode(Node):
                 "bridge published (stamp it with the joint state it answers): it moves the "
                 "arm, its response time is unknown",
             )
-        self.inbox.put(side, checked, ns, now)
+        self.inbox.put(side, checked, ns, now, sent)
 
     def _reject(self, side: Side, rejection: Rejection, msg: JointCommand) -> None:
         """Count and report every rejection; log each arm, kind and joint at most once a second."""
@@ -227,9 +233,11 @@ class SimBridgeNode(Node):
 
     # -- stepping ------------------------------------------------------------------------------
 
-    def _step(self) -> None:
+    def _step(self, due: float | None = None) -> None:
+        """One control step; `due`: when realtime pacing wanted it (a late arm is charged its
+        wait until then, not the bridge's own delay past it)."""
         self._collect()
-        taken = self.inbox.take(time.monotonic())
+        taken = self.inbox.take(time.monotonic(), due)
         for side in taken.late:
             if self.config.lockstep:
                 self.get_logger().warning(
@@ -275,7 +283,7 @@ class SimBridgeNode(Node):
         remaining = self.pacer.remaining(now)
         if remaining > 0:
             return remaining
-        self._step()
+        self._step(due=now + remaining)
         self.pacer.stepped(now)
         return self.pacer.remaining(time.monotonic())
 
