@@ -8,8 +8,10 @@ results depend on the numeric libraries and the CPU's kernels, so the pin is onl
 environment it was recorded in; elsewhere the replay test still checks that the same seed gives
 the same digests twice in one process.
 
-"ideal" (MatchConfig(tracking="ideal")) is pinned to the digest noisy_scripted had before the
+"ideal" (MatchConfig(tracking="ideal")) was pinned to the digest noisy_scripted had before the
 challenge's arm tracking became the default: the ideal tracking is that controller, bit for bit.
+The mallet-puck contact's friction (the challenge's mixing, docs/table_and_robot.md) moved the
+three scenarios with mallet contacts (noisy_scripted, ideal, ik_track), re-pinned then.
 """
 
 from __future__ import annotations
@@ -33,15 +35,15 @@ RECORDED_IN = {
     "simd": "avx2,fma,avx512f",
 }
 PINNED = {
-    "noisy_scripted": "a9df9b53eb6eab627b58b4407d69ae76650df48c4a9ff40a281f74db2ea5aebc",
+    "noisy_scripted": "3c0614f02ddd965dc88a3040963e4e11cba8332dc66fbed676927f19b2d03866",
     "noisy_hold": "1393857766c6063df1d3c7c4011b77b82e2b170ef544464d125cf9ac9cdfc7c3",
     "plain_hold": "c538ad14b7559d5b841db6233f0dfa1b1370e3b4af3eb2692782fe79e7ec351f",
     "q_linear": "236658ecb54d021ecf24108b7d75e9b60c8ca3a91ef01c42cd4a54b062440c57",
     "cubic": "6489ddd2c3db37cb88ab8534bb1652638defb123037177a8602db91e0a2774cf",
     "exact": "c93271f3a9e44598b10f0aafcba6a36ca72a7d98baa140fb4976cee78e44f11e",
-    "ideal": "4834ff8be58726fa7812506d08eb3ccbe76170749357b6ce8875d952714192a9",
+    "ideal": "5141ebd394bad491c5f351d0d04390ab14a0e3c8a5c15e88d9af5ca01c1210a3",
     "bare": "7875da33fcd40e0d59a97547e474fabe0c6455f0e350e9e80b1d0e0a325eeabc",
-    "ik_track": "1ed9a4957d1d55f7f62444ead345702c1b8a8ceedccb573afe8e541d23bcd908",
+    "ik_track": "8acae8a547ea191f62ad27f9300ecd1acef6fbb710138b6568bcbf6b3e8950b5",
 }
 
 

@@ -101,15 +101,49 @@ def test_when_puck_hits_a_side_rim_expect_restitution_between_0_6_and_0_9(free_e
     assert 0.6 <= float(np.mean(ratios)) <= 0.9
 
 
-def test_when_explicit_pairs_replace_collision_masks_expect_identical_trajectory():
+@pytest.mark.parametrize(
+    "shot",
+    [
+        ((-0.3, 0.05), (-2.0, 0.8, 3.0)),  # off a side rim and an end rim
+        ((-0.4, 0.05), (-1.5, 0.0)),  # glances off the left mallet
+    ],
+)
+def test_when_explicit_pairs_replace_collision_masks_expect_identical_trajectory(shot):
     trajectories = []
     for explicit in (True, False):
         env = MatchEnv(
             MatchConfig(rules_enabled=False, scene=SceneOptions(explicit_pairs=explicit)), seed=0
         )
-        env.reset(puck_position=[-0.3, 0.05], puck_velocity=[-2.0, 0.8, 3.0])
+        env.reset(puck_position=shot[0], puck_velocity=shot[1])
         trajectories.append(np.array([env.step(HOLD) and env.data.qpos.copy() for _ in range(100)]))
     assert np.array_equal(trajectories[0], trajectories[1])
+
+
+def test_when_the_mallet_touches_the_puck_expect_the_challenges_contact_friction():
+    # The challenge's mallet geom ("ee" in its iiwa1.xml / iiwa2.xml) has friction 0 and the
+    # priority of its puck (0): MuJoCo takes the larger friction, the puck's default.
+    model = build_model()
+    puck = model.geom("puck").id
+    for side in Side:
+        mallet = model.geom(f"{side.value}/mallet").id
+        pair = next(
+            i
+            for i in range(model.npair)
+            if {model.pair_geom1[i], model.pair_geom2[i]} == {puck, mallet}
+        )
+        assert model.pair_dim[pair] == 4
+        np.testing.assert_allclose(model.pair_friction[pair], [1.0, 1.0, 0.005, 1e-4, 1e-4])
+        np.testing.assert_allclose(model.pair_solref[pair], [0.02, 0.3])
+
+
+def test_when_a_puck_glances_off_a_holding_mallet_expect_it_dragged_along_and_spinning(free_env):
+    # 50 mm off the mallet's centre line at 1.5 m/s: in the challenge's sim the puck leaves at
+    # (-0.13, 0.70) m/s, 14.4 rad/s. A frictionless mallet would leave it without spin.
+    free_env.reset(puck_position=[-0.4, 0.05], puck_velocity=[-1.5, 0.0])
+    for _ in range(25):
+        puck = free_env.step(HOLD).puck_world
+    assert 10.0 < puck.velocity[2] < 20.0  # rad/s, counter-clockwise: dragged past the mallet
+    assert puck.velocity[1] > 0.5  # deflected sideways, away from the mallet
 
 
 def test_when_puck_is_shot_at_a_holding_mallet_expect_it_to_bounce_off(free_env):

@@ -14,8 +14,12 @@
       <geom type="capsule" contype="0" conaffinity="0" group="1" density="0" rgba="0.85 0.45 0.1 1"/>
       <motor ctrllimited="true"/>
     </default>
+    <!-- Priority 0, as the challenge's mallet geom (its iiwa files give "ee" no class, so not
+         the priority 2 of their class "robot"): at equal priority MuJoCo mixes a contact's
+         parameters, friction by the larger value, so the mallet-puck contact takes the puck's
+         friction (1, 0.005, 0.0001), condim 4. -->
     <default class="mallet">
-      <geom type="cylinder" size="0.04815 0.03" friction="0 0 0" solref="0.02 0.3" priority="2"
+      <geom type="cylinder" size="0.04815 0.03" friction="0 0 0" solref="0.02 0.3" priority="0"
             condim="4" contype="0" conaffinity="0" group="0" density="0" rgba="0.9 0.1 0.1 1"/>
     </default>
   </default>

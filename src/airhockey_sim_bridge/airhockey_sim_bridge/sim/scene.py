@@ -21,8 +21,10 @@ here on a copy of its spec, so the shared file stays a plain kinematic/dynamic d
 - Only the mallet collides, and only with the puck. Not with the rims: the constraint monitor's
   end-effector box is exactly the region where the mallet clears the rims (|y| < 0.519 - r and
   x > 1.51 - 0.974 + r in the robot frame), so rim contact could only happen to an arm already
-  out of bounds (and penalised); leaving it out saves 20 mallet-rim tests per substep. Mallet
-  contacts are frictionless (priority 2), so they use condim 1: the same physics, fewer rows.
+  out of bounds (and penalised); leaving it out saves 20 mallet-rim tests per substep. The
+  mallet-puck contact has friction, as in the challenge's model: its mallet geom is frictionless
+  but of the puck's priority (0), and MuJoCo mixes equal priorities by the larger friction, the
+  puck's 1 (condim 4, torsional 0.005). A glancing hit drags the puck along and spins it.
 - Visual-only geoms (contype = conaffinity = 0, massless) are dropped from the physics model
   (they cost kinematics time at every substep); render.py builds the model with them. Bodies
   without joints are fused into their parents (same dynamics, fewer bodies per substep).
@@ -138,7 +140,6 @@ def _prepare_arm(arm: mujoco.MjSpec, options: SceneOptions) -> None:
     mallet = arm.geom("mallet")
     mallet.contype = MALLET_CONTYPE
     mallet.conaffinity = MALLET_CONAFFINITY
-    mallet.condim = 1
 
 
 def _drop_visual_geoms(spec: mujoco.MjSpec) -> None:
@@ -197,7 +198,7 @@ def _use_explicit_pairs(spec: mujoco.MjSpec) -> None:
     With contype/conaffinity MuJoCo runs a broadphase over all colliding geoms at every
     substep; the table has exactly 12 possible pairs (puck with each rim/post and each
     mallet), so listing them skips the broadphase. Each pair carries the parameters MuJoCo's
-    priority mixing would give it (those of the higher-priority geom), so the contacts match.
+    mixing would give the contact (`_mixed_contact`), so the contacts match.
     """
     geoms = {g.name: g for g in spec.geoms if g.name}
     puck = geoms["puck"]
@@ -207,20 +208,42 @@ def _use_explicit_pairs(spec: mujoco.MjSpec) -> None:
         if g is not puck and (g.contype & puck.conaffinity or puck.contype & g.conaffinity)
     ]
     for g in partners:
-        high = g if g.priority > puck.priority else puck
+        condim, friction, solref, solimp = _mixed_contact(puck, g)
         pair = spec.add_pair()
         pair.geomname1 = "puck"
         pair.geomname2 = g.name
-        pair.condim = high.condim
-        f = np.maximum(high.friction, mujoco.mjMINMU)
+        pair.condim = condim
+        f = np.maximum(friction, mujoco.mjMINMU)
         pair.friction = [f[0], f[0], f[1], f[2], f[2]]
-        pair.solref = high.solref
-        pair.solimp = high.solimp
+        pair.solref = solref
+        pair.solimp = solimp
         pair.margin = max(g.margin, puck.margin)
         pair.gap = max(g.gap, puck.gap)
     for g in [puck, *partners]:
         g.contype = 0
         g.conaffinity = 0
+
+
+def _mixed_contact(
+    a: mujoco.MjsGeom, b: mujoco.MjsGeom
+) -> tuple[int, np.ndarray, np.ndarray, np.ndarray]:
+    """condim, geom friction (slide, spin, roll), solref and solimp of a contact between `a`
+    and `b` as MuJoCo mixes them for geoms without an explicit pair: the higher priority's
+    own; at equal priority the larger condim and friction, solref and solimp averaged with
+    solmix weights (solref in direct form, negative: the smaller of each)."""
+    if a.priority != b.priority:
+        high = a if a.priority > b.priority else b
+        return high.condim, np.array(high.friction), np.array(high.solref), np.array(high.solimp)
+    total = a.solmix + b.solmix
+    mix = 0.5 if total < mujoco.mjMINVAL else a.solmix / total
+    ref_a, ref_b = np.array(a.solref), np.array(b.solref)
+    if ref_a[0] > 0 and ref_b[0] > 0:
+        solref = mix * ref_a + (1.0 - mix) * ref_b
+    else:
+        solref = np.minimum(ref_a, ref_b)
+    solimp = mix * np.array(a.solimp) + (1.0 - mix) * np.array(b.solimp)
+    friction = np.maximum(np.array(a.friction), np.array(b.friction))
+    return max(a.condim, b.condim), friction, solref, solimp
 
 
 def build_model(options: SceneOptions | None = None, tracking: str = "challenge") -> mujoco.MjModel:
