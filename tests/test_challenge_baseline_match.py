@@ -64,3 +64,22 @@ def test_when_a_puck_rests_in_its_hitting_area_expect_a_strike_towards_the_oppon
             break
     assert velocity[0] > 0.7  # hit forwards at the speed our arm allows (~1 m/s)
     assert abs(velocity[1]) < 0.3 * velocity[0]  # at the goal centre
+
+
+def test_when_a_slow_shot_comes_at_its_goal_expect_defend_to_turn_it_away_from_the_goal():
+    # From the far half at 1.5 m/s, 30 mm off the goal centre (`baseline_check.py
+    # --goalkeeping`'s third direct 1.5 m/s shot). DEFEND meets it a mallet radius to its inner
+    # side at x 0.8 m; the challenge's mallet-puck friction turns it sideways and away from the
+    # goal (the challenge's agent in its own sim: +0.18 m/s along x after the contact).
+    # Frictionless, it kept moving homewards and went in.
+    env = MatchEnv(MatchConfig(steps=200), seed=2)
+    obs = env.reset(puck_position=np.array([0.465, 0.031]), puck_velocity=np.array([-1.5, 0.045]))
+    arms = _arms(obs, "challenge_baseline", "hold")
+    defended = turned = False
+    for _ in range(200):
+        result = env.step({side: p.command(obs[side])[0] for side, p in arms.items()})
+        obs = result.observations
+        defended |= arms[Side.LEFT].policy.tactic is Tactic.DEFEND
+        turned |= bool(result.puck_world.velocity[0] > 0.05)  # away from the left goal
+        assert result.events.goal_by is not Side.RIGHT
+    assert defended and turned

@@ -40,13 +40,12 @@ class TacticConfig:
     across_cos: float = 0.15  # |cos| of the puck's heading to the x axis: moving across
     leave_reviews: int = 4
     hit_range: tuple[float, float] = (0.8, 1.3)  # m, x
-    # m, x; the defend line is its near end. The challenge's is (0.8, 1.0); here the line runs
-    # through the home point. The 60 goalkeeping shots (`baseline_check.py --goalkeeping 10`;
-    # the challenge's agent: 7 conceded, 7 returned) with this range / the challenge's: `paper`
-    # IK mode 16 / 19 conceded, 20 / 14 returned over the centre line; `posture` mode 14 / 13
-    # conceded, 17 / 24 returned. Self-play (`evaluate.py`, 10 matches, `posture`): 1.6 / 2.6
-    # goals per match, 6 / 8 of 10 decided (the challenge's agent: 1.83, 5 of 6).
-    defend_range: tuple[float, float] = (0.65, 0.85)
+    # m, x; the defend line is its near end: the challenge's. DEFEND meets the puck a mallet
+    # radius to its inner side, so the save is a glancing push that relies on the mallet-puck
+    # friction of the challenge's model (docs/table_and_robot.md). Measured in a frictionless
+    # world this range conceded 13-19 of the 60 goalkeeping shots, and (0.65, 0.85) was used;
+    # with the friction, (0.8, 1.0) concedes 10 (`posture`) and (0.65, 0.85) 15.
+    defend_range: tuple[float, float] = (0.8, 1.0)
     defend_width: float = 0.45  # m, |y|
     # |y| of a puck a smash can reach: the table less a puck and two mallet radii.
     hit_y_abs: float = TABLE.half_width - TABLE.puck_radius - 2 * TABLE.mallet_radius
