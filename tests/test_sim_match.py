@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from airhockey_description.frames import Side
 from airhockey_description.types import ArmCommand
-from airhockey_sim_bridge.sim.match import MatchConfig, MatchEnv
+from airhockey_sim_bridge.sim.match import MatchConfig, MatchEnv, direct_solref
 from airhockey_sim_bridge.sim.noise import DisturbanceConfig, NoiseConfig
 from airhockey_sim_bridge.sim.rules import ResetReason
 
@@ -248,6 +248,21 @@ def test_when_rim_damping_is_perturbed_expect_a_livelier_bounce():
         return -min(vy) / max(vy)
 
     assert rebound(0.2) > rebound(1.0) + 0.1
+
+
+def test_when_rim_solref_is_written_in_direct_form_expect_the_same_bounce():
+    # The disturbance scales the damping of the rims' direct-form solref; unscaled, that form
+    # must be the standard (0.0075 s, 0.1) contact itself.
+    def rebound(direct: bool) -> np.ndarray:
+        env = MatchEnv(MatchConfig(rules_enabled=False), seed=0)
+        m = env.model
+        rims = [i for i in range(m.npair) if m.geom_priority[m.pair_geom2[i]] == 1]
+        if direct:
+            m.pair_solref[rims] = direct_solref(m.pair_solref[rims], m.opt.timestep)
+        env.reset(puck_position=[0.0, 0.3], puck_velocity=[0.5, 2.0])
+        return np.array([env.step(HOLD).puck_world.velocity for _ in range(20)])
+
+    np.testing.assert_allclose(rebound(True), rebound(False), rtol=0, atol=1e-6)
 
 
 def test_when_the_puck_is_absurdly_fast_in_the_sim_expect_an_out_of_bounds_reset():

@@ -34,9 +34,11 @@ def test_when_puck_slides_freely_expect_speed_to_decay_as_the_damping_says(free_
 # Puck positions after 100 control steps (2 s) from the given start, recorded once with MuJoCo's
 # implicit joint damping (the challenge's integrator setting; `SceneOptions()` defaults):
 #   env.reset(puck_position=p0, puck_velocity=v0); 100 x env.step(HOLD); puck_world.position
-# With explicit damping the glide ends 66 um away and the double bank 169 mm away.
+# With explicit damping the glide ends 66 um away. The double bank ends where it ends in the
+# challenge's tournament model (its double.xml, 2000 mj_steps from the same state, MuJoCo 4.0 and
+# 4.2); with the qualifying stage's rims (solref -2e6/-250) it ended 181 mm away.
 GLIDE = ((-0.3, -0.2), (0.25, 0.2), (0.016014304, 0.052811443))
-DOUBLE_BANK = ((-0.2, -0.3), (0.2, 2.5), (0.008408085, 0.293067806))  # off y = +0.52, then -0.52
+DOUBLE_BANK = ((-0.2, -0.3), (0.2, 2.5), (0.007504081, 0.112501544))  # off y = +0.52, then -0.52
 PIN_TOLERANCE = 1e-6  # m
 
 
@@ -78,6 +80,42 @@ def test_when_puck_banks_off_both_side_rims_expect_the_implicitly_damped_end_pos
     np.testing.assert_allclose(positions[-1], DOUBLE_BANK[2], rtol=0, atol=PIN_TOLERANCE)
 
 
+def _free_bounce(start: tuple, velocity: tuple, steps: int) -> np.ndarray:
+    """Puck (vx, vy, yaw rate) after `steps` physics steps of the bare scene (no gravity, so the
+    unactuated arms stay upright, far above the table): the set-up the challenge's figures below
+    were taken in, with its double.xml."""
+    model = build_model()
+    model.opt.gravity[:] = 0.0
+    data = mujoco.MjData(model)
+    puck = puck_indices(model)
+    data.qpos[puck.qpos] = (*start, 0.0)
+    data.qvel[puck.dof] = velocity
+    for _ in range(steps):
+        mujoco.mj_step(model, data)
+    return data.qvel[puck.dof].copy()
+
+
+def test_when_a_fast_puck_hits_a_side_rim_expect_the_challenges_rebound():
+    # 3 m/s at 70 deg to the rim, 15 rad/s: [C]'s tournament rims (solref 0.0075 / 0.1) send it
+    # back at (0.887, -2.019) m/s, 19.56 rad/s; the qualifying stage's (-2e6 / -250) at -2.314.
+    angle = np.radians(70.0)
+    start = (-0.2, TABLE.width / 2 - TABLE.puck_radius - 0.08 * np.sin(angle))
+    velocity = (3.0 * np.cos(angle), 3.0 * np.sin(angle), 15.0)
+    np.testing.assert_allclose(
+        _free_bounce(start, velocity, 113), [0.887, -2.019, 19.56], rtol=0, atol=0.005
+    )
+
+
+def test_when_the_puck_meets_the_end_rim_next_to_the_goal_expect_it_straight_back():
+    # Square on at 2 m/s, 10 mm beside the goal mouth (contact at y = 0.135): [C]'s mesh rim is
+    # flat there and returns the puck along its path at 1.307 m/s without spin (a separate post
+    # cylinder, tangent to the face, threw it sideways at 1.2 m/s and 41 rad/s).
+    start = (TABLE.length / 2 - TABLE.puck_radius - 0.15, 0.135)
+    np.testing.assert_allclose(
+        _free_bounce(start, (2.0, 0.0, 0.0), 200), [-1.307, 0.0, 0.0], rtol=0, atol=0.005
+    )
+
+
 def _rebound_ratio(env: MatchEnv, y0: float, speed: float) -> float:
     env.reset(puck_position=[0.0, y0], puck_velocity=[0.0, speed])
     m, d = env.model, env.data
@@ -90,7 +128,7 @@ def _rebound_ratio(env: MatchEnv, y0: float, speed: float) -> float:
 
 
 def test_when_puck_hits_a_side_rim_expect_restitution_between_0_6_and_0_9(free_env):
-    # The rim contact (direct solref -2e6/-250 at 1 ms) makes single bounces depend on where in
+    # The stiff rim contact (solref 0.0075 s / 0.1 at 1 ms) makes single bounces depend on where in
     # a physics step the contact starts, so sweep speeds and start offsets and use the mean.
     ratios = [
         _rebound_ratio(free_env, y0, speed)
@@ -167,7 +205,7 @@ def test_when_scene_is_built_expect_only_puck_pairs_to_collide():
     }
     assert {"left/mallet", "right/mallet"} <= partners
     assert all(
-        n in {"left/mallet", "right/mallet"} or n.startswith(("rim_", "post_")) for n in partners
+        n in {"left/mallet", "right/mallet"} or n.startswith("rim_") for n in partners
     )
     assert all(puck in (a, b) for a, b in zip(model.pair_geom1, model.pair_geom2, strict=True))
 
@@ -196,12 +234,24 @@ def test_when_command_is_far_away_expect_torques_within_limits():
         assert np.all(np.abs(force) <= IIWA14.torque + 1e-9)
 
 
-def test_when_the_table_is_built_expect_goal_mouth_open_between_the_posts():
+def test_when_the_table_is_built_expect_goal_mouth_open_between_the_rounded_rim_ends():
+    # The end rims are [C]'s tournament mesh: flat faces, goal-side corners rounded.
     model = build_model()
-    post = model.geom("post_right_pos")
-    assert post.pos[1] - post.size[0] == pytest.approx(TABLE.goal_half_width)
-    rim = model.geom("rim_right_pos")
-    assert rim.pos[1] - rim.size[1] == pytest.approx(0.13)
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    for name, sign in (("rim_right_pos", 1.0), ("rim_right_neg", -1.0)):
+        geom = model.geom(name).id
+        mesh = int(model.geom_dataid[geom])
+        start, count = model.mesh_vertadr[mesh], model.mesh_vertnum[mesh]
+        local = model.mesh_vert[start : start + count].astype(float)
+        world = local @ data.geom_xmat[geom].reshape(3, 3).T + data.geom_xpos[geom]
+        y = sign * world[:, 1]
+        assert y.min() == pytest.approx(TABLE.goal_half_width, abs=1e-6)
+        assert y.max() == pytest.approx(TABLE.width / 2, abs=1e-6)
+        assert world[:, 0].min() == pytest.approx(TABLE.length / 2, abs=1e-6)
+        # the face towards the play is flat from |y| = 0.13 on; below, a 5 mm rounded corner
+        face = y[np.abs(world[:, 0] - TABLE.length / 2) < 1e-6]
+        assert face.min() == pytest.approx(TABLE.goal_half_width + 0.005, abs=1e-6)
 
 
 def test_when_a_moving_mallet_strikes_the_puck_expect_it_to_leave_faster_than_the_mallet():

@@ -18,7 +18,7 @@
   <default>
     <geom condim="4" solref="0.02 0.3" contype="0" conaffinity="0"/>
     <default class="rim">
-      <geom type="box" condim="6" friction="10000 0 0" solref="-2000000 -250"
+      <geom type="box" condim="6" friction="10000 0 0" solref="0.0075 0.1"
             solimp="0.99 0.999 0.001 0.5 2" priority="1" contype="1" conaffinity="0"
             rgba="0.25 0.25 0.3 1"/>
     </default>
@@ -30,6 +30,16 @@
   <asset>
     <texture name="sky" type="skybox" builtin="gradient" rgb1="0.4 0.5 0.6" rgb2="0.1 0.1 0.15"
              width="64" height="64"/>
+    <!-- End rim (one of four): [C]'s tournament rim mesh, rebuilt from its numbers: a 0.09 x 0.394 x
+         0.02 block whose two corners at the goal mouth are rounded (radius 0.005, 7 segments).
+         Local frame: x across the rim, y along it (the goal end at -0.197), z up from the surface. -->
+    <mesh name="end_rim" vertex="
+                -0.0450000 -0.1920000 0.00  -0.0448746 -0.1931126 0.00  -0.0445048 -0.1941694 0.00  -0.0439092 -0.1951174 0.00  -0.0431174 -0.1959092 0.00  -0.0421694 -0.1965048 0.00
+                -0.0411126 -0.1968746 0.00  -0.0400000 -0.1970000 0.00  0.0400000 -0.1970000 0.00  0.0411126 -0.1968746 0.00  0.0421694 -0.1965048 0.00  0.0431174 -0.1959092 0.00
+                0.0439092 -0.1951174 0.00  0.0445048 -0.1941694 0.00  0.0448746 -0.1931126 0.00  0.0450000 -0.1920000 0.00  0.0450000 0.1970000 0.00  -0.0450000 0.1970000 0.00
+                -0.0450000 -0.1920000 0.02  -0.0448746 -0.1931126 0.02  -0.0445048 -0.1941694 0.02  -0.0439092 -0.1951174 0.02  -0.0431174 -0.1959092 0.02  -0.0421694 -0.1965048 0.02
+                -0.0411126 -0.1968746 0.02  -0.0400000 -0.1970000 0.02  0.0400000 -0.1970000 0.02  0.0411126 -0.1968746 0.02  0.0421694 -0.1965048 0.02  0.0431174 -0.1959092 0.02
+                0.0439092 -0.1951174 0.02  0.0445048 -0.1941694 0.02  0.0448746 -0.1931126 0.02  0.0450000 -0.1920000 0.02  0.0450000 0.1970000 0.02  -0.0450000 0.1970000 0.02"/>
     <material name="surface" rgba="0.92 0.95 1.0 1" specular="0.3"/>
   </asset>
 
@@ -49,14 +59,10 @@
 
       <geom name="rim_side_neg" class="rim" size="1.064 0.045 0.015" pos="0 -0.564 0.015"/>
       <geom name="rim_side_pos" class="rim" size="1.064 0.045 0.015" pos="0 0.564 0.015"/>
-      <geom name="rim_left_neg" class="rim" size="0.045 0.1945 0.005" pos="-1.019 -0.3245 0.005"/>
-      <geom name="rim_left_pos" class="rim" size="0.045 0.1945 0.005" pos="-1.019 0.3245 0.005"/>
-      <geom name="rim_right_neg" class="rim" size="0.045 0.1945 0.005" pos="1.019 -0.3245 0.005"/>
-      <geom name="rim_right_pos" class="rim" size="0.045 0.1945 0.005" pos="1.019 0.3245 0.005"/>
-      <geom name="post_left_neg" class="rim" type="cylinder" size="0.005 0.005" pos="-0.979 -0.13 0.005"/>
-      <geom name="post_left_pos" class="rim" type="cylinder" size="0.005 0.005" pos="-0.979 0.13 0.005"/>
-      <geom name="post_right_neg" class="rim" type="cylinder" size="0.005 0.005" pos="0.979 -0.13 0.005"/>
-      <geom name="post_right_pos" class="rim" type="cylinder" size="0.005 0.005" pos="0.979 0.13 0.005"/>
+      <geom name="rim_left_neg" class="rim" type="mesh" mesh="end_rim" pos="-1.019 -0.322 0" quat="0 0 0 1"/>
+      <geom name="rim_left_pos" class="rim" type="mesh" mesh="end_rim" pos="-1.019 0.322 0"/>
+      <geom name="rim_right_neg" class="rim" type="mesh" mesh="end_rim" pos="1.019 -0.322 0" quat="0 0 0 1"/>
+      <geom name="rim_right_pos" class="rim" type="mesh" mesh="end_rim" pos="1.019 0.322 0"/>
     </body>
 
     <body name="puck" pos="0 0 0.003">
@@ -64,8 +70,10 @@
       <joint name="puck_y" type="slide" axis="0 1 0" damping="0.005"/>
       <joint name="puck_yaw" type="hinge" axis="0 0 1" damping="2e-6"/>
       <inertial pos="0 0 0" mass="0.01" diaginertia="2.5e-6 2.5e-6 5e-6"/>
-      <geom name="puck" type="cylinder" size="0.03165 0.003" contype="2" conaffinity="5"
-            rgba="0.1 0.1 0.1 1"/>
+      <geom name="puck" type="cylinder" size="0.03165 0.01" pos="0 0 0.007" contype="2"
+            conaffinity="5" rgba="0.1 0.1 0.1 0"/>
+      <geom name="puck_disc" type="cylinder" size="0.03165 0.003" contype="0" conaffinity="0"
+            group="2" rgba="0.1 0.1 0.1 1"/>
       <geom name="puck_mark" type="box" size="0.025 0.004 0.0005" pos="0 0 0.0031" group="2"
             rgba="0.9 0.9 0.9 1"/>
     </body>

@@ -391,7 +391,7 @@ class MatchEnv:
             )
         if dist.rim_damping_scale != (1.0, 1.0):
             table, rows = self._rim_rows
-            solref = self._rim_solref.copy()
+            solref = direct_solref(self._rim_solref, m.opt.timestep)
             solref[:, 1] *= self._disturb_rng.uniform(*dist.rim_damping_scale)
             table[rows] = solref
         for arm in self._arms.values():
@@ -684,6 +684,22 @@ class MatchEnv:
 
     def report(self) -> dict:
         return match_report(self)
+
+
+def direct_solref(solref: np.ndarray, timestep: float) -> np.ndarray:
+    """The same contacts' solref rows in MuJoCo's direct form (-stiffness, -damping).
+
+    A standard row (time constant tc, damping ratio z) stands for stiffness 1 / (tc z)^2 and
+    damping 2 / tc (both then divided by the same dmax powers as a direct row), with tc at least
+    two time steps. Its second entry is not a damping, so scaling the bounce's damping alone
+    needs this form; rows already direct pass unchanged.
+    """
+    out = np.array(solref, dtype=float)
+    standard = out[:, 0] > 0
+    tc = np.maximum(out[standard, 0], 2.0 * timestep)
+    ratio = out[standard, 1]
+    out[standard] = np.column_stack([-1.0 / (tc * ratio) ** 2, -2.0 / tc])
+    return out
 
 
 def _valid_puck(position: np.ndarray, velocity: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
