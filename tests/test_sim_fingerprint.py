@@ -12,6 +12,8 @@ the same digests twice in one process.
 challenge's arm tracking became the default: the ideal tracking is that controller, bit for bit.
 The mallet-puck contact's friction (the challenge's mixing, docs/table_and_robot.md) moved the
 three scenarios with mallet contacts (noisy_scripted, ideal, ik_track), re-pinned then.
+The tournament stage's rims (solref 0.0075 / 0.1, the rim mesh) moved every scenario whose puck
+meets a rim; all were re-pinned then, on a CPU without AVX-512.
 """
 
 from __future__ import annotations
@@ -32,18 +34,18 @@ RECORDED_IN = {
     "pinocchio": "4.1.0",
     "machine": "x86_64",
     "cpu": "AMD EPYC",
-    "simd": "avx2,fma,avx512f",
+    "simd": "avx2,fma",
 }
 PINNED = {
-    "noisy_scripted": "3c0614f02ddd965dc88a3040963e4e11cba8332dc66fbed676927f19b2d03866",
-    "noisy_hold": "1393857766c6063df1d3c7c4011b77b82e2b170ef544464d125cf9ac9cdfc7c3",
+    "noisy_scripted": "350c276a8fb8ea7695857d4e201d5285241392b04669d11d8dad6e0c8a799343",
+    "noisy_hold": "2f5754155ec26abe3a53b96ff7962b9bb7b64b524feb7f19cb493e4604d02306",
     "plain_hold": "c538ad14b7559d5b841db6233f0dfa1b1370e3b4af3eb2692782fe79e7ec351f",
-    "q_linear": "236658ecb54d021ecf24108b7d75e9b60c8ca3a91ef01c42cd4a54b062440c57",
-    "cubic": "6489ddd2c3db37cb88ab8534bb1652638defb123037177a8602db91e0a2774cf",
-    "exact": "c93271f3a9e44598b10f0aafcba6a36ca72a7d98baa140fb4976cee78e44f11e",
-    "ideal": "5141ebd394bad491c5f351d0d04390ab14a0e3c8a5c15e88d9af5ca01c1210a3",
+    "q_linear": "22134c3fbb4e02590ab105f97ab7a3a5cad8d482443b4d9ee3185ec3c04a0d87",
+    "cubic": "dee0d845d2e3a776b157a217989db6451513e5c52a1a69bdb504c4d557d64be6",
+    "exact": "8b0f841a5b1a34b2fc1b4ca9a9145653d86bb6a8caeabe45821afe8c474ed3d1",
+    "ideal": "a4b2832c5ddedc76f44bf105d4746c685a56df536701e828e4bd8b89a964cb8b",
     "bare": "7875da33fcd40e0d59a97547e474fabe0c6455f0e350e9e80b1d0e0a325eeabc",
-    "ik_track": "8acae8a547ea191f62ad27f9300ecd1acef6fbb710138b6568bcbf6b3e8950b5",
+    "ik_track": "fb4f186ddf37efcc17d60eeecc1ca5247355f491a0f4404209f79ded538ca5e4",
 }
 
 

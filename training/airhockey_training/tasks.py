@@ -227,10 +227,10 @@ class Defend(Task):
     start_y: float = 0.35  # |y| bound of the start, m
     aim_y: float = 0.1  # |y| bound of the aim on the goal line (the goal mouth is +-0.125 m)
     bank_share: float = 0.5  # share of the shots played off one side rim
-    # A bounce keeps ~0.74 of the puck's speed across the rim and ~0.83 along it (measured on
-    # this table), so after a bank the path is flatter than the mirror image: tan(out) = 0.85
-    # tan(in). The aim accounts for that.
-    bank_flatten: float = 0.85
+    # A bounce keeps ~0.74 of the puck's speed across the rim and ~0.85 along it (medians,
+    # `baseline_check.py --rim 200`), so after a bank the path is flatter than the mirror
+    # image: tan(out) = 0.74 / 0.85 tan(in). The aim accounts for that.
+    bank_flatten: float = 0.87
     settle_steps: int = 10  # steps the puck must stay slow on the learner's half
     slow_puck: float = 0.5
     # The learner's mallet starts at a uniform spot here (robot frame), reached in

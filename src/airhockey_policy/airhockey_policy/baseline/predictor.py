@@ -28,8 +28,8 @@ class PuckModel:
     """
 
     damping: float = 0.5  # 1/s
-    restitution_normal: float = 0.80
-    restitution_tangent: float = 0.86
+    restitution_normal: float = 0.74
+    restitution_tangent: float = 0.85
     centre_x: float = BASE_OFFSET_X
     half_length: float = TABLE.half_length - TABLE.puck_radius  # puck centre reach along x
     half_width: float = TABLE.half_width - TABLE.puck_radius  # puck centre reach along y
