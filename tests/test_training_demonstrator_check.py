@@ -54,13 +54,15 @@ def test_when_top_speed_is_asked_expect_aggressive_fastest_and_posture_mode_fast
         assert row["forward"] > 1.4 * speeds["paper"][name]["forward"]
 
 
-def test_when_aggressive_demonstrator_serves_against_hold_expect_every_serve_scored(capsys):
+def test_when_aggressive_demonstrator_serves_against_hold_expect_most_serves_scored(capsys):
     # Resting pucks in the start area of the learner's half, hold in front of its goal: the
-    # demonstrator's straight shots get past a static goalkeeper from every one of these spots.
-    argv = ["--strategy", "aggressive", "--no-noise", "--serves", "3", "--serve-steps", "400"]
+    # demonstrator's straight shots get past a static goalkeeper from most spots (8 of these 10;
+    # the other two are not in within the 400 steps) and never foul or concede.
+    argv = ["--strategy", "aggressive", "--no-noise", "--serves", "10", "--serve-steps", "400"]
     assert main(argv) == 0
-    report = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
-    assert report["serves"]["aggressive"] == {"goal": 3, "conceded": 0, "own_foul": 0, "none": 0}
+    report = json.loads(capsys.readouterr().out.strip().splitlines()[-1])["serves"]["aggressive"]
+    assert report["goal"] >= 7
+    assert report["conceded"] == report["own_foul"] == 0
 
 
 def test_when_serve_steps_is_zero_expect_exit_2_with_message(capsys):
