@@ -204,9 +204,7 @@ def test_when_scene_is_built_expect_only_puck_pairs_to_collide():
         for a, b in zip(model.pair_geom1, model.pair_geom2, strict=True)
     }
     assert {"left/mallet", "right/mallet"} <= partners
-    assert all(
-        n in {"left/mallet", "right/mallet"} or n.startswith("rim_") for n in partners
-    )
+    assert all(n in {"left/mallet", "right/mallet"} or n.startswith("rim_") for n in partners)
     assert all(puck in (a, b) for a, b in zip(model.pair_geom1, model.pair_geom2, strict=True))
 
 

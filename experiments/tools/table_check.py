@@ -66,7 +66,7 @@ def main() -> None:
     ids = [theirs.joint(n).id for n in ("puck_x", "puck_y", "puck_yaw")]
     their_q = [int(theirs.jnt_qposadr[i]) for i in ids]
     their_v = [int(theirs.jnt_dofadr[i]) for i in ids]
-    steps = int(round(args.seconds / ours.opt.timestep))
+    steps = round(args.seconds / ours.opt.timestep)
     rng = np.random.default_rng(args.seed)
     errors = []
     for _ in range(args.shots):
