@@ -106,6 +106,8 @@ def play_match(kinds: dict[Side, str], steps: int, seed: int) -> dict:
     policy_compute = {side: [] for side in Side}
     policy_cpu = {side: [] for side in Side}
     latched = {side: 0 for side in Side}
+    crossings: list[float] = []  # puck speed (m/s) at each crossing of the centre line
+    last_x = None
     while True:
         commands, times = {}, {}
         for side, p in players.items():
@@ -121,12 +123,18 @@ def play_match(kinds: dict[Side, str], steps: int, seed: int) -> dict:
             commands[side] = result.command
         res = env.step(commands, compute_time=times)
         obs = res.observations
+        x = float(res.puck_world.position[0])
+        if last_x is not None and (last_x < 0.0) != (x < 0.0):
+            crossings.append(float(np.hypot(*res.puck_world.velocity[:2])))
+        last_x = x
         if res.events.reset_reason is not None and int(res.events.reset_reason) != 0:
+            last_x = None  # the new puck's placement is no crossing
             for side, p in players.items():
                 p.policy.reset(obs[side])
         if res.events.match_over:
             break
     report = env.report()
+    report["crossing_speeds"] = crossings
     for side in Side:
         t = np.array(compute[side]) * 1e3
         arm = report["arms"][side.value]
@@ -190,9 +198,13 @@ def summarise_self(reports: list[dict]) -> dict:
     for r in reports:
         wins[r["winner"]] += 1
     decided = wins["left"] + wins["right"]
+    speeds = np.array([v for r in reports for v in r["crossing_speeds"]])
     return {
         "matches": len(reports),
         "wins": wins,
+        "crossings_per_match": len(speeds) / len(reports),
+        "crossing_speed_mean": float(speeds.mean()) if len(speeds) else 0.0,
+        "crossing_speed_max": float(speeds.max()) if len(speeds) else 0.0,
         "max_win_share_of_decided": max(wins["left"], wins["right"]) / decided if decided else 0.0,
         "goals_per_match": float(
             np.mean([r["arms"][s]["goals"] for r in reports for s in ("left", "right")])
@@ -648,7 +660,7 @@ def measure_predictor(n: int, seed: int, noise: float = 0.0) -> dict:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
     ap.add_argument("--hold", type=int, default=0, help="matches baseline (left) vs hold (right)")
-    ap.add_argument("--self", dest="self_play", type=int, default=0, help="baseline vs baseline")
+    ap.add_argument("--self", dest="self_play", type=int, default=0, help="--agent vs itself")
     ap.add_argument("--steps", type=int, default=3000)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--rim", type=int, default=0, help="rim bounces to measure")
@@ -662,7 +674,7 @@ def main() -> None:
     ap.add_argument("--noise", type=float, default=0.0, help="puck reading noise for --predictor")
     ap.add_argument("--goalkeeping", type=int, default=0, help="shots per band at --agent's goal")
     ap.add_argument("--strikes", action="store_true", help="--agent's strikes from rest")
-    ap.add_argument("--agent", default="baseline", help="registry policy of the two above")
+    ap.add_argument("--agent", default="baseline", help="registry policy of the three above")
     ap.add_argument("--ik-mode", choices=IK_MODES, default="paper", help="every player's IK step")
     args = ap.parse_args()
     IK_MODE["mode"] = args.ik_mode
@@ -693,7 +705,7 @@ def main() -> None:
         out["vs_hold"] = summarise_vs_hold(reps)
     if args.self_play:
         reps = run_series(
-            {Side.LEFT: "baseline", Side.RIGHT: "baseline"},
+            {Side.LEFT: args.agent, Side.RIGHT: args.agent},
             args.self_play,
             args.steps,
             args.seed + 1000,
