@@ -15,7 +15,7 @@ from airhockey_training.aim import MISS, shot_margin
 from airhockey_training.config import apply_overrides
 from airhockey_training.env import EnvConfig, TrainingEnv
 from airhockey_training.presets import make_preset
-from airhockey_training.task_trials import ScriptedLearner, TrialSpec, run_trial
+from airhockey_training.task_trials import ScriptedLearner, TrialSpec, run_trial, summarise
 from airhockey_training.tasks import (
     GOAL_LINE_X,
     Defend,
@@ -326,3 +326,16 @@ def test_when_the_baseline_plays_hit_serves_expect_goals():
     trials = [run_trial(TrialSpec("hit", "baseline", seed)) for seed in range(5000, 5006)]
     assert any(t.success and t.goals == 1 for t in trials)
     assert all(t.success == (t.outcome == "success") for t in trials)
+
+
+def test_when_hit_trials_are_played_expect_touches_and_strike_speeds_counted():
+    # hold's mallet stays at home, short of every serve; the demonstrator strikes each puck.
+    held = run_trial(TrialSpec("hit", "hold", 5000, rules=(("max_steps", 60),)))
+    assert not held.touched and held.puck_peak == 0.0
+    struck = [run_trial(TrialSpec("hit", "demonstrator", seed)) for seed in (5000, 5001)]
+    assert all(t.touched and t.puck_peak > 0.5 for t in struck)
+    summary = summarise([held, *struck])
+    assert summary["touched"] == 2
+    assert summary["touched_puck_peak_median"] == pytest.approx(
+        float(np.median([t.puck_peak for t in struck])), abs=1e-3
+    )

@@ -10,8 +10,9 @@ arm through its strategy's pipeline with the learner's noise. AGENT: a policy di
 (agent.json + agent.pt; its mode action unless --sample), or a scripted reference through the
 same pipeline: hold, baseline (the scripted baseline's own play) or demonstrator (the cloning
 teacher: the baseline's target as the action). Prints the success rate, the outcomes, the
-learner's goals and own fouls and the mean episode length; the last stdout line is one JSON
-object (with every episode).
+learner's goals and own fouls, the mean episode length, and in how many episodes the learner's
+mallet touched the puck (true positions) with the puck's median top speed after the touch;
+the last stdout line is one JSON object (with every episode).
 """
 
 from __future__ import annotations
@@ -103,7 +104,9 @@ def main(argv: list[str] | None = None) -> int:
         f"{args.seed}..{args.seed + args.episodes - 1}: success {summary['success_rate']:.0%} "
         f"(success {o['success']}, conceded {o['conceded']}, own foul {o['own_foul']}, other "
         f"reset {o['reset']}, timeout {o['timeout']}); goals {summary['goals']}, own fouls "
-        f"{summary['own_fouls']}, mean steps {summary['mean_steps']}"
+        f"{summary['own_fouls']}, mean steps {summary['mean_steps']}; touched the puck in "
+        f"{summary['touched']}, its median top speed after the touch "
+        f"{summary['touched_puck_peak_median']:.2f} m/s"
     )
     result = {"task": args.task, "agent": args.agent, "strategy": strategy.name.lower()}
     result |= {"seed": args.seed, "rules": rules, "sampled": args.sample}

@@ -275,3 +275,10 @@ class TrainingEnv:
         """The learner's true (noise-free) mallet xy, robot frame: for measurements, not for
         the agent, which sees only its noisy observation."""
         return self._match.ee_position(self.side)[:2].copy()
+
+    def puck_position_and_speed(self) -> tuple[np.ndarray, float]:
+        """The puck's true xy in the learner's robot frame and its speed (m/s): for
+        measurements, like `mallet_position`."""
+        puck = self._match.puck_state()
+        xy = BASE_FRAMES[self.side].to_robot(puck.position)[:2]
+        return xy, float(np.hypot(*puck.velocity[:2]))

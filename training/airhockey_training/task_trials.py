@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from airhockey_description.geometry import TABLE
 from airhockey_description.types import Strategy
 
 from airhockey_training.config import NoiseConfig
@@ -25,6 +26,8 @@ from airhockey_training.evaluation import map_in_processes
 
 SCRIPTED = ("hold", "baseline", "demonstrator")
 OUTCOMES = ("success", "conceded", "own_foul", "reset", "timeout")
+# Mallet-puck centre distance (m) that counts as a touch: the two radii and 5 mm of slack.
+CONTACT = TABLE.mallet_radius + TABLE.puck_radius + 0.005
 
 
 @dataclass(frozen=True)
@@ -48,6 +51,8 @@ class Trial:
     own_fouls: int
     steps: int
     start: list[float] = field(default_factory=list)  # the puck's start, robot frame (x, y)
+    touched: bool = False  # the learner's mallet met the puck (true positions)
+    puck_peak: float = 0.0  # m/s, the puck's top speed from the first touch on
 
 
 class ScriptedLearner:
@@ -119,12 +124,17 @@ def run_trial(spec: TrialSpec) -> Trial:
         actor = _policy(spec.agent, spec.sample)[0]
     obs, first = env.reset(), True
     start = env.learner_view.puck_position[:2].round(4).tolist()
+    touched, peak = False, 0.0
     while True:
         action = np.asarray(actor.act(obs[None], np.array([first])), np.float32).reshape(-1)
         out = env.step(action[:2])
         obs, first = out.obs, False
         if out.is_last:
             break
+        puck, speed = env.puck_position_and_speed()
+        touched |= bool(np.hypot(*(env.mallet_position() - puck)) <= CONTACT)
+        if touched:
+            peak = max(peak, speed)
     arms = env.report()["arms"]
     me, them = arms[env.side.value], arms[env.side.other.value]
     if out.success:
@@ -136,7 +146,15 @@ def run_trial(spec: TrialSpec) -> Trial:
     else:
         outcome = "reset" if out.is_terminal else "timeout"
     return Trial(
-        spec.seed, outcome, out.success, me["goals"], me["faults"], out.episode_length, start
+        spec.seed,
+        outcome,
+        out.success,
+        me["goals"],
+        me["faults"],
+        out.episode_length,
+        start,
+        touched,
+        round(peak, 3),
     )
 
 
@@ -162,8 +180,10 @@ def task_trials(
 
 
 def summarise(trials: list[Trial]) -> dict[str, Any]:
-    """Success rate, outcome counts, the learner's goals and own fouls, mean episode length."""
+    """Success rate, outcome counts, the learner's goals and own fouls, mean episode length,
+    how many pucks the learner touched and their median top speed after the touch."""
     n = len(trials)
+    peaks = [t.puck_peak for t in trials if t.touched]
     return {
         "episodes": n,
         "success_rate": round(sum(t.success for t in trials) / max(n, 1), 4),
@@ -171,4 +191,6 @@ def summarise(trials: list[Trial]) -> dict[str, Any]:
         "goals": sum(t.goals for t in trials),
         "own_fouls": sum(t.own_fouls for t in trials),
         "mean_steps": round(float(np.mean([t.steps for t in trials])) if n else 0.0, 1),
+        "touched": len(peaks),
+        "touched_puck_peak_median": round(float(np.median(peaks)), 3) if peaks else 0.0,
     }
