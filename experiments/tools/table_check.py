@@ -38,7 +38,6 @@ def challenge_model(repo: Path) -> mujoco.MjModel:
 
 def puck_path(model: mujoco.MjModel, qpos: list[int], dof: list[int], shot, steps: int):
     """Puck (x, y) every control step from `shot` = (x, y, vx, vy, yaw rate)."""
-    model.opt.gravity[:] = 0.0
     data = mujoco.MjData(model)
     data.qpos[qpos] = (shot[0], shot[1], 0.0)
     data.qvel[dof] = shot[2:]
@@ -63,6 +62,8 @@ def main() -> None:
     ours = build_model()
     p = puck_indices(ours)
     theirs = challenge_model(repo)
+    for model in (ours, theirs):
+        model.opt.gravity[:] = 0.0
     ids = [theirs.joint(n).id for n in ("puck_x", "puck_y", "puck_yaw")]
     their_q = [int(theirs.jnt_qposadr[i]) for i in ids]
     their_v = [int(theirs.jnt_dofadr[i]) for i in ids]

@@ -18,16 +18,16 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from airhockey_description.geometry import TABLE
 from airhockey_description.types import Strategy
 
+from airhockey_training.aim import CLEARANCE
 from airhockey_training.config import NoiseConfig
 from airhockey_training.evaluation import map_in_processes
 
 SCRIPTED = ("hold", "baseline", "demonstrator")
 OUTCOMES = ("success", "conceded", "own_foul", "reset", "timeout")
-# Mallet-puck centre distance (m) that counts as a touch: the two radii and 5 mm of slack.
-CONTACT = TABLE.mallet_radius + TABLE.puck_radius + 0.005
+# Mallet-puck centre distance (m) that counts as a touch: contact and 5 mm of slack.
+CONTACT = CLEARANCE + 0.005
 
 
 @dataclass(frozen=True)

@@ -21,7 +21,9 @@ from .predictor import PuckModel, PuckPredictor, PuckState
 
 CONTACT_DISTANCE = TABLE.mallet_radius + TABLE.puck_radius
 GOAL_X = BASE_OFFSET_X + TABLE.half_length  # opponent goal line, robot frame
-POST_RADIUS = 0.005  # goal posts at x = +-0.979, y = +-0.13 (docs/table_and_robot.md#table)
+# The end rims' rounded goal-mouth corners, radius 0.005, centred at x = +-0.979, y = +-0.13
+# (docs/table_and_robot.md#table): a shot past them must clear them like posts.
+POST_RADIUS = 0.005
 POSTS = tuple(
     np.array([GOAL_X + POST_RADIUS, side * (TABLE.goal_half_width + POST_RADIUS)])
     for side in (1.0, -1.0)

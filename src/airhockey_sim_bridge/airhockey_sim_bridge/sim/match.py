@@ -193,15 +193,16 @@ class MatchEnv:
         m = self.model
         self._nominal_puck_damping = self.model.dof_damping[self.puck.dof].copy()
         # Rim contact parameters (perturbed by the bounce disturbance): on the puck-rim pairs
-        # when the scene lists pairs, else on the rim geoms themselves.
+        # when the scene lists pairs, else on the rim geoms themselves; kept in direct form,
+        # whose second entry is the damping the disturbance scales.
         rims = {g for g in range(m.ngeom) if m.geom_priority[g] == 1}
         if m.npair:
             pairs = [i for i in range(m.npair) if {m.pair_geom1[i], m.pair_geom2[i]} & rims]
-            self._rim_solref = m.pair_solref[pairs]
+            self._rim_solref = direct_solref(m.pair_solref[pairs], m.opt.timestep)
             self._rim_rows = (m.pair_solref, np.array(pairs))
         else:
             rows = np.array(sorted(rims))
-            self._rim_solref = m.geom_solref[rows]
+            self._rim_solref = direct_solref(m.geom_solref[rows], m.opt.timestep)
             self._rim_rows = (m.geom_solref, rows)
         self._mass = np.zeros((m.nv, m.nv))
         order = [self.arm[s] for s in SIDES]
@@ -391,7 +392,7 @@ class MatchEnv:
             )
         if dist.rim_damping_scale != (1.0, 1.0):
             table, rows = self._rim_rows
-            solref = direct_solref(self._rim_solref, m.opt.timestep)
+            solref = self._rim_solref.copy()
             solref[:, 1] *= self._disturb_rng.uniform(*dist.rim_damping_scale)
             table[rows] = solref
         for arm in self._arms.values():

@@ -21,7 +21,7 @@ here on a copy of its spec, so the shared file stays a plain kinematic/dynamic d
 - Only the mallet collides, and only with the puck. Not with the rims: the constraint monitor's
   end-effector box is exactly the region where the mallet clears the rims (|y| < 0.519 - r and
   x > 1.51 - 0.974 + r in the robot frame), so rim contact could only happen to an arm already
-  out of bounds (and penalised); leaving it out saves 20 mallet-rim tests per substep. The
+  out of bounds (and penalised); leaving it out saves 12 mallet-rim tests per substep. The
   mallet-puck contact has friction, as in the challenge's model: its mallet geom is frictionless
   but of the puck's priority (0), and MuJoCo mixes equal priorities by the larger friction, the
   puck's 1 (condim 4, torsional 0.005). A glancing hit drags the puck along and spins it.
@@ -196,7 +196,7 @@ def _use_explicit_pairs(spec: mujoco.MjSpec) -> None:
     """Replace bit-mask collision filtering by the only pairs that can touch.
 
     With contype/conaffinity MuJoCo runs a broadphase over all colliding geoms at every
-    substep; the table has exactly 12 possible pairs (puck with each rim/post and each
+    substep; the table has exactly 8 possible pairs (puck with each of the six rims and each
     mallet), so listing them skips the broadphase. Each pair carries the parameters MuJoCo's
     mixing would give the contact (`_mixed_contact`), so the contacts match.
     """
