@@ -83,3 +83,35 @@ def test_when_a_slow_shot_comes_at_its_goal_expect_defend_to_turn_it_away_from_t
         turned |= bool(result.puck_world.velocity[0] > 0.05)  # away from the left goal
         assert result.events.goal_by is not Side.RIGHT
     assert defended and turned
+
+
+# The challenge's agent on one shot in its own env (tournament table, shot from the world
+# point (0.05, -0.023) at (-1.407, -0.792) m/s towards the left goal, its agent on both arms):
+# the mallet point of its commanded joints at these steps, world frame, recorded once with
+# the challenge's code. Its joint-space step runs the fast sideways DEFEND plan slower than
+# the Cartesian plan (which is at y = -0.221 at step 24).
+CHALLENGE_DEFEND_PATH = {
+    16: (-0.824, -0.008),
+    20: (-0.763, -0.047),
+    24: (-0.720, -0.117),
+    28: (-0.708, -0.193),
+    32: (-0.705, -0.367),
+}
+
+
+def test_when_a_shot_comes_in_expect_the_mallet_commanded_on_the_challenge_agents_path():
+    env = MatchEnv(MatchConfig(steps=100), seed=107)
+    obs = env.reset(
+        puck_position=np.array([0.05, -0.02304876]),
+        puck_velocity=np.array([-1.40734795, -0.79215774]),
+    )
+    arms = _arms(obs, "challenge_baseline", "challenge_baseline")
+    left = arms[Side.LEFT].policy
+    frame = BASE_FRAMES[Side.LEFT]
+    for step in range(max(CHALLENGE_DEFEND_PATH) + 1):
+        commands = {side: p.command(obs[side])[0] for side, p in arms.items()}
+        if step in CHALLENGE_DEFEND_PATH:
+            assert left.tactic is Tactic.DEFEND
+            point = frame.to_world(np.array([*left.commanded_mallet, 0.0]))[:2]
+            assert np.abs(point - CHALLENGE_DEFEND_PATH[step]).max() < 0.004, step
+        obs = env.step(commands).observations

@@ -79,7 +79,7 @@ def test_when_a_slow_puck_lies_short_of_the_hitting_area_expect_prepare_to_push_
     home = np.array(PlannerConfig().home)
     assert planner.wants_plan(machine.state, home, True, machine.can_smash)
     joints = np.array([0.0, -0.1961, 0.0, -1.8436, 0.0, 0.9704, 0.0])  # mallet at home
-    assert planner.plan(machine.state, home, np.zeros(2), joints) is not None
+    assert planner.plan(machine.state, home, np.zeros(2), (joints, np.zeros(7))) is not None
     goal, velocity = planner.path.sample(np.array([planner.path.duration]))
     assert goal[0][0] > puck[0]  # behind the puck as seen from the own goal
     assert velocity[0][0] < 0.0 < velocity[0][1]  # towards the own end, outwards

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from airhockey_description.frames import Side
+from airhockey_description.frames import BASE_FRAMES, Side
 from airhockey_description.types import ArmCommand
 from airhockey_sim_bridge.sim.match import MatchConfig, MatchEnv, direct_solref
 from airhockey_sim_bridge.sim.noise import DisturbanceConfig, NoiseConfig
@@ -91,6 +91,18 @@ def test_when_reset_with_a_start_side_expect_the_puck_on_that_half(side):
     for seed in range(10):
         env.reset(seed=seed, start_side=side)
         assert np.sign(env.puck_state().position[0]) == side.sign
+
+
+def test_when_a_start_is_drawn_onto_a_mallet_expect_it_drawn_again():
+    """The arms keep their place across pucks: a serve drawn onto a mallet (which would shoot
+    the puck off) is drawn again."""
+    env = MatchEnv(MatchConfig(steps=10), seed=0)
+    env.reset(seed=0)
+    mallet = BASE_FRAMES[Side.LEFT].to_world(env.ee_position(Side.LEFT))[:2]
+    draws = iter([mallet + np.array([0.03, 0.0]), np.array([-0.4, 0.1])])
+    env.rules.start_position = lambda side, rng: next(draws)
+    env.reset(start_side=Side.LEFT)
+    assert env.puck_state().position[:2] == pytest.approx([-0.4, 0.1])
 
 
 def test_when_reset_with_arm_configurations_expect_them_used():

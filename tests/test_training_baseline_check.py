@@ -28,3 +28,5 @@ def test_when_a_short_self_play_match_is_played_expect_its_crossings_counted():
     summary = summarise_self([report, report])
     assert summary["crossings_per_match"] == len(speeds)
     assert summary["crossing_speed_max"] == pytest.approx(max(speeds))
+    goals = sum(report["arms"][s]["goals"] for s in ("left", "right"))
+    assert summary["goals_per_match"] == goals

@@ -206,8 +206,9 @@ def summarise_self(reports: list[dict]) -> dict:
         "crossing_speed_mean": float(speeds.mean()) if len(speeds) else 0.0,
         "crossing_speed_max": float(speeds.max()) if len(speeds) else 0.0,
         "max_win_share_of_decided": max(wins["left"], wins["right"]) / decided if decided else 0.0,
+        # both arms' goals: a match of two equal agents scores this many in all
         "goals_per_match": float(
-            np.mean([r["arms"][s]["goals"] for r in reports for s in ("left", "right")])
+            np.mean([sum(r["arms"][s]["goals"] for s in ("left", "right")) for r in reports])
         ),
         "penalty_max": max(
             r["arms"][s]["penalty_points"] for r in reports for s in ("left", "right")

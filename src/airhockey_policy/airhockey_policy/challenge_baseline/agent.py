@@ -4,9 +4,11 @@ The paper's agents were measured against this agent (6.1 : 0.2 goals per 15-min 
 much weaker goalkeeper than our scripted `baseline`. Per control step, as the challenge's agent
 does: update the puck filter and its counters, then run the switching rule and the active
 tactic's planning until a planned piece is at hand (a step may pass through several tactics),
-and take the piece's next point. The challenge sends that point's joint state; here it is a
-Cartesian mallet target for our IK and guard, led ahead of the plan by the lag our IK step
-adds (it closes `ik_gain` of the gap per cycle), so the mallet runs on the planned path.
+and take the piece's next point. The challenge sends that point's joint state (its agent's
+own joint-space execution of the plan, `joint_path.py`); here the mallet point of that joint
+state is a Cartesian target for our IK and guard, set so that our IK step (it closes
+`ik_gain` of the gap from the measured mallet per cycle) commands exactly that point, and the
+mallet runs where the challenge's arm would.
 Everything is restarted at each new puck, as the challenge restarts its agent every episode.
 """
 
@@ -21,7 +23,8 @@ from airhockey_description.workspaces import PAPER_WEIGHTS
 
 from airhockey_policy.agent.observation import detect_puck_reset
 
-from .planner import Piece, PlannerConfig, TacticPlanner
+from .joint_path import JointPiece
+from .planner import PlannerConfig, TacticPlanner
 from .tactics import Tactic, TacticConfig, TacticMachine
 from .tracker import PuckTracker, TrackerConfig
 
@@ -32,6 +35,7 @@ class ChallengeBaselineConfig:
     tactics: TacticConfig = field(default_factory=TacticConfig)
     planner: PlannerConfig = field(default_factory=PlannerConfig)
     ik_gain: float = PAPER_WEIGHTS[0]
+    catch_up: float = 0.01  # m, the most of the mallet's lag a target makes up
     # The challenge loops until it has a piece: every pass of the rule advances a counter, so
     # a few dozen passes always suffice, but a tactic whose every attempt is refused would
     # loop for ever. A step makes at most `max_plans` plans; then the arm holds for a step.
@@ -54,18 +58,24 @@ class ChallengeBaselinePolicy:
         self.tracker = PuckTracker(c.tracker)
         self.machine = TacticMachine(self.tracker, c.tactics)
         self.planner = TacticPlanner(self.kinematics, c.tactics, c.planner)
-        self._lead = (1.0 - c.ik_gain) / c.ik_gain
         self._restart_due = True
         self._prev_obs: ArmObservation | None = None
-        self._piece: Piece | None = None
+        self._piece: JointPiece | None = None
         self._next = 0  # index of the piece's next point
-        self._mallet = np.zeros(2)  # last planned mallet xy and velocity
+        self._mallet = np.zeros(2)  # last commanded mallet xy and velocity
         self._velocity = np.zeros(2)
+        self._q = np.zeros(7)  # last commanded joints and joint velocities
+        self._dq = np.zeros(7)
         self._target = np.zeros(2)
 
     @property
     def tactic(self) -> Tactic:
         return self.machine.state.tactic
+
+    @property
+    def commanded_mallet(self) -> np.ndarray:
+        """(2,) the mallet point of this step's commanded joints, robot frame."""
+        return self._mallet.copy()
 
     def reset(self, obs: ArmObservation) -> None:
         self._restart_due = True
@@ -86,33 +96,41 @@ class ChallengeBaselinePolicy:
         self.tracker.step(puck, float(obs.puck_yaw), usable)
         self.machine.observe()
         previous = self._mallet
-        if self._plan_until_piece(q):
+        if self._plan_until_piece():
             assert self._piece is not None
-            self._mallet = self._piece.positions[self._next]
-            self._velocity = self._piece.velocities[self._next]
+            piece, i = self._piece, self._next
+            self._mallet, self._velocity = piece.positions[i], piece.velocities[i]
+            self._q, self._dq = piece.joints[i], piece.joint_velocities[i]
             self._next += 1
         else:
-            self._velocity = np.zeros(2)
-        # Our IK closes a fraction g of the gap per cycle: a target (1 - g) / g steps of the
-        # plan's motion ahead of its point makes the mallet arrive there.
-        return self._command(self._mallet + self._lead * (self._mallet - previous))
+            self._velocity, self._dq = np.zeros(2), np.zeros(7)
+        # Our IK closes a fraction g of the gap from the measured mallet per cycle: a target
+        # (1 - g) / g times the commanded step ahead of the commanded point lands the arm's
+        # command on it, plus as much again of the mallet's lag behind the last point (up to
+        # `catch_up`: a larger lag, after a fast strike, would saturate the IK and let the
+        # mallet sag).
+        lag = previous - self.kinematics.fk(q)[:2]
+        lag *= min(1.0, self.config.catch_up / max(float(np.hypot(*lag)), 1e-9))
+        lead = (1.0 - self.config.ik_gain) / self.config.ik_gain
+        return self._command(self._mallet + lead * (self._mallet - previous + lag))
 
     def _restart(self, obs: ArmObservation, q: np.ndarray, puck: np.ndarray) -> None:
-        """New match or puck: the filter, the tactics and the plan start again from the
-        measured arm state."""
+        """New match or puck: the filter, the tactics and the plan start again, the commanded
+        arm state from the measured one."""
         self._restart_due = False
         self.tracker.reset(puck, float(obs.puck_yaw))
         self.machine.reset()
         ee, jac = self.kinematics.ee_jacobian(q)
-        self._mallet = ee[:2]
         qd = np.asarray(obs.joint_velocities, dtype=float)
-        self._velocity = (jac @ qd)[:2] if np.all(np.isfinite(qd)) else np.zeros(2)
+        usable = qd.shape == (7,) and bool(np.all(np.isfinite(qd)))
+        self._q, self._dq = q.copy(), qd.copy() if usable else np.zeros(7)
+        self._mallet, self._velocity = ee[:2], (jac @ self._dq)[:2]
         self._piece = None
 
     def _has_piece(self) -> bool:
         return self._piece is not None and self._next < len(self._piece.positions)
 
-    def _plan_until_piece(self, q: np.ndarray) -> bool:
+    def _plan_until_piece(self) -> bool:
         """The challenge's per-step loop: switching rule, then (if the tactic wants one) a
         plan, until there is a piece to run (at least one pass every step)."""
         machine, planner = self.machine, self.planner
@@ -121,7 +139,7 @@ class ChallengeBaselinePolicy:
             machine.update(piece_done=not self._has_piece())
             state = machine.state
             if planner.wants_plan(state, self._mallet, not self._has_piece(), machine.can_smash):
-                self._piece = planner.plan(state, self._mallet, self._velocity, q)
+                self._piece = planner.plan(state, self._mallet, self._velocity, (self._q, self._dq))
                 self._next = 0
                 plans += 1
             if self._has_piece():

@@ -5,13 +5,11 @@ SMASH through the puck at the hit speed towards the goal centre, DEFEND beside t
 puck at the defend line moving slowly outwards, PREPARE against the puck at push speed. Only
 the next `plan_steps` steps of it are handed out; once they have run, the path is re-targeted
 at the newest prediction, and its last short stretch goes out whole (the tactic is then
-finished). A piece must be feasible for the arm: the challenge solves each step in joint
-space within 90 % of the velocity limits, using the arm's redundancy; here the piece's motion
-is replayed from the measured arm, each step the joint step of least speed relative to the
-limits (sum of (qdot_i / limit_i)^2, the closed form nearest that problem), and a refused piece
-is re-planned slower (longer, or at a lower hit speed), up to `attempts` times. Joint position
-limits are left to our guard (its soft limits near the bounds), as the challenge's null-space
-pull to a home posture, which kept its arm off them, has no counterpart in a Cartesian target.
+finished). The arm runs a piece as the challenge's agent does, through its joint-space step
+(`joint_path.py`: least-norm joint velocity pulled towards an anchor posture within 90 % of
+the velocity and 92 % of the position limits, trapezoidal integration), from the commanded
+joint state the last piece left; a piece that step refuses is re-planned slower (longer, or
+at a lower hit speed), up to `attempts` times.
 """
 
 from __future__ import annotations
@@ -22,13 +20,14 @@ from dataclasses import dataclass
 import numpy as np
 from airhockey_description.frames import BASE_OFFSET_X
 from airhockey_description.geometry import TABLE
-from airhockey_description.kinematics import ArmKinematics, pinv_apply
-from airhockey_description.limits import IIWA14
+from airhockey_description.kinematics import ArmKinematics
 
 from .bezier import BezierPath, Boundary
+from .joint_path import JointPath, JointPiece
 from .tactics import Tactic, TacticConfig, TacticState
 
 GOAL_X = BASE_OFFSET_X + TABLE.half_length  # the opponent's goal line, robot frame
+Commanded = tuple[np.ndarray, np.ndarray]  # the commanded joints and joint velocities
 
 
 @dataclass(frozen=True)
@@ -45,15 +44,6 @@ class PlannerConfig:
     prepare_range: tuple[float, float] = (0.8, 1.3)  # m, x: how PREPARE pushes
     ready_stretch: float = 1.5  # READY's duration factor per refused piece
     attempts: int = 10
-    velocity_fraction: float = 0.9
-
-
-@dataclass(frozen=True)
-class Piece:
-    """Planned steps: mallet xy and velocity at the end of each control cycle."""
-
-    positions: np.ndarray  # (n, 2)
-    velocities: np.ndarray  # (n, 2)
 
 
 class TacticPlanner:
@@ -69,6 +59,7 @@ class TacticPlanner:
         self.tactics = tactics or TacticConfig()
         self.config = config or PlannerConfig()
         self.path = BezierPath(Boundary(), self.tactics.dt)
+        self.joint_path = JointPath(kinematics)
         self._new_path = True
         self._elapsed = 0.0  # s of the path run since it was last (re)planned
         self._ready_duration = self.config.min_duration
@@ -93,23 +84,23 @@ class TacticPlanner:
         return True
 
     def plan(
-        self, s: TacticState, mallet: np.ndarray, velocity: np.ndarray, joints: np.ndarray
-    ) -> Piece | None:
-        """The tactic's next piece from the last planned mallet state (`joints`: the measured
-        arm, for the feasibility check), or None (no piece left, or none feasible)."""
+        self, s: TacticState, mallet: np.ndarray, velocity: np.ndarray, commanded: Commanded
+    ) -> JointPiece | None:
+        """The tactic's next piece from the last commanded mallet state and the commanded
+        joints and joint velocities behind it, or None (no piece left, or none feasible)."""
         s.fresh = False
         if s.tactic is Tactic.READY:
-            return self._ready(s, mallet, velocity, joints)
+            return self._ready(s, mallet, velocity, commanded)
         if s.tactic is Tactic.SMASH:
-            return self._smash(s, mallet, velocity, joints)
+            return self._smash(s, mallet, velocity, commanded)
         if s.tactic is Tactic.DEFEND:
-            return self._defend(s, mallet, velocity, joints)
-        return self._prepare(s, mallet, velocity, joints)
+            return self._defend(s, mallet, velocity, commanded)
+        return self._prepare(s, mallet, velocity, commanded)
 
     # the tactics ------------------------------------------------------------------------------
     def _ready(
-        self, s: TacticState, mallet: np.ndarray, velocity: np.ndarray, joints: np.ndarray
-    ) -> Piece | None:
+        self, s: TacticState, mallet: np.ndarray, velocity: np.ndarray, commanded: Commanded
+    ) -> JointPiece | None:
         home = np.array(self.config.home)
 
         def refused() -> None:
@@ -117,15 +108,15 @@ class TacticPlanner:
 
         return self._attempts(
             s,
-            (mallet, velocity, joints),
+            (mallet, velocity, commanded),
             lambda: (home, np.zeros(2), self._ready_duration),
             None,
             refused,
         )
 
     def _smash(
-        self, s: TacticState, mallet: np.ndarray, velocity: np.ndarray, joints: np.ndarray
-    ) -> Piece | None:
+        self, s: TacticState, mallet: np.ndarray, velocity: np.ndarray, commanded: Commanded
+    ) -> JointPiece | None:
         puck = s.prediction.position
         direction = np.array([GOAL_X, 0.0]) - puck
         direction /= float(np.hypot(*direction))
@@ -137,7 +128,7 @@ class TacticPlanner:
 
         piece = self._attempts(
             s,
-            (mallet, velocity, joints),
+            (mallet, velocity, commanded),
             lambda: (contact, direction * self._hit_speed, s.horizon),
             None,
             refused,
@@ -147,14 +138,14 @@ class TacticPlanner:
         return piece
 
     def _defend(
-        self, s: TacticState, mallet: np.ndarray, velocity: np.ndarray, joints: np.ndarray
-    ) -> Piece | None:
+        self, s: TacticState, mallet: np.ndarray, velocity: np.ndarray, commanded: Commanded
+    ) -> JointPiece | None:
         puck = s.prediction.position
         outwards = np.array([0.0, np.sign(puck[1] + 1e-6)])
         block = puck - outwards * TABLE.mallet_radius
         piece = self._attempts(
             s,
-            (mallet, velocity, joints),
+            (mallet, velocity, commanded),
             lambda: (block, outwards * self.config.defend_speed, s.horizon),
             2 * self.tactics.dt,
             self._later(s),
@@ -166,8 +157,8 @@ class TacticPlanner:
         return piece
 
     def _prepare(
-        self, s: TacticState, mallet: np.ndarray, velocity: np.ndarray, joints: np.ndarray
-    ) -> Piece | None:
+        self, s: TacticState, mallet: np.ndarray, velocity: np.ndarray, commanded: Commanded
+    ) -> JointPiece | None:
         c = self.config
         puck = s.prediction.position
         side = np.sign(puck[1] + 1e-6)
@@ -187,7 +178,7 @@ class TacticPlanner:
             return contact, direction * c.push_speed, s.horizon
 
         piece = self._attempts(
-            s, (mallet, velocity, joints), goal, 2 * self.tactics.dt, self._later(s)
+            s, (mallet, velocity, commanded), goal, 2 * self.tactics.dt, self._later(s)
         )
         if piece is not None:
             s.horizon = self._remaining(piece)
@@ -202,24 +193,24 @@ class TacticPlanner:
 
         return refused
 
-    def _remaining(self, piece: Piece) -> float:
+    def _remaining(self, piece: JointPiece) -> float:
         return self.path.duration - len(piece.positions) * self.tactics.dt
 
     def _attempts(
         self,
         s: TacticState,
-        start: tuple[np.ndarray, np.ndarray, np.ndarray],
+        start: tuple[np.ndarray, np.ndarray, Commanded],
         goal: Callable[[], tuple[np.ndarray, np.ndarray, float]],
         shortest_tail: float | None,
         refused: Callable[[], None],
-    ) -> Piece | None:
+    ) -> JointPiece | None:
         """Plan (or re-target) the path and cut the next piece, until one is feasible.
 
         A path with less than two pieces left goes out whole and finishes the tactic; one
         shorter than `shortest_tail` (None: than the part already run) gives no piece at all.
         """
         dt, steps = self.tactics.dt, self.tactics.plan_steps
-        mallet, velocity, joints = start
+        mallet, velocity, (q, dq) = start
         for _ in range(self.config.attempts):
             position, goal_velocity, duration = goal()
             if self._new_path:
@@ -236,29 +227,12 @@ class TacticPlanner:
                 s.finished = True
                 return None
             times = np.arange(dt, horizon + 1e-6, dt)
-            positions, velocities = self.path.sample(times)
-            if self._feasible(positions - mallet, joints):
+            positions, _ = self.path.sample(times)
+            piece = self.joint_path.run(positions, q, dq)
+            if piece is not None:
                 self._elapsed, self._new_path = steps * dt, False
-                return Piece(positions, velocities)
+                return piece
             refused()
             self._elapsed, s.finished = 0.0, False
         s.finished = True
         return None
-
-    def _feasible(self, offsets: np.ndarray, joints: np.ndarray) -> bool:
-        """Whether the arm, from `joints`, can move its mallet by each offset in turn (from
-        where it is now, at its height now), one control step each, within the velocity
-        fraction of its limits."""
-        if len(offsets) == 0:
-            return False
-        dt, limit = self.tactics.dt, IIWA14.velocity
-        q = np.asarray(joints, dtype=float).copy()
-        start = self.kinematics.fk(q)
-        for dx, dy in offsets:
-            ee, jac = self.kinematics.ee_jacobian(q)
-            goal = start + np.array([dx, dy, 0.0])
-            relative = pinv_apply(jac * limit, (goal - ee) / dt)
-            if np.abs(relative).max() > self.config.velocity_fraction:
-                return False
-            q = q + relative * limit * dt
-        return True

@@ -71,6 +71,10 @@ from .scene import (
 
 EE_HOME = np.array([0.65, 0.0, 0.1645])  # robot frame
 PUCK_HEIGHT = TABLE.puck_half_height  # world z of the puck centre
+# A drawn start placement closer than this to a mallet centre is drawn again (the two radii
+# and 1 cm), at most START_DRAWS times.
+START_CLEARANCE = TABLE.mallet_radius + TABLE.puck_radius + 0.01
+START_DRAWS = 20
 
 SIDES = (Side.LEFT, Side.RIGHT)  # order of the stacked 14-joint vectors
 _KP14 = np.tile(KP, 2)
@@ -379,7 +383,7 @@ class MatchEnv:
         m, d, p = self.model, self.data, self.puck
         if position is None:
             side = start_side if start_side is not None else self._random_side()
-            xy, vel = _valid_puck(self.rules.start_position(side, self.rng), velocity)
+            xy, vel = _valid_puck(self._clear_start(side), velocity)
         else:
             xy, vel = _valid_puck(position, velocity)
         d.qpos[p.qpos] = (xy[0], xy[1], 0.0)
@@ -397,6 +401,17 @@ class MatchEnv:
             table[rows] = solref
         for arm in self._arms.values():
             arm.noise.puck_placed()
+
+    def _clear_start(self, side: Side) -> np.ndarray:
+        """A start placement on `side`'s half away from both mallets: the arms keep their
+        place across pucks, and a puck drawn onto a mallet would be shot off by the overlap.
+        Draws again (up to `START_DRAWS` times) while a mallet is within reach."""
+        mallets = [row[:2] for row in self._ee_rows]
+        for _ in range(START_DRAWS):
+            xy = self.rules.start_position(side, self.rng)
+            if all(math.dist(xy, m) > START_CLEARANCE for m in mallets):
+                break
+        return xy
 
     def _random_side(self) -> Side:
         return Side.LEFT if self.rng.random() < 0.5 else Side.RIGHT
