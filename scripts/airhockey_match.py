@@ -40,6 +40,7 @@ from airhockey_bringup.profiles import Profile, ProfileError, default_config_dir
 from airhockey_bringup.resolve import ResolveError
 from airhockey_ik.ik import IK_MODES
 from airhockey_policy.agent.policy_files import recorded_ik_mode
+from airhockey_policy.agent.registry import preferred_ik_mode
 
 CONTROL_DT = 0.02  # s per control step (docs/control.md#timing)
 READY_TIMEOUT = 120.0  # s for all nodes to come up (a DreamerV3 policy loads torch first)
@@ -498,7 +499,8 @@ def main(argv: list[str] | None = None) -> int:
             print(f"airhockey_match: error: --{side} {spec}: {exc}", file=sys.stderr)
             return EXIT_BAD_INPUT
     try:
-        ik_mode = opts.ik_mode or recorded_ik_mode((opts.left, opts.opponent))
+        specs = (opts.left, opts.opponent)
+        ik_mode = opts.ik_mode or recorded_ik_mode(specs, preferred_ik_mode(specs))
     except ValueError as exc:
         print(f"airhockey_match: error: {exc} with --ik-mode", file=sys.stderr)
         return EXIT_BAD_INPUT

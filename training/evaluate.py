@@ -5,7 +5,8 @@ defensive | a policy directory (agent.json + agent.pt), e.g. <run>/policy. Write
 file (the per-match reports and the summary) and a PNG of the score per match; the last stdout
 line is the summary as one JSON object. `--ik-mode posture` puts both arms' guards on the posture
 IK step (height first, null-space posture control; default: the step the policy directories
-learned with, else the paper's).
+learned with, else posture where challenge_baseline plays only scripted players, else the
+paper's).
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ from pathlib import Path
 from airhockey_description.files import atomic_write_text
 from airhockey_ik.ik import IK_MODES
 from airhockey_policy.agent.policy_files import recorded_ik_mode
+from airhockey_policy.agent.registry import preferred_ik_mode
 from airhockey_training.evaluation import argument_error, evaluate, plot_scores
 from airhockey_training.worker_pools import default_workers
 
@@ -54,7 +56,8 @@ def main(argv: list[str] | None = None) -> int:
         choices=IK_MODES,
         help="both arms' IK step: paper (the paper's) or posture (height first, null-space "
         "posture control for a faster forward mallet); default: the one the policy "
-        "directories learned with (their agent.json), else paper",
+        "directories learned with (their agent.json), else posture for challenge_baseline "
+        "against a scripted player, else paper",
     )
     parser.add_argument(
         "--output", type=Path, help="results JSON (default runs/eval/<left>_vs_<right>.json)"
@@ -63,7 +66,8 @@ def main(argv: list[str] | None = None) -> int:
     counts = {"matches": args.matches, "steps": args.steps, "workers": args.workers}
     error = argument_error((args.left, args.right), **counts)
     try:
-        ik_mode = args.ik_mode or recorded_ik_mode((args.left, args.right))
+        specs = (args.left, args.right)
+        ik_mode = args.ik_mode or recorded_ik_mode(specs, preferred_ik_mode(specs))
     except ValueError as exc:
         error = error or f"{exc} with --ik-mode"
     if error is not None:

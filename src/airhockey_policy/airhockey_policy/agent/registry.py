@@ -21,6 +21,18 @@ from airhockey_policy.agent.policy_files import LEARNED, META_FILE, WEIGHTS_FILE
 
 CHECKPOINTS_DIR = Path(__file__).resolve().parent.parent / "checkpoints"
 NAMED = ("baseline", "challenge_baseline", "hold", "ensemble", *LEARNED)
+SCRIPTED = ("baseline", "challenge_baseline", "hold")
+# Scripted players that are faithful only behind one IK step: the challenge's agent strikes
+# forwards at up to 1.34 m/s, which the paper's step holds to about 1 m/s (docs/opponents.md).
+PREFERRED_IK_MODE = {"challenge_baseline": "posture"}
+
+
+def preferred_ik_mode(specs: tuple[str, ...], default: str = "paper") -> str:
+    """The IK step the scripted players want (PREFERRED_IK_MODE) where only scripted players
+    play, else `default`: a learned policy's own step decides wherever one plays."""
+    if not all(spec in SCRIPTED for spec in specs):
+        return default
+    return next((PREFERRED_IK_MODE[s] for s in specs if s in PREFERRED_IK_MODE), default)
 
 
 def checkpoints_root(root: Path | str | None = None) -> Path:
