@@ -39,8 +39,7 @@ from airhockey_bringup.launcher import Launcher, LaunchOptions, default_log_root
 from airhockey_bringup.profiles import Profile, ProfileError, default_config_dir, load_profile
 from airhockey_bringup.resolve import ResolveError
 from airhockey_ik.ik import IK_MODES
-from airhockey_policy.agent.policy_files import recorded_ik_mode
-from airhockey_policy.agent.registry import preferred_ik_mode
+from airhockey_policy.agent.registry import match_ik_mode
 
 CONTROL_DT = 0.02  # s per control step (docs/control.md#timing)
 READY_TIMEOUT = 120.0  # s for all nodes to come up (a DreamerV3 policy loads torch first)
@@ -499,8 +498,7 @@ def main(argv: list[str] | None = None) -> int:
             print(f"airhockey_match: error: --{side} {spec}: {exc}", file=sys.stderr)
             return EXIT_BAD_INPUT
     try:
-        specs = (opts.left, opts.opponent)
-        ik_mode = opts.ik_mode or recorded_ik_mode(specs, preferred_ik_mode(specs))
+        ik_mode = opts.ik_mode or match_ik_mode((opts.left, opts.opponent))
     except ValueError as exc:
         print(f"airhockey_match: error: {exc} with --ik-mode", file=sys.stderr)
         return EXIT_BAD_INPUT

@@ -38,7 +38,7 @@ def test_when_a_point_is_within_reach_expect_a_step_onto_it_inside_the_bounds():
         q = np.array(ANCHOR) + rng.normal(size=7) * 0.03  # inside 92 % of the ranges
         ee = KIN.fk(q)
         goal = ee + np.array([*rng.normal(size=2) * 0.004, 0.0])  # ~0.2 m/s
-        dq = path._step(goal, q)
+        dq = path._step(goal, q, *KIN.ee_jacobian(q))
         assert dq is not None
         assert KIN.ee_jacobian(q)[1] @ dq == pytest.approx((goal - ee) / DT, abs=1e-6)
         assert np.all(np.abs(dq) <= 0.9 * IIWA14.velocity + 1e-6)
@@ -48,7 +48,7 @@ def test_when_a_point_is_too_far_for_one_step_expect_the_piece_refused():
     q = np.array(ANCHOR)
     ee = KIN.fk(q)
     path = JointPath(KIN)
-    assert path._step(ee + np.array([0.0, 0.1, 0.0]), q) is None  # 5 m/s sideways
+    assert path._step(ee + np.array([0.0, 0.1, 0.0]), q, *KIN.ee_jacobian(q)) is None  # 5 m/s
     points = ee[:2] + np.array([[0.0, 0.005], [0.0, 0.01], [0.0, 0.11]])
     assert path.run(points, q, np.zeros(7)) is None
 

@@ -102,15 +102,10 @@ def test_when_policies_record_their_ik_mode_expect_evaluation_to_use_it(tmp_path
 def test_when_only_scripted_players_play_expect_challenge_baseline_behind_the_posture_step(
     tmp_path,
 ):
-    from airhockey_policy.agent.policy_files import recorded_ik_mode
-    from airhockey_policy.agent.registry import preferred_ik_mode
+    from airhockey_policy.agent.registry import match_ik_mode, preferred_ik_mode
 
     paper = str(_policy_dir(tmp_path, "p", "paper"))
-    specs = ("challenge_baseline", "hold")
-    assert recorded_ik_mode(specs, preferred_ik_mode(specs)) == "posture"
-    assert (
-        recorded_ik_mode(("baseline", "hold"), preferred_ik_mode(("baseline", "hold"))) == "paper"
-    )
-    specs = (paper, "challenge_baseline")  # a learned policy's recorded step wins
-    assert recorded_ik_mode(specs, preferred_ik_mode(specs)) == "paper"
+    assert match_ik_mode(("challenge_baseline", "hold")) == "posture"
+    assert match_ik_mode(("baseline", "hold")) == "paper"
+    assert match_ik_mode((paper, "challenge_baseline")) == "paper"  # a learned policy's wins
     assert preferred_ik_mode(("ensemble", "challenge_baseline")) == "paper"

@@ -19,8 +19,7 @@ from pathlib import Path
 
 from airhockey_description.files import atomic_write_text
 from airhockey_ik.ik import IK_MODES
-from airhockey_policy.agent.policy_files import recorded_ik_mode
-from airhockey_policy.agent.registry import preferred_ik_mode
+from airhockey_policy.agent.registry import match_ik_mode
 from airhockey_training.evaluation import argument_error, evaluate, plot_scores
 from airhockey_training.worker_pools import default_workers
 
@@ -66,8 +65,7 @@ def main(argv: list[str] | None = None) -> int:
     counts = {"matches": args.matches, "steps": args.steps, "workers": args.workers}
     error = argument_error((args.left, args.right), **counts)
     try:
-        specs = (args.left, args.right)
-        ik_mode = args.ik_mode or recorded_ik_mode(specs, preferred_ik_mode(specs))
+        ik_mode = args.ik_mode or match_ik_mode((args.left, args.right))
     except ValueError as exc:
         error = error or f"{exc} with --ik-mode"
     if error is not None:

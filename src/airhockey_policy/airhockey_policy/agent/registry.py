@@ -17,11 +17,11 @@ from typing import Any
 
 from airhockey_description.types import MalletPolicy
 
-from airhockey_policy.agent.policy_files import LEARNED, META_FILE, WEIGHTS_FILE
+from airhockey_policy.agent.policy_files import LEARNED, META_FILE, WEIGHTS_FILE, recorded_ik_mode
 
 CHECKPOINTS_DIR = Path(__file__).resolve().parent.parent / "checkpoints"
-NAMED = ("baseline", "challenge_baseline", "hold", "ensemble", *LEARNED)
 SCRIPTED = ("baseline", "challenge_baseline", "hold")
+NAMED = (*SCRIPTED, "ensemble", *LEARNED)
 # Scripted players that are faithful only behind one IK step: the challenge's agent strikes
 # forwards at up to 1.34 m/s, which the paper's step holds to about 1 m/s (docs/opponents.md).
 PREFERRED_IK_MODE = {"challenge_baseline": "posture"}
@@ -33,6 +33,13 @@ def preferred_ik_mode(specs: tuple[str, ...], default: str = "paper") -> str:
     if not all(spec in SCRIPTED for spec in specs):
         return default
     return next((PREFERRED_IK_MODE[s] for s in specs if s in PREFERRED_IK_MODE), default)
+
+
+def match_ik_mode(specs: tuple[str, ...]) -> str:
+    """The IK step of a match between `specs` when none is asked for: the one the policy
+    directories learned with, else the scripted players' preference, else paper; a
+    ValueError where two policy directories disagree."""
+    return recorded_ik_mode(specs, preferred_ik_mode(specs))
 
 
 def checkpoints_root(root: Path | str | None = None) -> Path:

@@ -26,14 +26,14 @@ from dataclasses import dataclass
 import numpy as np
 import quadprog
 from airhockey_description.kinematics import ArmKinematics
-from airhockey_description.limits import IIWA14
+from airhockey_description.limits import IIWA14, Q0
 from airhockey_description.workspaces import MALLET_Z
 
 from .tracker import CONTROL_DT
 
-# The challenge's anchor posture (its home: the mallet at (0.65, 0) on the table) and the
-# weights of the pull towards it, per joint.
-ANCHOR = (0.0, -0.1961, 0.0, -1.8436, 0.0, 0.9704, 0.0)
+# The challenge's anchor posture is its initial one, Q0 (the mallet at home, (0.65, 0)); the
+# weights of the pull towards it, per joint:
+ANCHOR = tuple(Q0.tolist())
 ANCHOR_WEIGHTS = (10.0, 1.0, 10.0, 1.0, 10.0, 10.0, 1.0)
 
 
@@ -78,27 +78,29 @@ class JointPath:
         dt = self.config.dt
         q, dq = np.array(q, dtype=float), np.array(dq, dtype=float)
         start_q, start_dq = q.copy(), dq.copy()
-        joints = np.empty((len(points), 7))
+        n = len(points)
+        joints, jacobians = np.empty((n, 7)), np.empty((n, 3, 7))
+        positions = np.empty((n, 2))
+        ee, jac = self.kinematics.ee_jacobian(q)
         for i, (x, y) in enumerate(points):
-            step = self._step(np.array([x, y, self.config.height]), q)
+            step = self._step(np.array([x, y, self.config.height]), q, ee, jac)
             if step is None:
                 return None
             q = q + 0.5 * (dq + step) * dt
             dq = step
-            joints[i] = q
+            # this knot's mallet and Jacobian serve the piece and the next point's step
+            ee, jac = self.kinematics.ee_jacobian(q)
+            joints[i], jacobians[i], positions[i] = q, jac, ee[:2]
         velocities = _spline_slopes(start_q, joints, start_dq, dt)
-        positions = np.empty((len(points), 2))
-        mallet_velocities = np.empty((len(points), 2))
-        for i, (qi, dqi) in enumerate(zip(joints, velocities, strict=True)):
-            ee, jac = self.kinematics.ee_jacobian(qi)
-            positions[i] = ee[:2]
-            mallet_velocities[i] = (jac @ dqi)[:2]
+        mallet_velocities = np.einsum("nij,nj->ni", jacobians[:, :2], velocities)
         return JointPiece(joints, velocities, positions, mallet_velocities)
 
-    def _step(self, goal: np.ndarray, q: np.ndarray) -> np.ndarray | None:
-        """The joint velocity for one step towards `goal`: least-norm, plus the null-space
-        correction that pulls towards the anchor posture within the bounds."""
-        ee, jac = self.kinematics.ee_jacobian(q)
+    def _step(
+        self, goal: np.ndarray, q: np.ndarray, ee: np.ndarray, jac: np.ndarray
+    ) -> np.ndarray | None:
+        """The joint velocity for one step from `q` (mallet `ee`, Jacobian `jac`) towards
+        `goal`: least-norm, plus the null-space correction that pulls towards the anchor
+        posture within the bounds."""
         least = np.linalg.lstsq(jac, (goal - ee) / self.config.dt, rcond=None)[0]
         null = np.linalg.svd(jac)[2][3:].T  # (7, 4): orthonormal basis of the null space
         upper = np.minimum(self._velocity_bound, (self._position_bound - q) / self.config.dt)
