@@ -112,6 +112,20 @@ def test_when_resumed_with_new_loss_weight_expect_it_taken_and_weights_kept(tmp_
         )
 
 
+def test_when_resumed_with_a_smaller_step_size_expect_it_used_and_the_moments_kept(tmp_path):
+    agent = _trained_agent()
+    save_checkpoint(tmp_path / "a.pt", agent)
+    slower = tiny_config(lr=agent.config.lr / 4)
+    loaded = load_checkpoint(tmp_path / "a.pt", expect_config=slower, may_change=("lr",))
+    assert [g["lr"] for g in loaded.opt.param_groups] == [slower.lr] * len(loaded.opt.param_groups)
+    saved, kept = agent.opt.state_dict()["state"], loaded.opt.state_dict()["state"]
+    assert saved.keys() == kept.keys() and len(saved) > 0
+    for key in saved:
+        for name, value in saved[key].items():
+            assert torch.equal(torch.as_tensor(value), torch.as_tensor(kept[key][name]))
+    assert _same_weights(agent, loaded)
+
+
 def test_when_resumed_eager_from_a_compiled_run_expect_the_learner_loaded(tmp_path):
     # how an update runs (compiled, bf16) is not part of what was learned: a compiled run's
     # checkpoint continues on a machine without a compiler, and back

@@ -17,9 +17,11 @@ from .config import DreamerConfig
 FORMAT = "airhockey-dreamerv3/1"
 # Config fields a resumed learner may take new values of: they weigh or schedule the losses,
 # none changes a tensor shape, the replay layout or the optimiser's state.
-# Loss weights and schedule, and the replay's capacity (a smaller one keeps the newest steps:
-# a resumed run can drop experience labelled by an older demonstrator).
+# Loss weights and schedule, the step size (the optimiser's moments stay; a long run that
+# oscillates continues with a smaller one), and the replay's capacity (a smaller one keeps the
+# newest steps: a resumed run can drop experience labelled by an older demonstrator).
 RESUME_MAY_CHANGE = (
+    "lr",
     "bc_scale",
     "bc_keyframe",
     "actent",
@@ -105,6 +107,8 @@ def _load_into(agent: DreamerAgent, payload: dict[str, Any], path: Path) -> None
         module.load_state_dict(state)
     if "optimizer" in payload:  # absent in policy exports: the optimiser starts fresh
         agent.opt.load_state_dict(payload["optimizer"])
+        for group in agent.opt.param_groups:  # the saved state carries the saved step size
+            group["lr"] = agent.config.lr
     agent.generator.set_state(payload["generator"])
     agent.updates = int(payload["updates"])
     agent.extra = dict(payload["extra"])
@@ -120,7 +124,8 @@ def load_checkpoint(
     """Rebuild the learner from a checkpoint. Raises CheckpointError with the reason when the
     file is torn or foreign, when its config or (obs_dim, act_dim) differ from the expected
     ones, or when any tensor shape disagrees with the rebuilt networks. Fields in
-    `may_change` (loss weights and schedule, never shapes or the optimiser) take the expected
+    `may_change` (loss weights, schedule, step size; never shapes or the optimiser's
+    moments) take the expected
     config's values instead, e.g. a resumed run that fades out behaviour cloning."""
     path = Path(path)
     payload = _read(path)
