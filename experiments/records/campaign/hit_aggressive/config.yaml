@@ -31,7 +31,7 @@ dreamer:
   batch_size: 8
   batch_length: 32
   imag_horizon: 15
-  imag_last: 8
+  imag_last: 16
   lr: 0.0001
   warmup: 200
   bc_scale: 0.0
