@@ -46,6 +46,27 @@ def test_when_unknown_dreamer_field_expect_validation_error():
         cfg.validate()
 
 
+def test_when_a_dreamer_field_not_in_the_preset_is_set_in_exponent_form_expect_a_float():
+    # the cpu preset does not name actent: no old value to read the type from, and YAML 1.1
+    # reads "1e-4" (no dot) as a string
+    cfg = apply_overrides(make_preset("cpu"), ["dreamer.actent=1e-4", "dreamer.lr=4E-5"])
+    assert cfg.dreamer["actent"] == 1e-4 and isinstance(cfg.dreamer["actent"], float)
+    assert cfg.dreamer["lr"] == 4e-5
+    cfg.validate()
+
+
+def test_when_a_dreamer_field_has_the_wrong_type_expect_an_error_naming_it():
+    cfg = apply_overrides(make_preset("cpu"), ["dreamer.actent=small"])
+    with pytest.raises(ValueError, match=r"DreamerConfig\.actent must be float, got 'small'"):
+        cfg.validate()
+    cfg = apply_overrides(make_preset("cpu"), ["dreamer.bins=255.5"])
+    with pytest.raises(ValueError, match=r"DreamerConfig\.bins must be int"):
+        cfg.validate()
+    cfg = apply_overrides(make_preset("cpu"), ["dreamer.compile=1"])
+    with pytest.raises(ValueError, match=r"DreamerConfig\.compile must be bool"):
+        cfg.validate()
+
+
 def test_when_demo_planner_is_overridden_expect_planner_fields_checked():
     cfg = apply_overrides(make_preset("cpu"), ["demo_planner.line_up_tolerance=0.05"])
     cfg.validate()

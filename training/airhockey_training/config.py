@@ -9,6 +9,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -217,6 +218,8 @@ def _dataclass_type(f: dataclasses.Field) -> type | None:
 
 # Dict sections whose keys are checked by validate() (DreamerConfig, PlannerConfig, task fields)
 # rather than by the override, so any of their fields can be set when the default is empty.
+# A number in exponent form without a dot ("1e-4", "4E+5"), which YAML 1.1 leaves a string.
+_EXPONENT = re.compile(r"[-+]?(\d+\.?\d*|\.\d+)[eE][-+]?\d+")
 OPEN_SECTIONS = ("dreamer", "demo_planner", "demo_push_rule", "task_rules")
 
 
@@ -238,6 +241,8 @@ def apply_overrides(config: TrainConfig, overrides: list[str]) -> TrainConfig:
         if not open_section and leaf not in target:
             raise ValueError(f"override {key!r}: unknown field {leaf!r}")
         value = yaml.safe_load(raw)
+        if isinstance(value, str) and _EXPONENT.fullmatch(value.strip()):
+            value = float(value)  # YAML 1.1 reads "1e-4" (no dot) as a string
         old = target.get(leaf)
         if isinstance(old, int | float) and isinstance(value, str):
             try:

@@ -10,6 +10,9 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
+# The value types a field of each annotation accepts (an int is a float's value too).
+_FIELD_KINDS: dict[str, tuple[type, ...]] = {"int": (int,), "float": (int, float), "bool": (bool,)}
+
 
 @dataclass(frozen=True)
 class DreamerConfig:
@@ -92,6 +95,11 @@ class DreamerConfig:
     compile: bool = False
 
     def __post_init__(self) -> None:
+        for f in dataclasses.fields(self):  # a YAML "1e-4" is a string: refuse it here, by name
+            kinds = _FIELD_KINDS[f.type]
+            value = getattr(self, f.name)
+            if not isinstance(value, kinds) or (isinstance(value, bool) and bool not in kinds):
+                raise ValueError(f"DreamerConfig.{f.name} must be {f.type}, got {value!r}")
         positive = ("deter", "hidden", "classes", "stoch", "blocks", "units", "batch_size")
         for name in positive:
             if getattr(self, name) <= 0:
