@@ -32,7 +32,7 @@ dreamer:
   batch_length: 32
   imag_horizon: 15
   imag_last: 16
-  lr: 0.0001
+  lr: 4.0e-05
   warmup: 200
   bc_scale: 0.0
   replay_capacity: 1000000
