@@ -38,7 +38,7 @@ dreamer:
   replay_capacity: 1000000
   replay_mem_gb: 2.0
   compile: true
-  actent: 1e-4
+  actent: 0.0001
 noise:
   enabled: true
   own_mallet_std: 0.0005
