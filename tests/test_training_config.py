@@ -67,6 +67,15 @@ def test_when_a_dreamer_field_has_the_wrong_type_expect_an_error_naming_it():
         cfg.validate()
 
 
+def test_when_a_saved_dreamer_config_holds_a_float_as_text_expect_it_read_as_the_number():
+    from airhockey_policy.dreamer.config import DreamerConfig
+
+    saved = {**DreamerConfig().to_dict(), "actent": "1e-4"}
+    assert DreamerConfig.from_dict(saved).actent == 1e-4
+    with pytest.raises(ValueError, match=r"DreamerConfig\.actent must be float"):
+        DreamerConfig.from_dict({**saved, "actent": "small"})
+
+
 def test_when_demo_planner_is_overridden_expect_planner_fields_checked():
     cfg = apply_overrides(make_preset("cpu"), ["demo_planner.line_up_tolerance=0.05"])
     cfg.validate()

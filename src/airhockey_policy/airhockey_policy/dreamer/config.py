@@ -5,6 +5,7 @@ See docs/training_recipe.md#dreamerv3.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import math
 from dataclasses import dataclass
@@ -149,6 +150,14 @@ class DreamerConfig:
         unknown = sorted(set(values) - known)
         if unknown:
             raise ValueError(f"unknown DreamerConfig fields: {unknown}")
+        # A float field given as text that reads as a number takes that number (YAML 1.1
+        # leaves "1e-4" a string): a config saved so, in a checkpoint too, stays readable.
+        floats = {f.name for f in dataclasses.fields(cls) if f.type == "float"}
+        values = dict(values)
+        for name in floats & set(values):
+            if isinstance(values[name], str):
+                with contextlib.suppress(ValueError):  # else __post_init__ names the field
+                    values[name] = float(values[name])
         return cls(**values)
 
 
