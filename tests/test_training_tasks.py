@@ -339,3 +339,21 @@ def test_when_hit_trials_are_played_expect_touches_and_strike_speeds_counted():
     assert summary["touched_puck_peak_median"] == pytest.approx(
         float(np.median([t.puck_peak for t in struck])), abs=1e-3
     )
+
+
+def test_when_exploration_noise_is_added_expect_the_demonstrators_goals_lost_reproducibly():
+    # seeds the demonstrator scores from without noise; per-step noise of std 0.5 on its
+    # normalised action (a learned actor's std is of that size) spoils both strikes
+    for seed in (5004, 5007):
+        clean = run_trial(TrialSpec("hit", "demonstrator", seed, ik_mode="posture"))
+        noisy = TrialSpec("hit", "demonstrator", seed, ik_mode="posture", explore_std=0.5)
+        assert clean.success and not run_trial(noisy).success
+        assert run_trial(noisy) == run_trial(noisy)
+
+
+def test_when_task_check_gets_a_negative_exploration_std_expect_exit_2(capsys):
+    from task_check import main
+
+    args = ["--task", "hit", "--agent", "hold", "--episodes", "1", "--explore-std", "-0.1"]
+    assert main(args) == 2
+    assert "--explore-std must be finite and >= 0" in capsys.readouterr().err

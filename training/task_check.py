@@ -3,6 +3,7 @@
   python training/task_check.py --task hit --agent runs/hit/policy --episodes 100 --seed 5000
   python training/task_check.py --task hit --agent demonstrator --episodes 100 --seed 5000
   python training/task_check.py --task defend --agent hold --episodes 100 --seed 5000
+  python training/task_check.py --task hit --agent demonstrator --explore-std 0.3 --ik-mode posture
 
 Episode i is one task episode on seed --seed + i (training workers use seeds below 1000 per run
 seed), played exactly as in training: a fresh match against `hold`, the agent on the learner's
@@ -13,6 +14,10 @@ teacher: the baseline's target as the action). Prints the success rate, the outc
 learner's goals and own fouls, the mean episode length, and in how many episodes the learner's
 mallet touched the puck (true positions) with the puck's median top speed after the touch;
 the last stdout line is one JSON object (with every episode).
+
+--explore-std S adds Gaussian noise of std S to the agent's normalised action (in [-1, 1]) at
+every step, before the EMA filter: what exploration noise of that size costs an agent, e.g. the
+demonstrator against a learned actor's policy std.
 """
 
 from __future__ import annotations
@@ -20,6 +25,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
+import math
 import sys
 import time
 
@@ -59,6 +65,13 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--sample", action="store_true", help="a policy samples its actions")
     parser.add_argument("--no-noise", action="store_true", help="without the learner's noise")
     parser.add_argument(
+        "--explore-std",
+        type=float,
+        default=0.0,
+        metavar="S",
+        help="Gaussian noise of std S on the normalised action before the EMA filter (default 0)",
+    )
+    parser.add_argument(
         "--ik-mode",
         choices=IK_MODES,
         help="the learner's IK step (default: the one a policy learned with, recorded in its "
@@ -68,6 +81,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         if args.episodes < 1 or args.workers < 1:
             raise ValueError("--episodes and --workers must be >= 1")
+        if not (math.isfinite(args.explore_std) and args.explore_std >= 0.0):
+            raise ValueError(f"--explore-std must be finite and >= 0, got {args.explore_std}")
         rules = {}
         for item in args.rule:
             key, sep, raw = item.partition("=")
@@ -93,6 +108,7 @@ def main(argv: list[str] | None = None) -> int:
             args.sample,
             not args.no_noise,
             ik_mode,
+            args.explore_std,
         )
     except ValueError as exc:  # e.g. an unreadable agent.pt (CheckpointError)
         print(f"task_check.py: {exc}", file=sys.stderr)
@@ -111,6 +127,7 @@ def main(argv: list[str] | None = None) -> int:
     result = {"task": args.task, "agent": args.agent, "strategy": strategy.name.lower()}
     result |= {"seed": args.seed, "rules": rules, "sampled": args.sample}
     result |= {"noise": not args.no_noise, "scripted": args.agent in SCRIPTED, "ik_mode": ik_mode}
+    result |= {"explore_std": args.explore_std}
     result |= {"wall_s": round(time.perf_counter() - start, 1)}
     print(json.dumps(result | summary | {"trials": [dataclasses.asdict(t) for t in trials]}))
     return 0

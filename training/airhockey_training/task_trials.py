@@ -28,6 +28,7 @@ SCRIPTED = ("hold", "baseline", "demonstrator")
 OUTCOMES = ("success", "conceded", "own_foul", "reset", "timeout")
 # Mallet-puck centre distance (m) that counts as a touch: contact and 5 mm of slack.
 CONTACT = CLEARANCE + 0.005
+EXPLORE_STREAM = 7  # the exploration noise's own random stream per trial seed
 
 
 @dataclass(frozen=True)
@@ -40,6 +41,9 @@ class TrialSpec:
     sample: bool = False  # a policy samples its actions instead of taking the mode
     noise: bool = True  # the learner's observation and action noise
     ik_mode: str = "paper"  # the IK step of the learner's pipeline
+    # std of Gaussian noise added to the agent's normalised action before the EMA filter
+    # (clipped to [-1, 1]): how much exploration noise of a given size costs a scripted agent
+    explore_std: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -125,8 +129,12 @@ def run_trial(spec: TrialSpec) -> Trial:
     obs, first = env.reset(), True
     start = env.learner_view.puck_position[:2].round(4).tolist()
     touched, peak = False, 0.0
+    explore = np.random.default_rng([spec.seed, EXPLORE_STREAM])
     while True:
         action = np.asarray(actor.act(obs[None], np.array([first])), np.float32).reshape(-1)
+        if spec.explore_std > 0.0:
+            noisy = action[:2] + spec.explore_std * explore.standard_normal(2)
+            action[:2] = np.clip(noisy, -1.0, 1.0)
         out = env.step(action[:2])
         obs, first = out.obs, False
         if out.is_last:
@@ -169,11 +177,14 @@ def task_trials(
     sample: bool = False,
     noise: bool = True,
     ik_mode: str = "paper",
+    explore_std: float = 0.0,
 ) -> list[Trial]:
     """`episodes` trials on seeds seed .. seed + episodes - 1."""
+    if not (np.isfinite(explore_std) and explore_std >= 0.0):
+        raise ValueError(f"explore_std must be finite and >= 0, got {explore_std}")
     items = tuple(sorted((rules or {}).items()))
     specs = [
-        TrialSpec(task, agent, seed + i, strategy, items, sample, noise, ik_mode)
+        TrialSpec(task, agent, seed + i, strategy, items, sample, noise, ik_mode, explore_std)
         for i in range(episodes)
     ]
     return map_in_processes(run_trial, specs, workers)
