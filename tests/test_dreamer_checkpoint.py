@@ -14,6 +14,7 @@ from airhockey_policy.dreamer.checkpoint import (
     load_checkpoint,
     save_checkpoint,
 )
+from airhockey_policy.dreamer.distributions import BoundedNormal
 from dreamer_fixtures import (
     ACT,
     OBS,
@@ -124,6 +125,17 @@ def test_when_resumed_with_a_smaller_step_size_expect_it_used_and_the_moments_ke
         for name, value in saved[key].items():
             assert torch.equal(torch.as_tensor(value), torch.as_tensor(kept[key][name]))
     assert _same_weights(agent, loaded)
+
+
+def test_when_resumed_with_a_lower_std_floor_expect_the_actor_allowed_below_the_old_one(tmp_path):
+    agent = _trained_agent()
+    save_checkpoint(tmp_path / "a.pt", agent)
+    finer = tiny_config(minstd=0.01)
+    loaded = load_checkpoint(tmp_path / "a.pt", expect_config=finer, may_change=("minstd",))
+    assert loaded.actor.cfg.minstd == 0.01 and _same_weights(agent, loaded)
+    very_low = torch.full((1, 2 * agent.act_dim), -30.0)  # raw outputs far below the floor
+    floor = BoundedNormal(very_low, loaded.actor.cfg.minstd, loaded.actor.cfg.maxstd).std
+    assert float(floor.max()) < agent.config.minstd
 
 
 def test_when_resumed_eager_from_a_compiled_run_expect_the_learner_loaded(tmp_path):

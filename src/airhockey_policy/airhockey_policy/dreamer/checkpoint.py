@@ -18,10 +18,13 @@ FORMAT = "airhockey-dreamerv3/1"
 # Config fields a resumed learner may take new values of: they weigh or schedule the losses,
 # none changes a tensor shape, the replay layout or the optimiser's state.
 # Loss weights and schedule, the step size (the optimiser's moments stay; a long run that
-# oscillates continues with a smaller one), and the replay's capacity (a smaller one keeps the
-# newest steps: a resumed run can drop experience labelled by an older demonstrator).
+# oscillates continues with a smaller one), the actor's std floor (the same outputs give a std
+# at most the old floor apart: a precise task lets a trained actor below it), and the replay's
+# capacity (a smaller one keeps the newest steps: a resumed run can drop experience labelled by
+# an older demonstrator).
 RESUME_MAY_CHANGE = (
     "lr",
+    "minstd",
     "bc_scale",
     "bc_keyframe",
     "actent",
