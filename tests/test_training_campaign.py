@@ -25,6 +25,7 @@ from airhockey_training.trainer import Trainer
 
 CAMPAIGN = Path(__file__).resolve().parents[1] / "training" / "campaign.py"
 SLIM = {"learner.pt", "progress.json", "config.yaml", "episodes.csv", "curve.png", "policy"}
+SLIM |= {"learner_metrics.csv"}
 
 
 @pytest.fixture(scope="module")

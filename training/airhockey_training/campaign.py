@@ -14,7 +14,9 @@ copies the other files in the reverse of the flat layout's write order, and keep
 if the copied learner's update count and the copied episode log's length are progress.json's:
 a flat checkpoint written meanwhile shows up as a mismatch, a checkpoint folder deleted
 meanwhile (superseded) as a missing file, and the copy is retried. The stage folder itself has
-the flat layout; `restore` turns it into a checkpoint of the run directory.
+the flat layout; `restore` turns it into a checkpoint of the run directory. Beside it, each
+snapshot writes the learner's metrics binned from the run's TensorBoard logs
+(`learner_metrics.py`), keeping the previous record's rows the logs no longer reach.
 """
 
 from __future__ import annotations
@@ -30,6 +32,7 @@ from pathlib import Path
 
 from airhockey_description.files import atomic_dir, atomic_path, atomic_write_text
 
+from airhockey_training import learner_metrics
 from airhockey_training.checkpoints import (
     EPISODES,
     LEARNER,
@@ -140,6 +143,10 @@ def _copy(cfg: SnapshotConfig) -> StageRecord:
         raise SnapshotError(f"{cfg.run_dir} has no checkpoint")
     progress_text = src.progress.read_text()
     progress = json.loads(progress_text)
+    previous = learner_metrics.read_rows(cfg.stage_dir / learner_metrics.FILE)
+    tb = Path(cfg.run_dir) / "tb"
+    logged = learner_metrics.binned(learner_metrics.read_scalars(tb)) if tb.is_dir() else []
+    metrics = learner_metrics.render(learner_metrics.merged(previous, logged))
     with atomic_dir(cfg.stage_dir) as tmp:
         dest = RunPaths(tmp)
         # The flat layout's write order reversed (learner, episode log, curve, progress).
@@ -152,6 +159,7 @@ def _copy(cfg: SnapshotConfig) -> StageRecord:
             shutil.copy2(source, target)
         shutil.copytree(run.policy, dest.policy)  # a policy export may rename it meanwhile
         dest.progress.write_text(progress_text)
+        (tmp / learner_metrics.FILE).write_text(metrics)
         _check(tmp, progress["updates"], progress["episodes"])
         config = load_config(dest.config)
         commit, dirty = code_version(cfg.run_dir)
