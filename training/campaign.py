@@ -5,7 +5,8 @@ job may start on a fresh clone. So a stage of the campaign (one run directory, e
 hit_aggressive) leaves, at least hourly, a slim checkpoint committed to git under
 experiments/records/campaign/<stage>/: learner.pt
 (weights + optimiser, ~8 MB for size1m), progress.json, config.yaml, episodes.csv, curve.png,
-policy/ (agent.json + agent.pt, ~3 MB) and snapshot.json (the stage's record, also gathered in
+policy/ (agent.json + agent.pt, ~3 MB), learner_metrics.csv (the learner's metrics per 20,000
+env steps, from tb/) and snapshot.json (the stage's record, also gathered in
 experiments/records/campaign/campaign.json). Not kept: replay.npz (a resume prefills a new
 replay), history/, pool/ and tb/.
 
