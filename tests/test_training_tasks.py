@@ -1,4 +1,4 @@
-"""Training tasks (tasks.py): hit and defend episodes, their rewards, runs that change task."""
+"""Training tasks (tasks.py): hit, defend and prepare episodes, their rewards, task changes."""
 
 from __future__ import annotations
 
@@ -18,9 +18,11 @@ from airhockey_training.presets import make_preset
 from airhockey_training.task_trials import ScriptedLearner, TrialSpec, run_trial, summarise
 from airhockey_training.tasks import (
     GOAL_LINE_X,
+    HITTABLE_Y,
     Defend,
     EpisodeState,
     Hit,
+    Prepare,
     PuckStart,
     make_task,
     with_task,
@@ -357,3 +359,53 @@ def test_when_task_check_gets_a_negative_exploration_std_expect_exit_2(capsys):
     args = ["--task", "hit", "--agent", "hold", "--episodes", "1", "--explore-std", "-0.1"]
     assert main(args) == 2
     assert "--explore-std must be finite and >= 0" in capsys.readouterr().err
+
+
+def world_puck(x: float, y: float, speed: float = 0.0):
+    from airhockey_sim_bridge.sim.match import PuckWorldState
+
+    return PuckWorldState(np.array([x, y, 0.0]), 0.0, np.array([speed, 0.0, 0.0]))
+
+
+def test_prepare_starts_rest_against_a_side_rim_or_in_a_corner_never_where_a_hit_is_easy():
+    task, rng = Prepare(), np.random.default_rng(0)
+    kinds = set()
+    for _ in range(500):
+        start = task.start(rng)
+        distance, y = BASE_OFFSET_X - start.position[0], start.position[1]
+        assert not start.velocity.any() and 0.2 <= distance <= 0.94 and abs(y) < 0.4855
+        side = distance <= 0.8 and abs(y) >= HITTABLE_Y
+        corner = distance >= 0.8 and abs(y) >= 0.125  # beside the goal mouth
+        assert side or corner
+        kinds.add(("side" if side else "corner", np.sign(y)))
+    assert len(kinds) == 4  # both kinds, on both sides
+
+
+def test_when_prepared_puck_rests_in_the_hittable_region_expect_success_after_settling():
+    from airhockey_description.frames import Side
+    from airhockey_sim_bridge.sim.match import StepEvents
+
+    task, state = Prepare(), EpisodeState(Side.LEFT)  # the left arm's half is world x < 0
+    for _ in range(task.settle_steps - 1):
+        assert task.judge(state, StepEvents(), world_puck(-0.5, 0.2)) == (0.0, False, False)
+    assert task.judge(state, StepEvents(), world_puck(-0.5, 0.2)) == (1.0, True, True)
+    moving = EpisodeState(Side.LEFT)
+    for _ in range(2 * task.settle_steps):  # in the region but too fast to hit
+        assert task.judge(moving, StepEvents(), world_puck(-0.5, 0.0, 1.0)) == (0.0, False, False)
+    rim = EpisodeState(Side.LEFT)
+    for _ in range(2 * task.settle_steps):  # resting, but still against the rim
+        assert task.judge(rim, StepEvents(), world_puck(-0.5, 0.45)) == (0.0, False, False)
+    assert task.judge(rim, StepEvents(), world_puck(0.01, 0.2, 0.5)) == (-1.0, True, False)
+
+
+def test_prepare_shaping_pays_for_moving_the_puck_off_the_rim_into_the_region():
+    task = Prepare(discount=1.0, approach=0.0)
+    at_rim = obs_with((BASE_OFFSET_X - 0.5, 0.47), (0.65, 0.0))
+    inside = obs_with((BASE_OFFSET_X - 0.5, 0.2), (0.65, 0.0))
+    assert task.reward(at_rim, inside, False) == pytest.approx(0.47 - HITTABLE_Y, abs=1e-6)
+    assert task.potential(inside) == 0.0
+
+
+def test_when_hold_plays_prepare_expect_the_puck_left_at_the_rim_until_time_out():
+    trials = [run_trial(TrialSpec("prepare", "hold", seed)) for seed in (5000, 5001)]
+    assert all(t.outcome == "timeout" and t.steps == 500 and not t.success for t in trials)

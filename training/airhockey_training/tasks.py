@@ -12,17 +12,23 @@ observation, with its own episode start, end, success measure and reward:
   side rim, at 1.5-3.5 m/s; success = no goal conceded and the puck either slowed below
   `slow_puck` m/s on the learner's half for `settle_steps` steps, or sent back over the centre
   line. Ends at success, at any puck reset, or after `max_steps`.
+- `prepare`: the puck at rest against a side rim or in a corner beside the learner's goal;
+  success = it rests (slower than `slow_puck` for `settle_steps` steps) in the hittable region
+  0.2-0.8 m from the centre line, |y| < 0.391 m; -1 when it leaves the learner's half. Ends at
+  success, at leaving the half, at any puck reset, or after `max_steps`.
 
-Both play against `hold` (a mallet that never moves) and start each episode in a fresh match
-(arms at their initial posture). Rewards: +1 for success in `hit` (the goal) and `defend`, -1
-for a conceded goal or an own foul, 0 for other resets, plus potential-based shaping
-F = discount * phi(s') - phi(s), phi = 0 at terminals (Ng, Harada, Russell 1999: the optimal
-policy stays that of the sparse rewards). phi is read from the 40-value observation, what the
-world model sees, so the learned reward is a function of its inputs:
+All play against `hold` (a mallet that never moves) and start each episode in a fresh match
+(arms at their initial posture). Rewards: +1 for success (in `hit`, the goal), -1 for a
+conceded goal or an own foul (and in `prepare` for leaving the half), 0 for other resets,
+plus potential-based shaping F = discount * phi(s') - phi(s), phi = 0 at terminals (Ng,
+Harada, Russell 1999: the optimal policy stays that of the sparse rewards). phi is read from
+the 40-value observation, what the world model sees, so the learned reward is a function of
+its inputs:
 
     phi = -approach * |mallet - puck| (m; while the puck rests, slower than `slow_puck`, on the
           learner's half)  +  progress * puck x (normalised: -1 own end, +1 the opponent's)
           +  speed * clip(puck vx / speed_cap, -1, 1) (vx towards the opponent, from the stack)
+          -  region * the puck's distance (m) from the hittable region (`prepare` only)
 
 With `aim_width` > 0 (hit), a puck moving forwards earns the speed term only as far as its
 path scores: in full where the puck model's path (aim.py: straight or off up to two side rims)
@@ -291,7 +297,84 @@ class Defend(Task):
         return Verdict(0.0, False, False)
 
 
-TASKS: dict[str, type[Task]] = {"hit": Hit, "defend": Defend}
+# The prepare task's numbers are the 2023 challenge's: starts against a side rim (0.2-0.8 m from
+# the centre line, the puck's centre within two mallet radii of the rim) or in a corner beside
+# the goal (0.8-0.94 m, outside the goal mouth), drawn in proportion to their areas; the
+# hittable region is 0.2-0.8 m from the centre line with |y| below the side starts.
+RIM_REST_Y = TABLE.half_width - TABLE.puck_radius - 0.002  # a puck resting against a side rim
+HITTABLE_Y = TABLE.half_width - TABLE.puck_radius - 2 * TABLE.mallet_radius  # 0.391 m
+
+
+@dataclass(frozen=True)
+class Prepare(Task):
+    """Bring a puck resting against a side rim or in a corner of the learner's half to a
+    hittable spot without letting it leave the half."""
+
+    max_steps: int = 500
+    approach: float = 0.5
+    region: float = 1.0  # phi per m of the puck's distance from the hittable region
+    side_x: tuple[float, float] = (0.2, 0.8)  # m from the centre line: the side-rim starts
+    corner_x: tuple[float, float] = (0.8, 0.94)  # m from the centre line: the corner starts
+    hittable_x: tuple[float, float] = (0.2, 0.8)  # m from the centre line
+    hittable_y: float = HITTABLE_Y  # |y| bound of the hittable region, m
+    settle_steps: int = 5  # steps the puck must rest (slower than slow_puck) in the region
+    name: ClassVar[str] = "prepare"
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if not (math.isfinite(self.region) and self.region >= 0.0):
+            raise ValueError(f"prepare: region must be finite and >= 0, got {self.region}")
+        for key in ("side_x", "corner_x", "hittable_x"):
+            lo, hi = getattr(self, key)
+            if not TABLE.centre_zone <= lo <= hi < TABLE.half_length:
+                raise ValueError(f"prepare: {key} {lo, hi} is off the learner's half")
+        if not TABLE.goal_half_width < self.hittable_y <= RIM_REST_Y:
+            raise ValueError(
+                f"prepare: hittable_y must be in ({TABLE.goal_half_width}, "
+                f"{RIM_REST_Y:.4f}], got {self.hittable_y}"
+            )
+        if self.settle_steps < 1:
+            raise ValueError(f"prepare: settle_steps must be >= 1, got {self.settle_steps}")
+
+    def start(self, rng: np.random.Generator) -> PuckStart:
+        side_y = (HITTABLE_Y, RIM_REST_Y)
+        corner_y = (TABLE.goal_half_width, RIM_REST_Y)
+        side_area = (self.side_x[1] - self.side_x[0]) * (side_y[1] - side_y[0])
+        corner_area = (self.corner_x[1] - self.corner_x[0]) * (corner_y[1] - corner_y[0])
+        if rng.random() < side_area / (side_area + corner_area):
+            x_range, y_range = self.side_x, side_y
+        else:
+            x_range, y_range = self.corner_x, corner_y
+        distance, y = rng.uniform(*x_range), rng.uniform(*y_range)
+        sign = 1.0 if rng.random() < 0.5 else -1.0
+        return PuckStart(np.array([BASE_OFFSET_X - distance, sign * y]), np.zeros(2))
+
+    def judge(self, state: EpisodeState, events: StepEvents, puck: PuckWorldState) -> Verdict:
+        verdict = reset_verdict(state.side, events)
+        if verdict.terminal:  # a goal either way, a foul, a stuck or lost puck: not prepared
+            return Verdict(min(verdict.reward, 0.0), True, False)
+        distance = state.side.sign * float(puck.position[0])  # from the centre line
+        if distance <= 0.0:
+            return Verdict(-1.0, True, False)  # it left the learner's half
+        lo, hi = self.hittable_x
+        inside = lo < distance <= hi and abs(float(puck.position[1])) < self.hittable_y
+        slow = float(np.hypot(*puck.velocity[:2])) < self.slow_puck
+        state.slow_steps = state.slow_steps + 1 if inside and slow else 0
+        if state.slow_steps >= self.settle_steps:
+            return Verdict(1.0, True, True)
+        return Verdict(0.0, False, False)
+
+    def potential(self, obs: np.ndarray) -> float:
+        """The common terms minus `region` x the puck's distance (m) from the region."""
+        puck = obs[PUCK_STACK].reshape(-1, 2)[-1]
+        distance, y = -float(puck[0]) * X_HALF_RANGE, abs(float(puck[1])) * Y_HALF_RANGE
+        lo, hi = self.hittable_x
+        dx = max(lo - distance, 0.0, distance - hi)
+        dy = max(y - self.hittable_y, 0.0)
+        return super().potential(obs) - self.region * math.hypot(dx, dy)
+
+
+TASKS: dict[str, type[Task]] = {"hit": Hit, "defend": Defend, "prepare": Prepare}
 TASK_NAMES = (TOURNAMENT, *TASKS)
 
 
