@@ -14,6 +14,7 @@ from airhockey_training.campaign import (
     SnapshotError,
     WatchConfig,
     checkpoint_updates,
+    code_version,
     restore,
     snapshot,
     watch,
@@ -187,3 +188,29 @@ def test_watch_snapshots_while_the_trainer_runs_and_once_more_after_it_has_ended
     assert lines[-1] == f"process {trainer.pid} has ended"
     assert (cfg.snapshot.stage_dir / "learner.pt").is_file()
     assert "s" in json.loads((cfg.snapshot.records / "campaign.json").read_text())["stages"]
+
+
+def test_when_head_is_a_snapshot_commit_expect_the_code_commit_before_it_named(
+    tmp_path: Path,
+) -> None:
+    repo = tmp_path / "repo"
+    repo.mkdir()
+    git(repo, "init", "-q")
+    git(repo, "config", "user.email", "test@example.com")
+    git(repo, "config", "user.name", "test")
+    (repo / "train.py").write_text("code\n")
+    git(repo, "add", "train.py")
+    git(repo, "commit", "-q", "-m", "code")
+    code = git(repo, "rev-parse", "HEAD").strip()
+    records = repo / "experiments" / "records" / "campaign"
+    (records / "hit").mkdir(parents=True)
+    (records / "hit" / "snapshot.json").write_text("{}\n")
+    git(repo, "add", "experiments")
+    git(repo, "commit", "-q", "-m", "campaign: hit at 1 env steps")
+    run = repo / "runs" / "hit"  # ignored or not, the run directory lives in the checkout
+    run.mkdir(parents=True)
+    assert code_version(run, records) == (code, False)
+    assert code_version(run)[0] == git(repo, "rev-parse", "HEAD").strip()  # no records given
+    (repo / "train.py").write_text("edited\n")
+    assert code_version(run, records) == (code, True)
+    assert code_version(tmp_path / "elsewhere", records) == (None, False)

@@ -102,17 +102,30 @@ def processes(config: TrainConfig) -> int:
     return 1 + (config.workers if config.backend != "inline" else 0)
 
 
-def code_version(path: Path) -> tuple[str | None, bool]:
-    """(HEAD commit, dirty) of the git checkout holding `path`; (None, False) outside git."""
+def _git(where: Path, *args: str) -> str:
+    done = subprocess.run(["git", "-C", str(where), *args], capture_output=True, text=True)
+    if done.returncode != 0:
+        raise LookupError(done.stderr.strip())
+    return done.stdout.strip()
 
-    def git(*args: str) -> str:
-        done = subprocess.run(["git", "-C", str(path), *args], capture_output=True, text=True)
-        if done.returncode != 0:
-            raise LookupError(done.stderr.strip())
-        return done.stdout.strip()
 
+def code_version(path: Path, records: Path | None = None) -> tuple[str | None, bool]:
+    """(commit, dirty) of the git checkout holding `path`; (None, False) outside git. The
+    commit is the newest one that changed anything outside `records` (the campaign folder, at
+    the same place in its own checkout): a watch's snapshot commits change only the records,
+    so the commit named is the code the run trains with, not the last snapshot."""
+    spec = [":(top)"]
+    if records is not None:
+        folder = Path(records).resolve()
+        anchor = next(p for p in (folder, *folder.parents) if p.is_dir())
+        try:
+            top = Path(_git(anchor, "rev-parse", "--show-toplevel")).resolve()
+            spec.append(f":(top,exclude){folder.relative_to(top).as_posix()}")
+        except (LookupError, ValueError):
+            pass  # records outside any checkout: nothing to tell apart
     try:
-        return git("rev-parse", "HEAD"), bool(git("status", "--porcelain", "--untracked-files=no"))
+        commit = _git(path, "log", "-1", "--format=%H", "HEAD", "--", *spec)
+        return commit, bool(_git(path, "status", "--porcelain", "--untracked-files=no"))
     except LookupError:
         return None, False
 
@@ -162,7 +175,7 @@ def _copy(cfg: SnapshotConfig) -> StageRecord:
         (tmp / learner_metrics.FILE).write_text(metrics)
         _check(tmp, progress["updates"], progress["episodes"])
         config = load_config(dest.config)
-        commit, dirty = code_version(cfg.run_dir)
+        commit, dirty = code_version(cfg.run_dir, cfg.records)
         record = StageRecord(
             stage=cfg.stage,
             task=progress["task"],
