@@ -62,3 +62,11 @@ def test_when_there_are_no_logs_expect_a_header_only_file_and_no_rows(tmp_path):
     assert binned(read_scalars(tmp_path / "missing")) == []
     assert read_rows(tmp_path / FILE) == []
     assert render([]).strip() == ",".join(COLUMNS)
+
+
+def test_when_an_event_file_is_torn_expect_it_left_out_and_the_others_read(tmp_path):
+    tb = tmp_path / "tb"
+    write_events(tb, {"train/policy_std": [(1000, 0.8)]})
+    (tb / "events.out.tfevents.9999999999.torn").write_bytes(b"\x00\x01 not an event file")
+    rows = binned(read_scalars(tb))
+    assert [(r["env_step"], r["policy_std"]) for r in rows] == [(0, 0.8)]

@@ -37,13 +37,17 @@ COLUMNS = ("env_step", "points", *TAGS)
 
 def read_scalars(tb_dir: Path) -> dict[str, dict[int, float]]:
     """{tag: {env step: value}} of the TAGS in every event file of `tb_dir` (a later file's
-    value wins a step logged twice, as after a resume from an earlier checkpoint)."""
+    value wins a step logged twice, as after a resume from an earlier checkpoint). A file that
+    cannot be read is left out: these rows are a view and never stop a snapshot."""
     from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 
     scalars: dict[str, dict[int, float]] = {}
     for path in sorted(Path(tb_dir).glob("events.out.tfevents.*")):
         events = EventAccumulator(str(path), size_guidance={"scalars": 0})
-        events.Reload()
+        try:
+            events.Reload()
+        except Exception:  # a torn or foreign file: left out, the snapshot goes on
+            continue
         logged = set(events.Tags().get("scalars", []))
         for tag in TAGS:
             if f"train/{tag}" in logged:
