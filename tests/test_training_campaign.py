@@ -52,6 +52,15 @@ def git(repo: Path, *args: str) -> str:
     ).stdout
 
 
+def new_repo(repo: Path) -> Path:
+    """An empty git repository with a committer set."""
+    repo.mkdir()
+    git(repo, "init", "-q")
+    git(repo, "config", "user.email", "test@example.com")
+    git(repo, "config", "user.name", "test")
+    return repo
+
+
 @pytest.mark.slow
 def test_snapshot_restored_by_continue_into_a_fresh_dir_resumes_from_its_counters(
     run_dir: Path, tmp_path: Path
@@ -142,11 +151,7 @@ def test_commit_records_only_the_campaign_paths_and_leaves_others_staged_work(
 ) -> None:
     from campaign import main
 
-    repo = tmp_path / "repo"
-    repo.mkdir()
-    git(repo, "init", "-q")
-    git(repo, "config", "user.email", "test@example.com")
-    git(repo, "config", "user.name", "test")
+    repo = new_repo(tmp_path / "repo")
     (repo / "notes.txt").write_text("a\n")
     git(repo, "add", "notes.txt")
     git(repo, "commit", "-q", "-m", "start")
@@ -193,11 +198,7 @@ def test_watch_snapshots_while_the_trainer_runs_and_once_more_after_it_has_ended
 def test_when_head_is_a_snapshot_commit_expect_the_code_commit_before_it_named(
     tmp_path: Path,
 ) -> None:
-    repo = tmp_path / "repo"
-    repo.mkdir()
-    git(repo, "init", "-q")
-    git(repo, "config", "user.email", "test@example.com")
-    git(repo, "config", "user.name", "test")
+    repo = new_repo(tmp_path / "repo")
     (repo / "train.py").write_text("code\n")
     git(repo, "add", "train.py")
     git(repo, "commit", "-q", "-m", "code")

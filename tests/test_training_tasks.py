@@ -53,6 +53,13 @@ def hold_env(task, seed: int = 0) -> TrainingEnv:
     return TrainingEnv(EnvConfig(task=task), lambda: ("hold", HoldPolicy()), seed=seed)
 
 
+def world_puck(x: float, y: float, speed: float = 0.0):
+    """A true puck state in the world frame: at (x, y), moving along x at `speed` m/s."""
+    from airhockey_sim_bridge.sim.match import PuckWorldState
+
+    return PuckWorldState(np.array([x, y, 0.0]), 0.0, np.array([speed, 0.0, 0.0]))
+
+
 def test_when_hit_puck_enters_goal_expect_success_and_episode_end():
     env = hold_env(ShotAtOpponentGoal())
     out = play(env, 50)
@@ -224,15 +231,12 @@ def test_defend_shot_reaches_goal_when_learner_holds():
 def test_when_defend_puck_goes_back_over_the_centre_line_expect_success():
     task = Defend()
     from airhockey_description.frames import Side
-    from airhockey_sim_bridge.sim.match import PuckWorldState, StepEvents
-
-    def puck(x: float, speed: float) -> PuckWorldState:
-        return PuckWorldState(np.array([x, 0.0, 0.0]), 0.0, np.array([speed, 0.0, 0.0]))
+    from airhockey_sim_bridge.sim.match import StepEvents
 
     state = EpisodeState(Side.LEFT)  # the left arm's half is world x < 0
-    assert task.judge(state, StepEvents(), puck(0.3, -2.0)) == (0.0, False, False)
-    assert task.judge(state, StepEvents(), puck(-0.4, -2.0)) == (0.0, False, False)
-    assert task.judge(state, StepEvents(), puck(0.05, 1.0)) == (1.0, True, True)
+    assert task.judge(state, StepEvents(), world_puck(0.3, 0.0, -2.0)) == (0.0, False, False)
+    assert task.judge(state, StepEvents(), world_puck(-0.4, 0.0, -2.0)) == (0.0, False, False)
+    assert task.judge(state, StepEvents(), world_puck(0.05, 0.0, 1.0)) == (1.0, True, True)
 
 
 def test_when_task_is_chosen_expect_pure_rl_against_hold_and_the_tournament_untouched():
@@ -359,12 +363,6 @@ def test_when_task_check_gets_a_negative_exploration_std_expect_exit_2(capsys):
     args = ["--task", "hit", "--agent", "hold", "--episodes", "1", "--explore-std", "-0.1"]
     assert main(args) == 2
     assert "--explore-std must be finite and >= 0" in capsys.readouterr().err
-
-
-def world_puck(x: float, y: float, speed: float = 0.0):
-    from airhockey_sim_bridge.sim.match import PuckWorldState
-
-    return PuckWorldState(np.array([x, y, 0.0]), 0.0, np.array([speed, 0.0, 0.0]))
 
 
 def test_prepare_starts_rest_against_a_side_rim_or_in_a_corner_never_where_a_hit_is_easy():

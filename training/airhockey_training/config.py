@@ -216,10 +216,10 @@ def _dataclass_type(f: dataclasses.Field) -> type | None:
     return sections.get(str(f.type))
 
 
-# Dict sections whose keys are checked by validate() (DreamerConfig, PlannerConfig, task fields)
-# rather than by the override, so any of their fields can be set when the default is empty.
 # A number in exponent form without a dot ("1e-4", "4E+5"), which YAML 1.1 leaves a string.
 _EXPONENT = re.compile(r"[-+]?(\d+\.?\d*|\.\d+)[eE][-+]?\d+")
+# Dict sections whose keys are checked by validate() (DreamerConfig, PlannerConfig, task fields)
+# rather than by the override, so any of their fields can be set when the default is empty.
 OPEN_SECTIONS = ("dreamer", "demo_planner", "demo_push_rule", "task_rules")
 
 

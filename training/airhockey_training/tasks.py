@@ -366,11 +366,11 @@ class Prepare(Task):
 
     def potential(self, obs: np.ndarray) -> float:
         """The common terms minus `region` x the puck's distance (m) from the region."""
-        puck = obs[PUCK_STACK].reshape(-1, 2)[-1]
-        distance, y = -float(puck[0]) * X_HALF_RANGE, abs(float(puck[1])) * Y_HALF_RANGE
+        x, y = _robot_xy(obs[PUCK_STACK].reshape(-1, 2)[-1])
+        distance = BASE_OFFSET_X - x  # from the centre line
         lo, hi = self.hittable_x
         dx = max(lo - distance, 0.0, distance - hi)
-        dy = max(y - self.hittable_y, 0.0)
+        dy = max(abs(y) - self.hittable_y, 0.0)
         return super().potential(obs) - self.region * math.hypot(dx, dy)
 
 

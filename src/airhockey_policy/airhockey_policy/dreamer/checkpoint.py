@@ -128,8 +128,8 @@ def load_checkpoint(
     file is torn or foreign, when its config or (obs_dim, act_dim) differ from the expected
     ones, or when any tensor shape disagrees with the rebuilt networks. Fields in
     `may_change` (loss weights, schedule, step size; never shapes or the optimiser's
-    moments) take the expected
-    config's values instead, e.g. a resumed run that fades out behaviour cloning."""
+    moments) take the expected config's values instead, e.g. a resumed run that fades out
+    behaviour cloning."""
     path = Path(path)
     payload = _read(path)
     try:
